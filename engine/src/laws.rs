@@ -1,0 +1,377 @@
+//! Contact laws: every force law of the engine, in one place.
+//!
+//! Sign and frame conventions, used by every function here:
+//! - `delta` is the overlap of two surfaces in m (`delta > 0` in contact);
+//!   the surface gap is `s = -delta` in m.
+//! - `delta_dot` is the rate of change of the overlap in m/s (positive while
+//!   the particles approach).
+//! - Scalar normal forces are *repulsive when positive*, in N.
+//!
+//! Paper: "Macroscopic bulk cohesion and torque for wet granular materials"
+//! (`shared/seed/000_a4c92035fd57e7b4.txt`); equation numbers refer to it.
+
+use glam::DVec3;
+
+/// Linear normal spring-dashpot (paper, section 2):
+///
+/// `f_n = k * delta + gamma_0 * d(delta)/dt` while `delta > 0`, zero otherwise.
+///
+/// Units: `k` in N/m, `gamma_0` in kg/s (absolute damping, independent of the
+/// particle masses), result in N. The force is not clipped at zero: at the end
+/// of a contact the viscous term may pull slightly, as in MercuryDPM and
+/// LIGGGHTS. With `clip_at_zero` the result is `max(f_n, 0)` (YADE's choice).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalLaw {
+    /// Normal stiffness k, N/m.
+    pub stiffness: f64,
+    /// Normal viscous damping gamma_0, kg/s.
+    pub damping: f64,
+    /// Clip the total normal force at zero (no viscous pull).
+    pub clip_at_zero: bool,
+}
+
+impl NormalLaw {
+    /// Normal force in N for overlap `delta` (m) and overlap rate `delta_dot` (m/s).
+    #[inline(always)]
+    pub fn force(&self, delta: f64, delta_dot: f64) -> f64 {
+        if delta <= 0.0 {
+            return 0.0;
+        }
+        let f = self.stiffness * delta + self.damping * delta_dot;
+        if self.clip_at_zero {
+            f.max(0.0)
+        } else {
+            f
+        }
+    }
+
+    /// Elastic energy in J stored at overlap `delta`: `k delta^2 / 2`.
+    pub fn energy(&self, delta: f64) -> f64 {
+        if delta <= 0.0 {
+            0.0
+        } else {
+            0.5 * self.stiffness * delta * delta
+        }
+    }
+
+    /// Duration in s of a binary contact with effective mass `m_eff` (kg) for the
+    /// unclipped law: `t_c = pi / sqrt(k/m_eff - (gamma_0/(2 m_eff))^2)`.
+    /// Returns `None` for an overdamped contact.
+    pub fn contact_time(&self, m_eff: f64) -> Option<f64> {
+        let w2 = self.stiffness / m_eff - (self.damping / (2.0 * m_eff)).powi(2);
+        (w2 > 0.0).then(|| std::f64::consts::PI / w2.sqrt())
+    }
+
+    /// Normal restitution coefficient of a binary contact of effective mass
+    /// `m_eff` (kg) for the unclipped law: `e = exp(-gamma_0 t_c / (2 m_eff))`.
+    pub fn restitution(&self, m_eff: f64) -> Option<f64> {
+        self.contact_time(m_eff)
+            .map(|tc| (-self.damping * tc / (2.0 * m_eff)).exp())
+    }
+}
+
+/// Linear tangential spring with history plus dashpot, with a Coulomb limit
+/// (PARAMETERS.md, "tangential"; the paper's group's drivers):
+///
+/// `f_t = k_t xi + gamma_t v_t`, `|f_t| <= mu_p max(f_n, 0)`,
+///
+/// where `xi` (m) is the tangential spring, advanced by `v_t dt` each step and
+/// projected onto the current tangent plane before that (no rescaling), `v_t`
+/// (m/s) is the tangential relative velocity at the contact point and `f_n` is
+/// the normal spring-dashpot force only: the capillary force is not in the
+/// limit. When the limit is exceeded, `f_t` is scaled down to it and the spring
+/// is reset to `xi = (f_t - gamma_t v_t) / k_t`.
+///
+/// Units: `k_t` N/m, `gamma_t` kg/s, `mu_p` dimensionless.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TangentialLaw {
+    /// Tangential stiffness k_t, N/m.
+    pub stiffness: f64,
+    /// Tangential damping gamma_t, kg/s.
+    pub damping: f64,
+    /// Sliding friction coefficient mu_p (static = dynamic).
+    pub friction: f64,
+}
+
+impl TangentialLaw {
+    /// Whether the law can ever produce a force.
+    #[inline(always)]
+    pub fn active(&self) -> bool {
+        self.friction > 0.0 && (self.stiffness > 0.0 || self.damping > 0.0)
+    }
+
+    /// Advance the spring `xi` for one step and return the tangential force (N)
+    /// on the first body, given the unit normal `n` (first to second body), the
+    /// tangential relative velocity `vt` (m/s, second body relative to the first,
+    /// already in the tangent plane), the repulsive normal force `f_n` (N) and the
+    /// time step `dt` (s). Returns the force and whether the contact slides.
+    #[inline(always)]
+    pub fn force(&self, xi: &mut DVec3, n: DVec3, vt: DVec3, f_n: f64, dt: f64) -> (DVec3, bool) {
+        let proj = *xi - xi.dot(n) * n;
+        *xi = proj + vt * dt;
+        let mut ft = self.stiffness * *xi + self.damping * vt;
+        let fmax = self.friction * f_n.max(0.0);
+        let ft2 = ft.length_squared();
+        if ft2 > fmax * fmax {
+            let mag = ft2.sqrt();
+            ft *= fmax / mag;
+            if self.stiffness > 0.0 {
+                *xi = (ft - self.damping * vt) / self.stiffness;
+            } else {
+                *xi = DVec3::ZERO;
+            }
+            (ft, true)
+        } else {
+            (ft, false)
+        }
+    }
+
+    /// Elastic energy in J of the tangential spring: `k_t |xi|^2 / 2`.
+    pub fn energy(&self, xi: DVec3) -> f64 {
+        0.5 * self.stiffness * xi.length_squared()
+    }
+}
+
+/// Effective radius convention of a liquid bridge between radii r_i and r_j.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BridgeRadius {
+    /// `r = 2 r_i r_j / (r_i + r_j)`: the harmonic mean, the paper's eq. 3
+    /// (Derjaguin approximation). Against a flat wall (`r_j -> inf`): `2 r_i`.
+    Harmonic,
+    /// `r = r_i r_j / (r_i + r_j)`: the reduced radius of MercuryDPM's 2015
+    /// Willett kernel, half the harmonic mean. Against a flat wall: `r_i`.
+    Reduced,
+}
+
+impl BridgeRadius {
+    /// Effective radius in m of two spheres of radii `ri`, `rj` (m); `rj = inf`
+    /// for a flat wall.
+    #[inline(always)]
+    pub fn effective(self, ri: f64, rj: f64) -> f64 {
+        let harmonic = if rj.is_infinite() {
+            2.0 * ri
+        } else {
+            2.0 * ri * rj / (ri + rj)
+        };
+        match self {
+            BridgeRadius::Harmonic => harmonic,
+            BridgeRadius::Reduced => 0.5 * harmonic,
+        }
+    }
+}
+
+/// Willett liquid bridge (paper eqs. 2 to 4; Willett et al. 2000):
+///
+/// - no force on approach before the first contact (the bridge forms on
+///   contact, `delta >= 0`);
+/// - in contact (`delta >= 0`): constant `f_0 = 2 pi gamma r cos(theta)`;
+/// - after separation, gap `s > 0`: eq. 2,
+///   `f_c = 2 pi gamma r cos(theta) / (1 + 1.05 S + 2.5 S^2)`,
+///   `S = s sqrt(r / V_b)`;
+/// - rupture once `s > S_c = (1 + theta/2) V_b^(1/3)` (eq. 4, theta in
+///   radians); a new bridge needs a new contact.
+///
+/// `r` is the effective radius of eq. 3 (see [`BridgeRadius`]). Units: surface
+/// tension `gamma` N/m, contact angle `theta` rad, bridge volume `V_b` m^3,
+/// lengths m, force N (attractive, pulling the two surfaces together).
+/// `V_b = 0` means dry: no bridge forms at all.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WillettLaw {
+    /// Surface tension gamma, N/m.
+    pub surface_tension: f64,
+    /// Contact angle theta, rad.
+    pub contact_angle: f64,
+    /// Bridge volume V_b, m^3.
+    pub volume: f64,
+    /// Effective radius convention (eq. 3 or MercuryDPM's).
+    pub radius: BridgeRadius,
+}
+
+impl WillettLaw {
+    /// Rupture distance S_c in m (eq. 4).
+    #[inline(always)]
+    pub fn rupture_distance(&self) -> f64 {
+        (1.0 + 0.5 * self.contact_angle) * self.volume.cbrt()
+    }
+
+    /// Whether bridges can form at all (`V_b > 0`).
+    #[inline(always)]
+    pub fn wet(&self) -> bool {
+        self.volume > 0.0
+    }
+
+    /// Force in N while in contact: `f_0 = 2 pi gamma r cos(theta)` for the
+    /// effective radius `r_eff` (m).
+    #[inline(always)]
+    pub fn contact_force(&self, r_eff: f64) -> f64 {
+        2.0 * std::f64::consts::PI * self.surface_tension * r_eff * self.contact_angle.cos()
+    }
+
+    /// Force in N of a formed bridge at gap `s` (m); eq. 2 for `s > 0`, the
+    /// constant contact force for `s <= 0`, zero beyond the rupture distance.
+    #[inline(always)]
+    pub fn force(&self, r_eff: f64, s: f64) -> f64 {
+        if s <= 0.0 {
+            return self.contact_force(r_eff);
+        }
+        if s > self.rupture_distance() {
+            return 0.0;
+        }
+        let sn = s * (r_eff / self.volume).sqrt();
+        self.contact_force(r_eff) / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+    }
+
+    /// Potential energy in J of a formed bridge at gap `0 <= s <= S_c`, relative
+    /// to the energy at `s = 0`: `U(s) = int_0^s f_c(s') ds'`, so that
+    /// `f_c = dU/ds` (the force is attractive: the energy grows with the gap).
+    /// Closed form: with `q(S) = 2.5 S^2 + 1.05 S + 1`, `D = 4*2.5*1 - 1.05^2`,
+    /// `int dS / q = (2 / sqrt(D)) atan((5 S + 1.05) / sqrt(D))`.
+    pub fn energy(&self, r_eff: f64, s: f64) -> f64 {
+        if s <= 0.0 {
+            return -self.contact_force(r_eff) * (-s);
+        }
+        let scale = (r_eff / self.volume).sqrt();
+        let d = 10.0 - 1.05f64 * 1.05;
+        let sd = d.sqrt();
+        let prim = |x: f64| (2.0 / sd) * ((5.0 * x + 1.05) / sd).atan();
+        self.contact_force(r_eff) / scale * (prim(s * scale) - prim(0.0))
+    }
+}
+
+/// Liquid bridge law of a case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BridgeLaw {
+    /// Dry: no liquid bridges.
+    None,
+    /// The paper's Willett law.
+    Willett(WillettLaw),
+}
+
+impl BridgeLaw {
+    /// Rupture distance in m (0 when dry).
+    pub fn rupture_distance(&self) -> f64 {
+        match self {
+            BridgeLaw::None => 0.0,
+            BridgeLaw::Willett(w) if w.wet() => w.rupture_distance(),
+            BridgeLaw::Willett(_) => 0.0,
+        }
+    }
+
+    /// Whether bridges can form.
+    pub fn wet(&self) -> bool {
+        matches!(self, BridgeLaw::Willett(w) if w.wet())
+    }
+}
+
+/// All contact laws of a simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaws {
+    /// Normal spring-dashpot.
+    pub normal: NormalLaw,
+    /// Tangential spring-dashpot with Coulomb limit.
+    pub tangential: TangentialLaw,
+    /// Liquid bridge.
+    pub bridge: BridgeLaw,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn willett(radius: BridgeRadius) -> WillettLaw {
+        WillettLaw {
+            surface_tension: 0.020,
+            contact_angle: 20f64.to_radians(),
+            volume: 14e-12,
+            radius,
+        }
+    }
+
+    /// Each force law is the derivative of its energy (central finite
+    /// difference, step h = 1e-9 of the length scale; the truncation error is
+    /// O(h^2) relative, so 1e-6 relative is a safe bound).
+    #[test]
+    fn willett_force_is_derivative_of_energy() {
+        for radius in [BridgeRadius::Harmonic, BridgeRadius::Reduced] {
+            let w = willett(radius);
+            let r = w.radius.effective(1.1e-3, 0.8e-3);
+            let sc = w.rupture_distance();
+            for k in 1..20 {
+                let s = sc * k as f64 / 20.0;
+                let h = 1e-9 * sc;
+                let fd = (w.energy(r, s + h) - w.energy(r, s - h)) / (2.0 * h);
+                let f = w.force(r, s);
+                assert!(((fd - f) / f).abs() < 1e-6, "s={s} fd={fd} f={f}");
+            }
+        }
+    }
+
+    #[test]
+    fn normal_force_is_derivative_of_energy() {
+        let law = NormalLaw {
+            stiffness: 120.0,
+            damping: 0.0,
+            clip_at_zero: false,
+        };
+        for k in 1..10 {
+            let d = 1e-5 * k as f64;
+            let h = 1e-12;
+            let fd = (law.energy(d + h) - law.energy(d - h)) / (2.0 * h);
+            assert!((fd - law.force(d, 0.0)).abs() / law.force(d, 0.0) < 1e-6);
+        }
+    }
+
+    #[test]
+    fn tangential_force_is_derivative_of_energy() {
+        let law = TangentialLaw {
+            stiffness: 34.29,
+            damping: 0.0,
+            friction: 1e9,
+        };
+        let xi0 = DVec3::new(3e-6, -1e-6, 0.0);
+        let h = 1e-12;
+        for axis in 0..2 {
+            let mut e = DVec3::ZERO;
+            e[axis] = h;
+            let fd = (law.energy(xi0 + e) - law.energy(xi0 - e)) / (2.0 * h);
+            let mut xi = xi0;
+            let (f, _) = law.force(&mut xi, DVec3::Z, DVec3::ZERO, 1.0, 0.0);
+            assert!((fd - f[axis]).abs() <= 1e-6 * f.length());
+        }
+    }
+
+    #[test]
+    fn rupture_distance_factor_for_20_degrees() {
+        let w = willett(BridgeRadius::Harmonic);
+        let factor = w.rupture_distance() / w.volume.cbrt();
+        assert!((factor - 1.174_532_925_199_432_9).abs() < 1e-15);
+    }
+
+    #[test]
+    fn contact_time_and_restitution_of_paper_pair() {
+        // PARAMETERS.md: t_c about 0.677 ms, e about 0.970 for a 2.2 mm pair.
+        let law = NormalLaw {
+            stiffness: 120.0,
+            damping: 0.5e-3,
+            clip_at_zero: false,
+        };
+        let m = 2000.0 * std::f64::consts::PI / 6.0 * 2.2e-3f64.powi(3);
+        let tc = law.contact_time(m / 2.0).unwrap();
+        let e = law.restitution(m / 2.0).unwrap();
+        assert!((tc - 0.677e-3).abs() < 0.001e-3, "{tc}");
+        assert!((e - 0.970).abs() < 0.0005, "{e}");
+    }
+
+    #[test]
+    fn coulomb_limit_excludes_negative_normal_force() {
+        let law = TangentialLaw {
+            stiffness: 100.0,
+            damping: 0.0,
+            friction: 0.5,
+        };
+        let mut xi = DVec3::new(1e-3, 0.0, 0.0);
+        let (f, slide) = law.force(&mut xi, DVec3::Z, DVec3::ZERO, -1.0, 1e-5);
+        assert!(slide);
+        assert_eq!(f, DVec3::ZERO);
+    }
+}

@@ -1,0 +1,888 @@
+//! The simulation: persistent state, scratch buffers, and one time step as a
+//! sequence of named stages.
+//!
+//! A step (velocity Verlet, as LIGGGHTS' `fix nve/sphere`):
+//! 1. `integrate_first`: `v += dt/2 a`, `w += dt/2 alpha`, `x += dt v` for
+//!    free particles; prescribed particles move exactly; displacement since
+//!    the last neighbour search is tracked.
+//! 2. `neighbours`: when a particle moved more than half the skin, particles
+//!    that left the periodic domain are wrapped (with their contact history)
+//!    and the neighbour list is rebuilt.
+//! 3. `pair_forces`: every listed pair, in parallel over fixed chunks of rows,
+//!    each chunk accumulating into its own buffer, summed in chunk order.
+//! 4. `wall_forces`: sphere-plane contacts, in parallel over particles.
+//! 5. `integrate_second`: `v += dt/2 a`, `w += dt/2 alpha`; a non-finite or
+//!    exploding state stops the run.
+//!
+//! Forces use the half-step velocities, as in LIGGGHTS. `Particles::force`
+//! holds contact forces only; gravity enters as an acceleration of the free
+//! particles.
+
+use crate::domain::{Boundary, Transform};
+use crate::laws::{BridgeLaw, BridgeRadius, ContactLaws, WillettLaw};
+use crate::neighbour::{CellGrid, NeighbourList, SearchError, SearchInput, BRIDGE};
+use crate::particles::{Motion, Particles};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// A flat wall: the half space `(x - point) . normal >= 0` is the inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    /// A point on the plane, m.
+    pub point: DVec3,
+    /// Unit normal pointing into the domain.
+    pub normal: DVec3,
+}
+
+/// Everything the engine needs besides the particles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Contact laws.
+    pub laws: ContactLaws,
+    /// Gravitational acceleration, m/s^2.
+    pub gravity: DVec3,
+    /// Time step, s.
+    pub dt: f64,
+    /// Periodicity.
+    pub boundary: Boundary,
+    /// Flat walls.
+    pub planes: Vec<Plane>,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Skip pairs of two non-free (fixed or prescribed) particles.
+    pub exclude_non_free_pairs: bool,
+    /// Worker threads for the force and integration stages (>= 1).
+    pub threads: usize,
+    /// A free particle faster than this stops the run as exploding, m/s.
+    pub max_speed: f64,
+}
+
+/// The second body of a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Partner {
+    /// A particle (index), through an image transform.
+    Particle {
+        /// Particle index.
+        j: u32,
+        /// Image transform index.
+        image: u8,
+    },
+    /// A flat wall (index into `Config::planes`).
+    Plane(u16),
+}
+
+/// One interaction as evaluated in a force stage, in the frame of particle `i`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRecord {
+    /// First particle index.
+    pub i: u32,
+    /// Second body.
+    pub partner: Partner,
+    /// Unit normal from the first to the second body.
+    pub normal: DVec3,
+    /// Overlap, m (negative: the surface gap of a liquid bridge).
+    pub overlap: f64,
+    /// Contact point, m.
+    pub point: DVec3,
+    /// Branch vector from the first centre to the second (image) centre, m.
+    pub branch: DVec3,
+    /// Normal spring-dashpot force, N (repulsive positive).
+    pub normal_force: f64,
+    /// Liquid bridge force, N (attractive positive).
+    pub bridge_force: f64,
+    /// Tangential force on the first body, N.
+    pub tangential_force: DVec3,
+    /// Total force on the first body, N.
+    pub force: DVec3,
+    /// A liquid bridge is formed.
+    pub bridge: bool,
+    /// The tangential force is at the Coulomb limit.
+    pub sliding: bool,
+}
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// Non-finite or exploding state.
+    #[error("unstable state at step {step} (t = {time:.6e} s): {reason}; particle ids {ids:?}")]
+    Unstable {
+        /// Step number.
+        step: u64,
+        /// Simulated time, s.
+        time: f64,
+        /// What was seen.
+        reason: String,
+        /// Ids of the offending particles (at most 16).
+        ids: Vec<u64>,
+    },
+    /// Neighbour search failure.
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    /// Bad configuration.
+    #[error("invalid engine configuration: {0}")]
+    Config(String),
+}
+
+/// Wall-clock time spent in each stage, accumulated over steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimings {
+    /// First half kick and drift.
+    pub integrate_first: Duration,
+    /// Wrapping and neighbour list rebuilds.
+    pub neighbours: Duration,
+    /// Pair forces.
+    pub pair_forces: Duration,
+    /// Plane wall forces.
+    pub wall_forces: Duration,
+    /// Second half kick and stability check.
+    pub integrate_second: Duration,
+    /// Number of neighbour list builds.
+    pub rebuilds: u64,
+}
+
+impl StageTimings {
+    /// Stage names and durations, in step order.
+    pub fn stages(&self) -> [(&'static str, Duration); 5] {
+        [
+            ("integrate_first", self.integrate_first),
+            ("neighbours", self.neighbours),
+            ("pair_forces", self.pair_forces),
+            ("wall_forces", self.wall_forces),
+            ("integrate_second", self.integrate_second),
+        ]
+    }
+
+    /// Sum of all stages.
+    pub fn total(&self) -> Duration {
+        self.stages().iter().map(|s| s.1).sum()
+    }
+}
+
+#[derive(Default)]
+struct ChunkBuf {
+    force: Vec<DVec3>,
+    torque: Vec<DVec3>,
+    records: Vec<ContactRecord>,
+}
+
+/// A DEM simulation.
+pub struct Simulation {
+    cfg: Config,
+    images: Vec<Transform>,
+    /// The particles.
+    pub particles: Particles,
+    list: NeighbourList,
+    spare: NeighbourList,
+    grid: CellGrid,
+    pos_at_build: Vec<DVec3>,
+    wrap: Vec<u8>,
+    plane_spring: Vec<DVec3>,
+    plane_flags: Vec<u8>,
+    row_splits: Vec<usize>,
+    chunks: Vec<ChunkBuf>,
+    pool: std::sync::Arc<rayon::ThreadPool>,
+    record: bool,
+    records: Vec<ContactRecord>,
+    step: u64,
+    time: f64,
+    timings: StageTimings,
+    rebuild_due: bool,
+}
+
+/// Geometry of one interaction, ready for the laws.
+struct Geometry {
+    n: DVec3,
+    delta: f64,
+    a_i: f64,
+    vrel: DVec3,
+    r_eff: f64,
+}
+
+struct Outcome {
+    force: DVec3,
+    ft: DVec3,
+    f_n: f64,
+    f_b: f64,
+    sliding: bool,
+}
+
+/// The laws applied to one interaction (shared by pairs and planes).
+#[inline(always)]
+fn interact(
+    laws: &ContactLaws,
+    willett: Option<&WillettLaw>,
+    g: &Geometry,
+    spring: &mut DVec3,
+    flags: &mut u8,
+    dt_hist: f64,
+) -> Outcome {
+    if g.delta > 0.0 {
+        let vn = g.vrel.dot(g.n);
+        let f_n = laws.normal.force(g.delta, -vn);
+        let (ft, sliding) = if laws.tangential.active() {
+            let vt = g.vrel - vn * g.n;
+            laws.tangential.force(spring, g.n, vt, f_n, dt_hist)
+        } else {
+            (DVec3::ZERO, false)
+        };
+        let f_b = match willett {
+            Some(w) => {
+                *flags |= BRIDGE;
+                w.contact_force(g.r_eff)
+            }
+            None => 0.0,
+        };
+        Outcome {
+            force: (f_b - f_n) * g.n + ft,
+            ft,
+            f_n,
+            f_b,
+            sliding,
+        }
+    } else {
+        *spring = DVec3::ZERO;
+        let f_b = match willett {
+            Some(w) if *flags & BRIDGE != 0 => {
+                if -g.delta > w.rupture_distance() {
+                    *flags &= !BRIDGE;
+                    0.0
+                } else {
+                    w.force(g.r_eff, -g.delta)
+                }
+            }
+            _ => 0.0,
+        };
+        Outcome {
+            force: f_b * g.n,
+            ft: DVec3::ZERO,
+            f_n: 0.0,
+            f_b,
+            sliding: false,
+        }
+    }
+}
+
+struct PairCtx<'a> {
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    spin: &'a [DVec3],
+    radius: &'a [f64],
+    images: &'a [Transform],
+    laws: &'a ContactLaws,
+    willett: Option<&'a WillettLaw>,
+    bridge_radius: BridgeRadius,
+    dt_hist: f64,
+}
+
+/// Pair forces of rows `rows`; `spring`/`flags` are the slices of those rows'
+/// pairs, `first` the index of their first pair.
+#[allow(clippy::too_many_arguments)]
+fn pair_rows(
+    ctx: &PairCtx,
+    list_offsets: &[u32],
+    list_j: &[u32],
+    list_image: &[u8],
+    rows: std::ops::Range<usize>,
+    spring: &mut [DVec3],
+    flags: &mut [u8],
+    first: usize,
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    records: Option<&mut Vec<ContactRecord>>,
+) {
+    let mut records = records;
+    for i in rows {
+        let xi = ctx.pos[i];
+        let vi = ctx.vel[i];
+        let wi = ctx.spin[i];
+        let ri = ctx.radius[i];
+        let mut fi = DVec3::ZERO;
+        let mut ti = DVec3::ZERO;
+        for k in list_offsets[i] as usize..list_offsets[i + 1] as usize {
+            let j = list_j[k] as usize;
+            let img = list_image[k];
+            let kk = k - first;
+            let bridged = flags[kk] & BRIDGE != 0;
+            let rj = ctx.radius[j];
+            let t = &ctx.images[img as usize];
+            let xj = if img == 0 {
+                ctx.pos[j]
+            } else {
+                t.apply(ctx.pos[j])
+            };
+            let d = xj - xi;
+            let dist2 = d.length_squared();
+            let rsum = ri + rj;
+            if dist2 >= rsum * rsum && !bridged {
+                spring[kk] = DVec3::ZERO;
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = d / dist;
+            let delta = rsum - dist;
+            let a_i = ri - 0.5 * delta;
+            let a_j = rj - 0.5 * delta;
+            let vrel = if delta > 0.0 {
+                let (vj, wj) = if img == 0 {
+                    (ctx.vel[j], ctx.spin[j])
+                } else {
+                    (t.rotate(ctx.vel[j]), t.rotate(ctx.spin[j]))
+                };
+                vj - vi - (a_i * wi + a_j * wj).cross(n)
+            } else {
+                DVec3::ZERO
+            };
+            let r_eff = if ctx.willett.is_some() {
+                ctx.bridge_radius.effective(ri, rj)
+            } else {
+                0.0
+            };
+            let g = Geometry {
+                n,
+                delta,
+                a_i,
+                vrel,
+                r_eff,
+            };
+            let out = interact(
+                ctx.laws,
+                ctx.willett,
+                &g,
+                &mut spring[kk],
+                &mut flags[kk],
+                ctx.dt_hist,
+            );
+            let nft = n.cross(out.ft);
+            fi += out.force;
+            ti += a_i * nft;
+            let (fj, tj) = if img == 0 {
+                (-out.force, a_j * nft)
+            } else {
+                (t.rotate_back(-out.force), t.rotate_back(a_j * nft))
+            };
+            force[j] += fj;
+            torque[j] += tj;
+            if let Some(rec) = records.as_deref_mut() {
+                rec.push(ContactRecord {
+                    i: i as u32,
+                    partner: Partner::Particle {
+                        j: j as u32,
+                        image: img,
+                    },
+                    normal: n,
+                    overlap: delta,
+                    point: xi + g.a_i * n,
+                    branch: d,
+                    normal_force: out.f_n,
+                    bridge_force: out.f_b,
+                    tangential_force: out.ft,
+                    force: out.force,
+                    bridge: flags[kk] & BRIDGE != 0,
+                    sliding: out.sliding,
+                });
+            }
+        }
+        force[i] += fi;
+        torque[i] += ti;
+    }
+}
+
+impl Simulation {
+    /// Set up a simulation and evaluate the initial forces (without advancing
+    /// any contact history).
+    pub fn new(cfg: Config, particles: Particles) -> Result<Simulation, EngineError> {
+        if cfg.dt <= 0.0 || !cfg.dt.is_finite() {
+            return Err(EngineError::Config(format!(
+                "time step must be positive, got {}",
+                cfg.dt
+            )));
+        }
+        if cfg.threads == 0 {
+            return Err(EngineError::Config("threads must be at least 1".into()));
+        }
+        if cfg.planes.len() > u16::MAX as usize {
+            return Err(EngineError::Config("too many planes".into()));
+        }
+        if let Some(p) = cfg
+            .planes
+            .iter()
+            .find(|p| (p.normal.length() - 1.0).abs() > 1e-9)
+        {
+            return Err(EngineError::Config(format!(
+                "plane normal {} is not a unit vector",
+                p.normal
+            )));
+        }
+        let pool = std::sync::Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(cfg.threads)
+                .build()
+                .map_err(|e| EngineError::Config(format!("thread pool: {e}")))?,
+        );
+        let n = particles.len();
+        let np = cfg.planes.len();
+        let images = cfg.boundary.images();
+        let mut sim = Simulation {
+            images,
+            pos_at_build: particles.pos.clone(),
+            wrap: vec![0; n],
+            plane_spring: vec![DVec3::ZERO; n * np],
+            plane_flags: vec![0; n * np],
+            particles,
+            list: NeighbourList::default(),
+            spare: NeighbourList::default(),
+            grid: CellGrid::default(),
+            row_splits: vec![0, n],
+            chunks: Vec::new(),
+            pool,
+            record: false,
+            records: Vec::new(),
+            step: 0,
+            time: 0.0,
+            timings: StageTimings::default(),
+            rebuild_due: true,
+            cfg,
+        };
+        sim.chunks = (0..sim.cfg.threads).map(|_| ChunkBuf::default()).collect();
+        sim.pool_install(|s| {
+            s.neighbours()?;
+            s.forces(0.0);
+            Ok::<(), EngineError>(())
+        })?;
+        Ok(sim)
+    }
+
+    fn pool_install<R: Send>(&mut self, f: impl FnOnce(&mut Simulation) -> R + Send) -> R {
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| f(self))
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Current step number.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Accumulated stage timings.
+    pub fn timings(&self) -> StageTimings {
+        self.timings
+    }
+
+    /// The current neighbour list (with contact history).
+    pub fn neighbour_list(&self) -> &NeighbourList {
+        &self.list
+    }
+
+    /// The image transforms of the boundary.
+    pub fn images(&self) -> &[Transform] {
+        &self.images
+    }
+
+    /// Record every interaction in the force stages from now on (until
+    /// switched off); read them with [`Simulation::contact_records`].
+    pub fn set_recording(&mut self, on: bool) {
+        self.record = on;
+        if !on {
+            self.records.clear();
+        }
+    }
+
+    /// The interactions of the last force evaluation, if recording: pairs in
+    /// row order, then plane contacts by particle.
+    pub fn contact_records(&self) -> &[ContactRecord] {
+        &self.records
+    }
+
+    /// Advance `n` steps.
+    pub fn run(&mut self, n: u64) -> Result<(), EngineError> {
+        self.pool_install(|s| {
+            for _ in 0..n {
+                s.step_inner()?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<(), EngineError> {
+        self.run(1)
+    }
+
+    fn step_inner(&mut self) -> Result<(), EngineError> {
+        let t0 = Instant::now();
+        self.integrate_first();
+        let t1 = Instant::now();
+        self.timings.integrate_first += t1 - t0;
+        if self.rebuild_due {
+            self.neighbours()?;
+        }
+        let t2 = Instant::now();
+        self.timings.neighbours += t2 - t1;
+        self.forces(self.cfg.dt);
+        let t3 = Instant::now();
+        self.step += 1;
+        self.time = self.step as f64 * self.cfg.dt;
+        let r = self.integrate_second();
+        self.timings.integrate_second += t3.elapsed();
+        r
+    }
+
+    fn integrate_first(&mut self) {
+        let dt = self.cfg.dt;
+        let h = 0.5 * dt;
+        let g = self.cfg.gravity;
+        let p = &mut self.particles;
+        let half_skin2 = (0.5 * self.cfg.skin).powi(2);
+        let far = p
+            .pos
+            .par_iter_mut()
+            .zip(p.vel.par_iter_mut())
+            .zip(p.spin.par_iter_mut())
+            .zip(p.force.par_iter())
+            .zip(p.torque.par_iter())
+            .zip(p.inv_mass.par_iter())
+            .zip(p.inv_inertia.par_iter())
+            .zip(p.motion.par_iter())
+            .zip(self.pos_at_build.par_iter())
+            .map(|((((((((x, v), w), f), t), im), ii), m), x0)| {
+                match *m {
+                    Motion::Free => {
+                        *v += h * (*f * *im + g);
+                        *w += h * *t * *ii;
+                        *x += dt * *v;
+                    }
+                    Motion::Fixed => {}
+                    Motion::Prescribed { velocity, omega_z } => {
+                        if omega_z != 0.0 {
+                            *x = Transform::rotation(omega_z * dt).rotate(*x);
+                        }
+                        *x += velocity * dt;
+                        *v = velocity + omega_z * DVec3::Z.cross(*x);
+                        *w = DVec3::new(0.0, 0.0, omega_z);
+                    }
+                }
+                (*x - *x0).length_squared() > half_skin2
+            })
+            .any(|b| b);
+        self.rebuild_due |= far;
+    }
+
+    fn neighbours(&mut self) -> Result<(), EngineError> {
+        // Wrap particles that left the periodic domain, with their spring.
+        let b = self.cfg.boundary;
+        let np = self.cfg.planes.len();
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let k = b.wrap_image(p.pos[i]);
+            self.wrap[i] = k as u8;
+            if k != 0 {
+                let t = self.images[k];
+                p.pos[i] = t.apply(p.pos[i]);
+                p.vel[i] = t.rotate(p.vel[i]);
+                p.spin[i] = t.rotate(p.spin[i]);
+                if let Motion::Prescribed { velocity, omega_z } = p.motion[i] {
+                    p.motion[i] = Motion::Prescribed {
+                        velocity: t.rotate(velocity),
+                        omega_z,
+                    };
+                }
+                for s in &mut self.plane_spring[i * np..(i + 1) * np] {
+                    *s = t.rotate(*s);
+                }
+            }
+        }
+        let input = SearchInput {
+            pos: &p.pos,
+            radius: &p.radius,
+            motion: &p.motion,
+            boundary: b,
+            images: &self.images,
+            extra: self.cfg.laws.bridge.rupture_distance() + self.cfg.skin,
+            exclude_non_free_pairs: self.cfg.exclude_non_free_pairs,
+        };
+        self.grid
+            .build(&input, &self.list, &self.wrap, &mut self.spare)?;
+        std::mem::swap(&mut self.list, &mut self.spare);
+        self.pos_at_build.copy_from_slice(&p.pos);
+        self.rebuild_due = false;
+        self.timings.rebuilds += 1;
+        // Balance the force chunks by pair count.
+        let t = self.cfg.threads;
+        let n = p.len();
+        let total = self.list.len().max(1);
+        self.row_splits.clear();
+        self.row_splits.push(0);
+        let mut row = 0;
+        for c in 1..t {
+            let target = (total * c / t) as u32;
+            while row < n && self.list.offsets[row] < target {
+                row += 1;
+            }
+            self.row_splits.push(row);
+        }
+        self.row_splits.push(n);
+        Ok(())
+    }
+
+    fn forces(&mut self, dt_hist: f64) {
+        let t0 = Instant::now();
+        let willett = match &self.cfg.laws.bridge {
+            BridgeLaw::Willett(w) if w.wet() => Some(*w),
+            _ => None,
+        };
+        let bridge_radius = willett.map(|w| w.radius).unwrap_or(BridgeRadius::Harmonic);
+        let record = self.record;
+        self.records.clear();
+        let p = &mut self.particles;
+        let n = p.len();
+        let ctx = PairCtx {
+            pos: &p.pos,
+            vel: &p.vel,
+            spin: &p.spin,
+            radius: &p.radius,
+            images: &self.images,
+            laws: &self.cfg.laws,
+            willett: willett.as_ref(),
+            bridge_radius,
+            dt_hist,
+        };
+        let list = &mut self.list;
+        if self.cfg.threads == 1 {
+            p.force.iter_mut().for_each(|f| *f = DVec3::ZERO);
+            p.torque.iter_mut().for_each(|f| *f = DVec3::ZERO);
+            pair_rows(
+                &ctx,
+                &list.offsets,
+                &list.j,
+                &list.image,
+                0..n,
+                &mut list.spring,
+                &mut list.flags,
+                0,
+                &mut p.force,
+                &mut p.torque,
+                record.then_some(&mut self.records),
+            );
+        } else {
+            // Split the history arrays at the chunk boundaries.
+            let mut jobs = Vec::with_capacity(self.chunks.len());
+            let mut spring: &mut [DVec3] = &mut list.spring;
+            let mut flags: &mut [u8] = &mut list.flags;
+            let mut consumed = 0usize;
+            for (c, buf) in self.chunks.iter_mut().enumerate() {
+                let rows = self.row_splits[c]..self.row_splits[c + 1];
+                let end = list.offsets[rows.end] as usize;
+                let (s_head, s_tail) = std::mem::take(&mut spring).split_at_mut(end - consumed);
+                let (f_head, f_tail) = std::mem::take(&mut flags).split_at_mut(end - consumed);
+                jobs.push((rows, s_head, f_head, consumed, buf));
+                spring = s_tail;
+                flags = f_tail;
+                consumed = end;
+            }
+            let offsets = &list.offsets;
+            let lj = &list.j;
+            let limg = &list.image;
+            jobs.into_par_iter().for_each(|(rows, s, f, first, buf)| {
+                buf.force.clear();
+                buf.force.resize(n, DVec3::ZERO);
+                buf.torque.clear();
+                buf.torque.resize(n, DVec3::ZERO);
+                buf.records.clear();
+                pair_rows(
+                    &ctx,
+                    offsets,
+                    lj,
+                    limg,
+                    rows,
+                    s,
+                    f,
+                    first,
+                    &mut buf.force,
+                    &mut buf.torque,
+                    record.then_some(&mut buf.records),
+                );
+            });
+            let chunks = &self.chunks;
+            p.force
+                .par_iter_mut()
+                .zip(p.torque.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (f, t))| {
+                    let mut sf = DVec3::ZERO;
+                    let mut st = DVec3::ZERO;
+                    for c in chunks {
+                        sf += c.force[i];
+                        st += c.torque[i];
+                    }
+                    *f = sf;
+                    *t = st;
+                });
+            if record {
+                for c in &self.chunks {
+                    self.records.extend_from_slice(&c.records);
+                }
+            }
+        }
+        let t1 = Instant::now();
+        self.timings.pair_forces += t1 - t0;
+        self.plane_forces(dt_hist, willett.as_ref(), bridge_radius);
+        self.timings.wall_forces += t1.elapsed();
+    }
+
+    fn plane_forces(
+        &mut self,
+        dt_hist: f64,
+        willett: Option<&WillettLaw>,
+        bridge_radius: BridgeRadius,
+    ) {
+        let np = self.cfg.planes.len();
+        if np == 0 {
+            return;
+        }
+        let planes = &self.cfg.planes;
+        let laws = &self.cfg.laws;
+        let range = laws.bridge.rupture_distance();
+        let p = &mut self.particles;
+        let record = self.record;
+        let recs: Vec<ContactRecord> = p
+            .force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .zip(self.plane_spring.par_chunks_mut(np))
+            .zip(self.plane_flags.par_chunks_mut(np))
+            .enumerate()
+            .flat_map_iter(|(i, (((f, t), springs), flags))| {
+                let x = p.pos[i];
+                let r = p.radius[i];
+                let mut local = Vec::new();
+                for (w, plane) in planes.iter().enumerate() {
+                    let h = (x - plane.point).dot(plane.normal);
+                    let delta = r - h;
+                    if delta <= 0.0 && (flags[w] & BRIDGE == 0 || -delta > range) {
+                        springs[w] = DVec3::ZERO;
+                        flags[w] &= !BRIDGE;
+                        continue;
+                    }
+                    let n = -plane.normal;
+                    let a_i = r - 0.5 * delta;
+                    let vrel = -p.vel[i] - (a_i * p.spin[i]).cross(n);
+                    let g = Geometry {
+                        n,
+                        delta,
+                        a_i,
+                        vrel,
+                        r_eff: bridge_radius.effective(r, f64::INFINITY),
+                    };
+                    let out = interact(laws, willett, &g, &mut springs[w], &mut flags[w], dt_hist);
+                    *f += out.force;
+                    *t += a_i * n.cross(out.ft);
+                    if record {
+                        local.push(ContactRecord {
+                            i: i as u32,
+                            partner: Partner::Plane(w as u16),
+                            normal: n,
+                            overlap: delta,
+                            point: x + a_i * n,
+                            branch: h * n,
+                            normal_force: out.f_n,
+                            bridge_force: out.f_b,
+                            tangential_force: out.ft,
+                            force: out.force,
+                            bridge: flags[w] & BRIDGE != 0,
+                            sliding: out.sliding,
+                        });
+                    }
+                }
+                local
+            })
+            .collect();
+        if record {
+            self.records.extend(recs);
+        }
+    }
+
+    fn integrate_second(&mut self) -> Result<(), EngineError> {
+        let h = 0.5 * self.cfg.dt;
+        let g = self.cfg.gravity;
+        let vmax2 = self.cfg.max_speed.powi(2);
+        let p = &mut self.particles;
+        p.vel
+            .par_iter_mut()
+            .zip(p.spin.par_iter_mut())
+            .zip(p.force.par_iter())
+            .zip(p.torque.par_iter())
+            .zip(p.inv_mass.par_iter())
+            .zip(p.inv_inertia.par_iter())
+            .zip(p.motion.par_iter())
+            .for_each(|((((((v, w), f), t), im), ii), m)| {
+                if m.is_free() {
+                    *v += h * (*f * *im + g);
+                    *w += h * *t * *ii;
+                }
+            });
+        let bad: Vec<usize> = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| {
+                let v2 = p.vel[i].length_squared();
+                !(p.pos[i].is_finite() && v2.is_finite() && p.spin[i].is_finite() && v2 <= vmax2)
+            })
+            .collect();
+        if bad.is_empty() {
+            return Ok(());
+        }
+        let nonfinite = bad
+            .iter()
+            .any(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite() && p.spin[i].is_finite()));
+        Err(EngineError::Unstable {
+            step: self.step,
+            time: self.time,
+            reason: if nonfinite {
+                format!(
+                    "{} particle(s) with non-finite position, velocity or spin",
+                    bad.len()
+                )
+            } else {
+                format!(
+                    "{} particle(s) faster than the limit {} m/s",
+                    bad.len(),
+                    self.cfg.max_speed
+                )
+            },
+            ids: bad.iter().take(16).map(|&i| p.id[i]).collect(),
+        })
+    }
+
+    /// Elastic energy stored in the normal and tangential springs of the
+    /// current contacts, J (from the last force evaluation's geometry).
+    pub fn elastic_energy(&self) -> f64 {
+        let p = &self.particles;
+        let laws = &self.cfg.laws;
+        let mut e = 0.0;
+        for i in 0..p.len() {
+            for k in self.list.row(i) {
+                let j = self.list.j[k] as usize;
+                let xj = self.images[self.list.image[k] as usize].apply(p.pos[j]);
+                let delta = p.radius[i] + p.radius[j] - (xj - p.pos[i]).length();
+                e += laws.normal.energy(delta) + laws.tangential.energy(self.list.spring[k]);
+            }
+            for (w, plane) in self.cfg.planes.iter().enumerate() {
+                let delta = p.radius[i] - (p.pos[i] - plane.point).dot(plane.normal);
+                e += laws.normal.energy(delta)
+                    + laws
+                        .tangential
+                        .energy(self.plane_spring[i * self.cfg.planes.len() + w]);
+            }
+        }
+        e
+    }
+}
