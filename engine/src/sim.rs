@@ -463,6 +463,16 @@ impl Simulation {
         &self.cfg
     }
 
+    /// Replace the contact laws (for example to switch liquid bridges on
+    /// after a dry preparation). A larger interaction range takes effect at
+    /// once: the neighbour list is rebuilt before the next force evaluation.
+    pub fn set_laws(&mut self, laws: ContactLaws) {
+        if laws.bridge.rupture_distance() > self.cfg.laws.bridge.rupture_distance() {
+            self.rebuild_due = true;
+        }
+        self.cfg.laws = laws;
+    }
+
     /// Current step number.
     pub fn step_count(&self) -> u64 {
         self.step

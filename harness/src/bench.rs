@@ -1,0 +1,95 @@
+//! `wetcell bench`: engine throughput on the settled bed of the engine issue.
+
+use crate::profiles;
+use crate::setup;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::time::Instant;
+use wetcell_engine::{Particles, Simulation, StageTimings};
+
+/// Result of one timed run.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Worker threads.
+    pub threads: usize,
+    /// Particles.
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Wall time of the timed steps, s.
+    pub wall_s: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Particle-steps per second per thread.
+    pub per_thread: f64,
+    /// Neighbour list builds during the timed steps.
+    pub rebuilds: u64,
+    /// Share of wall time per stage.
+    pub stages: Vec<(String, f64)>,
+}
+
+/// Settle the bench bed: drop the particles and damp them (with 20 times the
+/// normal damping of the case, to settle quickly) until the kinetic energy is
+/// below 1e-4 of the elastic energy, then restore the case's damping.
+pub fn settled_bed(threads: usize, progress: bool) -> Result<Simulation> {
+    let case = profiles::profile("bench-bed").expect("built-in profile")?;
+    let mut sim = setup::simulation(&case, threads)?;
+    let laws = case.laws();
+    let mut settle = laws;
+    settle.normal.damping *= 20.0;
+    sim.set_laws(settle);
+    let t0 = Instant::now();
+    let mut rounds = 0;
+    loop {
+        sim.run(2000)?;
+        rounds += 1;
+        let ke = sim.particles.kinetic_energy();
+        let ee = sim.elastic_energy();
+        if progress {
+            eprintln!(
+                "settling: t = {:.3} s, kinetic {:.3e} J, elastic {:.3e} J ({:.0} s wall)",
+                sim.time(),
+                ke,
+                ee,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        if (sim.time() > 0.2 && ke < 1e-4 * ee) || rounds >= 100 {
+            break;
+        }
+    }
+    sim.set_laws(laws);
+    Ok(sim)
+}
+
+/// Time `steps` steps from the settled state with `threads` threads.
+pub fn time_run(settled: &Simulation, threads: usize, steps: u64) -> Result<BenchResult> {
+    let mut cfg = settled.config().clone();
+    cfg.threads = threads;
+    let particles: Particles = settled.particles.clone();
+    let mut sim = Simulation::new(cfg, particles).context("bench set-up")?;
+    sim.run(200)?; // warm-up
+    let before: StageTimings = sim.timings();
+    let t0 = Instant::now();
+    sim.run(steps)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let after = sim.timings();
+    let n = sim.particles.len();
+    let stages = before
+        .stages()
+        .iter()
+        .zip(after.stages().iter())
+        .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64() / wall))
+        .collect();
+    let rate = n as f64 * steps as f64 / wall;
+    Ok(BenchResult {
+        threads,
+        particles: n,
+        steps,
+        wall_s: wall,
+        particle_steps_per_s: rate,
+        per_thread: rate / threads as f64,
+        rebuilds: after.rebuilds - before.rebuilds,
+        stages,
+    })
+}

@@ -1,0 +1,1055 @@
+//! Two-particle validation cases (`wetcell micro`): each case is an ordinary
+//! [`Case`] with explicit particles, run to a [`Trajectory`]; measurements on
+//! the trajectory are compared with analytic results.
+//!
+//! The measurements only read positions, velocities, spins and forces of the
+//! trajectory, never engine internals, so that other codes' trajectories can
+//! be measured the same way.
+
+use crate::case::{
+    BridgeSpec, Case, CaseFile, ContactSpec, ExplicitParticle, Geometry, MotionSpec, NormalSpec,
+    OutputSpec, ParticleSpec, RadiusConvention, RunSpec, SizeDistribution, TangentialSpec,
+    TimeSpec,
+};
+use crate::setup;
+use serde::Serialize;
+use std::f64::consts::PI;
+use wetcell_engine::{DVec3, Motion, Simulation, Transform};
+
+/// Diameter of the paper's mean particle, m.
+const D: f64 = 2.2e-3;
+/// Density, kg/m^3.
+const RHO: f64 = 2000.0;
+/// Normal stiffness of the paper, N/m.
+const K: f64 = 120.0;
+/// Normal damping of the paper, kg/s.
+const GAMMA: f64 = 0.5e-3;
+
+/// One compared quantity.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Row {
+    /// Micro case name.
+    pub case: String,
+    /// Code that produced the measurement.
+    pub code: String,
+    /// Quantity name.
+    pub quantity: String,
+    /// Unit of `analytic` and `measured`.
+    pub unit: String,
+    /// Analytic value.
+    pub analytic: f64,
+    /// Measured value.
+    pub measured: f64,
+    /// Relative error (see `note` for its definition where it is not
+    /// |measured - analytic| / |analytic|).
+    pub rel_error: f64,
+    /// Tolerance on `rel_error`.
+    pub tolerance: f64,
+    /// `rel_error <= tolerance`.
+    pub pass: bool,
+    /// How the analytic value is obtained, or what the error means.
+    pub note: String,
+}
+
+fn row(
+    case: &str,
+    quantity: &str,
+    unit: &str,
+    analytic: f64,
+    measured: f64,
+    tol: f64,
+    note: &str,
+) -> Row {
+    let rel = if analytic != 0.0 {
+        ((measured - analytic) / analytic).abs()
+    } else {
+        measured.abs()
+    };
+    Row {
+        case: case.into(),
+        code: "native".into(),
+        quantity: quantity.into(),
+        unit: unit.into(),
+        analytic,
+        measured,
+        rel_error: rel,
+        tolerance: tol,
+        pass: rel <= tol,
+        note: note.into(),
+    }
+}
+
+fn row_err(
+    case: &str,
+    quantity: &str,
+    unit: &str,
+    analytic: f64,
+    measured: f64,
+    rel: f64,
+    tol: f64,
+    note: &str,
+) -> Row {
+    Row {
+        rel_error: rel,
+        pass: rel <= tol,
+        ..row(case, quantity, unit, analytic, measured, tol, note)
+    }
+}
+
+/// Per-step state of every particle.
+#[derive(Clone, Debug, Default)]
+pub struct Trajectory {
+    /// Times, s (index 0 is the initial state).
+    pub t: Vec<f64>,
+    /// Positions per step and particle, m.
+    pub pos: Vec<Vec<DVec3>>,
+    /// Velocities, m/s.
+    pub vel: Vec<Vec<DVec3>>,
+    /// Spins, rad/s.
+    pub spin: Vec<Vec<DVec3>>,
+    /// Contact forces, N.
+    pub force: Vec<Vec<DVec3>>,
+}
+
+impl Trajectory {
+    fn push(&mut self, sim: &Simulation) {
+        let p = &sim.particles;
+        self.t.push(sim.time());
+        self.pos.push(p.pos.clone());
+        self.vel.push(p.vel.clone());
+        self.spin.push(p.spin.clone());
+        self.force.push(p.force.clone());
+    }
+}
+
+fn mass(d: f64) -> f64 {
+    RHO * PI / 6.0 * d.powi(3)
+}
+
+/// Unclipped contact time and restitution for effective mass `m`.
+fn linear_tc_e(k: f64, gamma: f64, m: f64) -> (f64, f64) {
+    let w = (k / m - (gamma / (2.0 * m)).powi(2)).sqrt();
+    let tc = PI / w;
+    (tc, (-gamma * tc / (2.0 * m)).exp())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn spec(
+    name: &str,
+    description: &str,
+    geometry: Geometry,
+    list: Vec<ExplicitParticle>,
+    normal: (f64, f64),
+    tangential: (f64, f64, f64),
+    bridge: BridgeSpec,
+    dt: f64,
+    duration: f64,
+    skin: Option<f64>,
+) -> Case {
+    let file = CaseFile {
+        name: name.into(),
+        description: description.into(),
+        geometry,
+        particles: ParticleSpec {
+            density: RHO,
+            size: SizeDistribution::Explicit,
+            count: None,
+            list,
+        },
+        contact: ContactSpec {
+            normal: NormalSpec {
+                stiffness: normal.0,
+                damping: normal.1,
+                clip_at_zero: false,
+            },
+            tangential: TangentialSpec {
+                stiffness: tangential.0,
+                damping: tangential.1,
+                friction: tangential.2,
+            },
+            bridge,
+        },
+        time: TimeSpec {
+            step: format!("{dt:?} s"),
+            tc_diameter: None,
+            duration,
+            allow_large_step: false,
+        },
+        output: OutputSpec::default(),
+        run: RunSpec {
+            seed: 1,
+            gravity: [0.0; 3],
+            skin,
+        },
+    };
+    Case::from_spec(&file, &format!("micro {name}"))
+        .unwrap_or_else(|e| panic!("micro case {name}: {e}"))
+}
+
+fn particle(id: u64, d: f64, pos: [f64; 3], vel: [f64; 3], motion: MotionSpec) -> ExplicitParticle {
+    ExplicitParticle {
+        id,
+        diameter: d,
+        position: pos,
+        velocity: vel,
+        spin: [0.0; 3],
+        motion,
+        omega_z: 0.0,
+    }
+}
+
+/// What a micro case measures.
+#[derive(Clone, Debug)]
+pub enum Measure {
+    /// Head-on impact: contact time and restitution against the linear
+    /// spring-dashpot solution for effective mass `m_eff`.
+    Impact {
+        /// Effective mass, kg.
+        m_eff: f64,
+        /// Tolerance on both quantities.
+        tol: f64,
+    },
+    /// Oblique impact on a plane (Chung and Ooi 2011 tests 4 to 6).
+    Oblique {
+        /// Expected tangential velocity after the impact, m/s.
+        vt_after: f64,
+        /// Expected spin about y after the impact, rad/s.
+        spin_after: f64,
+        /// Which solution the expectation comes from.
+        regime: &'static str,
+    },
+    /// Kinetic energy conservation of an undamped frictionless impact.
+    Energy,
+    /// Liquid bridge pull-off between two prescribed particles.
+    PullOff {
+        /// Relative approach / separation speed, m/s.
+        speed: f64,
+        /// Overlap at which the pull starts, m.
+        overlap: f64,
+    },
+    /// A collision across the periodic seam against the same collision away
+    /// from it; `rotation` is the angle between the two placements, rad.
+    Seam {
+        /// Rotation of the reference placement relative to the seam placement.
+        rotation: f64,
+    },
+}
+
+/// A named two-particle case.
+#[derive(Clone, Debug)]
+pub struct MicroCase {
+    /// The case (explicit particles).
+    pub case: Case,
+    /// What to measure.
+    pub measure: Measure,
+    /// Number of steps to run.
+    pub steps: u64,
+}
+
+impl MicroCase {
+    /// The case name.
+    pub fn name(&self) -> &str {
+        &self.case.spec.name
+    }
+}
+
+fn impact_cases() -> Vec<MicroCase> {
+    let mut out = Vec::new();
+    let v = 0.1;
+    for (label, d1, d2, wall) in [
+        ("equal", D, D, false),
+        ("unequal", 1.556e-3, 3.111e-3, false),
+        ("wall-particle", D, D, true),
+    ] {
+        let (m1, m2) = (mass(d1), mass(d2));
+        let m_eff = if wall { m1 } else { m1 * m2 / (m1 + m2) };
+        let (tc, _) = linear_tc_e(K, GAMMA, m_eff);
+        for (res, div, tol) in [("fine", 10000.0, 1e-4), ("coarse", 50.0, 1e-3)] {
+            let dt = tc / div;
+            let gap = 0.2 * v * tc;
+            let (va, vb) = if wall { (v, 0.0) } else { (0.5 * v, -0.5 * v) };
+            let list = vec![
+                particle(
+                    1,
+                    d1,
+                    [-(0.5 * d1 + 0.5 * gap), 0.0, 0.0],
+                    [va, 0.0, 0.0],
+                    MotionSpec::Free,
+                ),
+                particle(
+                    2,
+                    d2,
+                    [0.5 * d2 + 0.5 * gap, 0.0, 0.0],
+                    [vb, 0.0, 0.0],
+                    if wall {
+                        MotionSpec::Fixed
+                    } else {
+                        MotionSpec::Free
+                    },
+                ),
+            ];
+            let name = format!("impact-{label}-{res}");
+            let case = spec(
+                &name,
+                &format!("head-on impact at {v} m/s, d = {d1} and {d2} m, dt = t_c/{div}"),
+                Geometry::Free {
+                    sector_angle_deg: None,
+                },
+                list,
+                (K, GAMMA),
+                (0.0, 0.0, 0.0),
+                BridgeSpec::None,
+                dt,
+                1.6 * tc,
+                None,
+            );
+            out.push(MicroCase {
+                steps: (1.6 * tc / dt).ceil() as u64,
+                case,
+                measure: Measure::Impact { m_eff, tol },
+            });
+        }
+    }
+    out
+}
+
+fn oblique_cases() -> Vec<MicroCase> {
+    // Sphere on a rigid plane z = 0. Elastic normal law (gamma_0 = 0) so that a
+    // contact that slides from its first instant slides throughout; k_t = 2 k / 7.
+    let r = 0.5 * D;
+    let m = mass(D);
+    let inertia = 0.4 * m * r * r;
+    let kt = 2.0 * K / 7.0;
+    let tc = PI * (m / K).sqrt();
+    let m_t = 1.0 / (1.0 / m + r * r / inertia);
+    let w_t = (kt / m_t).sqrt();
+    let vn = 0.002;
+    let mut out = Vec::new();
+    let mut add = |name: String, vx: f64, vz: f64, wy: f64, sticking: bool| {
+        let mu = if sticking { 1e6 } else { 0.3 };
+        let vc0 = vx - r * wy; // slip of the contact point along x
+        let (jx, regime) = if sticking {
+            (
+                m_t * (vc0 * (w_t * tc).cos() - vc0),
+                "sticking: linear tangential spring, v_c' = v_c cos(w_t t_c)",
+            )
+        } else {
+            let jn = 2.0 * m * vz.abs();
+            (
+                -mu * jn * vc0.signum(),
+                "gross sliding: rigid-body impulse theory, J_t = mu J_n",
+            )
+        };
+        let dt = tc / 2000.0;
+        let gap = 0.2 * vz.abs() * tc;
+        let mut p = particle(1, D, [0.0, 0.0, r + gap], [vx, 0.0, vz], MotionSpec::Free);
+        p.spin = [0.0, wy, 0.0];
+        let case = spec(
+            &name,
+            &format!("oblique impact on a plane: v = ({vx}, 0, {vz}) m/s, spin_y = {wy} rad/s, mu_p = {mu}"),
+            Geometry::Plane {
+                point: [0.0; 3],
+                normal: [0.0, 0.0, 1.0],
+            },
+            vec![p],
+            (K, 0.0),
+            (kt, 0.0, mu),
+            BridgeSpec::None,
+            dt,
+            1.6 * tc,
+            None,
+        );
+        out.push(MicroCase {
+            steps: (1.6 * tc / dt).ceil() as u64,
+            case,
+            measure: Measure::Oblique {
+                vt_after: vx + jx / m,
+                spin_after: wy - r * jx / inertia,
+                regime,
+            },
+        });
+    };
+    // Test 4: constant resultant speed, varying incident angle (from the normal).
+    let speed = 0.005;
+    for (deg, stick) in [(70.0, false), (80.0, false), (20.0, true), (45.0, true)] {
+        let th = f64::to_radians(deg);
+        add(
+            format!(
+                "oblique-t4-{deg}deg-{}",
+                if stick { "stick" } else { "slide" }
+            ),
+            speed * th.sin(),
+            -speed * th.cos(),
+            0.0,
+            stick,
+        );
+    }
+    // Test 5: constant normal velocity, varying tangential velocity.
+    for (vt, stick) in [(0.006, false), (0.012, false), (0.002, true), (0.006, true)] {
+        add(
+            format!(
+                "oblique-t5-vt{vt}-{}",
+                if stick { "stick" } else { "slide" }
+            ),
+            vt,
+            -vn,
+            0.0,
+            stick,
+        );
+    }
+    // Test 6: constant normal velocity, varying spin.
+    for (w, stick) in [(8.0, false), (16.0, false), (4.0, true), (8.0, true)] {
+        add(
+            format!(
+                "oblique-t6-spin{w}-{}",
+                if stick { "stick" } else { "slide" }
+            ),
+            0.0,
+            -vn,
+            w,
+            stick,
+        );
+    }
+    out
+}
+
+fn energy_case() -> MicroCase {
+    let m_eff = 0.5 * mass(D);
+    let tc = PI * (m_eff / K).sqrt();
+    let dt = tc / 5000.0;
+    let v = 0.1;
+    let gap = 0.2 * v * tc;
+    let list = vec![
+        particle(
+            1,
+            D,
+            [-(0.5 * D + 0.5 * gap), 0.0, 0.0],
+            [0.5 * v, 0.0, 0.0],
+            MotionSpec::Free,
+        ),
+        particle(
+            2,
+            D,
+            [0.5 * D + 0.5 * gap, 0.0, 0.0],
+            [-0.5 * v, 0.0, 0.0],
+            MotionSpec::Free,
+        ),
+    ];
+    let case = spec(
+        "energy-elastic",
+        "undamped frictionless head-on impact; dt = t_c/5000",
+        Geometry::Free {
+            sector_angle_deg: None,
+        },
+        list,
+        (K, 0.0),
+        (0.0, 0.0, 0.0),
+        BridgeSpec::None,
+        dt,
+        1.6 * tc,
+        None,
+    );
+    MicroCase {
+        steps: (1.6 * tc / dt).ceil() as u64,
+        case,
+        measure: Measure::Energy,
+    }
+}
+
+/// Rupture distance S_c = (1 + theta/2) V^(1/3) (paper eq. 4), m.
+fn rupture(theta: f64, v: f64) -> f64 {
+    (1.0 + 0.5 * theta) * v.cbrt()
+}
+
+fn pulloff_cases() -> Vec<MicroCase> {
+    let mut out = Vec::new();
+    let theta = 20f64.to_radians();
+    for vnl in [1.0, 14.0, 200.0] {
+        for radius in [RadiusConvention::Harmonic, RadiusConvention::Reduced] {
+            let v = vnl * 1e-12;
+            let sc = rupture(theta, v);
+            let dt = 1e-5;
+            let speed = sc / 1000.0 / dt; // the gap changes by S_c/1000 per step
+            let gap0 = 0.5037 * sc; // off the step lattice, so S_c falls inside a step
+            let list = vec![
+                particle(
+                    1,
+                    D,
+                    [-(0.5 * D + 0.5 * gap0), 0.0, 0.0],
+                    [0.5 * speed, 0.0, 0.0],
+                    MotionSpec::Prescribed,
+                ),
+                particle(
+                    2,
+                    D,
+                    [0.5 * D + 0.5 * gap0, 0.0, 0.0],
+                    [-0.5 * speed, 0.0, 0.0],
+                    MotionSpec::Prescribed,
+                ),
+            ];
+            let rname = match radius {
+                RadiusConvention::Harmonic => "harmonic",
+                RadiusConvention::Reduced => "reduced",
+            };
+            let name = format!("pulloff-{vnl}nl-{rname}");
+            let case = spec(
+                &name,
+                "two prescribed spheres: approach, contact, pull apart past rupture, approach again",
+                Geometry::Free { sector_angle_deg: None },
+                list,
+                (K, GAMMA),
+                (0.0, 0.0, 0.0),
+                BridgeSpec::Willett {
+                    surface_tension: 0.020,
+                    contact_angle_deg: 20.0,
+                    volume: format!("{vnl} nl"),
+                    radius,
+                },
+                dt,
+                0.0,
+                None,
+            );
+            out.push(MicroCase {
+                steps: 0,
+                case,
+                measure: Measure::PullOff {
+                    speed,
+                    overlap: 5e-6,
+                },
+            });
+        }
+    }
+    out
+}
+
+fn seam_cases() -> Vec<MicroCase> {
+    let m_eff = 0.5 * mass(D);
+    let tc = PI * (m_eff / K).sqrt();
+    let dt = tc / 100.0;
+    let rho = 0.02;
+    let rotation = 15f64.to_radians();
+    let mut out = Vec::new();
+    for (label, rot) in [("across", 0.0), ("away", rotation)] {
+        let t = Transform::rotation(rot);
+        let place = |p: [f64; 3]| t.rotate(DVec3::from_array(p)).to_array();
+        let list = vec![
+            particle(
+                1,
+                D,
+                place([rho, 0.8e-3, 0.0]),
+                place([0.01, -0.06, 0.0]),
+                MotionSpec::Free,
+            ),
+            particle(
+                2,
+                D,
+                place([rho + 0.5e-3, -1.55e-3, 0.0]),
+                place([-0.01, 0.0, 0.0]),
+                MotionSpec::Free,
+            ),
+        ];
+        let case = spec(
+            &format!("seam-{label}"),
+            "oblique wet collision with friction in a 30 degree periodic sector, drifting across the seam",
+            Geometry::Free {
+                sector_angle_deg: Some(30.0),
+            },
+            list,
+            (K, GAMMA),
+            (2.0 * K / 7.0, 0.5e-3, 0.3),
+            BridgeSpec::Willett {
+                surface_tension: 0.020,
+                contact_angle_deg: 20.0,
+                volume: "14 nl".into(),
+                radius: RadiusConvention::Harmonic,
+            },
+            dt,
+            4.0 * tc,
+            Some(2e-5),
+        );
+        out.push(MicroCase {
+            steps: (4.0 * tc / dt).ceil() as u64,
+            case,
+            measure: Measure::Seam { rotation: rot },
+        });
+    }
+    out
+}
+
+/// Every micro case, in table order.
+pub fn cases() -> Vec<MicroCase> {
+    let mut v = impact_cases();
+    v.extend(oblique_cases());
+    v.push(energy_case());
+    v.extend(pulloff_cases());
+    v.extend(seam_cases());
+    v
+}
+
+/// Run a case on the native engine, recording every step.
+pub fn run_native(mc: &MicroCase) -> Result<Trajectory, setup::SetupError> {
+    let mut sim = setup::simulation(&mc.case, 1)?;
+    let mut traj = Trajectory::default();
+    traj.push(&sim);
+    for _ in 0..mc.steps {
+        sim.step()?;
+        traj.push(&sim);
+    }
+    Ok(traj)
+}
+
+/// Linear interpolation of the time where `f` crosses zero between k-1 and k.
+fn crossing(t: &[f64], f: &[f64], k: usize) -> f64 {
+    t[k - 1] + (t[k] - t[k - 1]) * (0.0 - f[k - 1]) / (f[k] - f[k - 1])
+}
+
+/// Measure a trajectory of `mc` (produced by any code) into table rows.
+pub fn measure(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
+    let name = mc.name();
+    let list = &mc.case.spec.particles.list;
+    match &mc.measure {
+        Measure::Impact { m_eff, tol } => {
+            let (r1, r2) = (0.5 * list[0].diameter, 0.5 * list[1].diameter);
+            let delta: Vec<f64> = traj
+                .pos
+                .iter()
+                .map(|p| r1 + r2 - (p[1] - p[0]).length())
+                .collect();
+            let (tc, e) = linear_tc_e(K, GAMMA, *m_eff);
+            let Some(ks) = delta.iter().position(|&d| d > 0.0) else {
+                return vec![row(
+                    name,
+                    "contact time",
+                    "s",
+                    tc,
+                    f64::NAN,
+                    *tol,
+                    "no contact happened",
+                )];
+            };
+            let Some(ke) = delta[ks..].iter().position(|&d| d <= 0.0).map(|k| k + ks) else {
+                return vec![row(
+                    name,
+                    "contact time",
+                    "s",
+                    tc,
+                    f64::NAN,
+                    *tol,
+                    "contact did not end",
+                )];
+            };
+            let t_meas = crossing(&traj.t, &delta, ke) - crossing(&traj.t, &delta, ks);
+            let n = (traj.pos[0][1] - traj.pos[0][0]).normalize();
+            let rel_v = |k: usize| (traj.vel[k][1] - traj.vel[k][0]).dot(n);
+            let e_meas = -rel_v(traj.t.len() - 1) / rel_v(0);
+            vec![
+                row(
+                    name,
+                    "contact time",
+                    "s",
+                    tc,
+                    t_meas,
+                    *tol,
+                    "t_c = pi / sqrt(k/m - (g/2m)^2); start and end interpolated",
+                ),
+                row(
+                    name,
+                    "restitution",
+                    "-",
+                    e,
+                    e_meas,
+                    *tol,
+                    "e = exp(-g t_c / 2m)",
+                ),
+            ]
+        }
+        Measure::Oblique {
+            vt_after,
+            spin_after,
+            regime,
+        } => {
+            let last = traj.t.len() - 1;
+            let tol = 1e-3;
+            vec![
+                row(
+                    name,
+                    "tangential velocity after",
+                    "m/s",
+                    *vt_after,
+                    traj.vel[last][0].x,
+                    tol,
+                    regime,
+                ),
+                row(
+                    name,
+                    "spin after",
+                    "rad/s",
+                    *spin_after,
+                    traj.spin[last][0].y,
+                    tol,
+                    regime,
+                ),
+            ]
+        }
+        Measure::Energy => {
+            let ke = |k: usize| -> f64 {
+                (0..2)
+                    .map(|i| 0.5 * mass(list[i].diameter) * traj.vel[k][i].length_squared())
+                    .sum()
+            };
+            let last = traj.t.len() - 1;
+            vec![row(
+                name,
+                "kinetic energy after / before",
+                "-",
+                1.0,
+                ke(last) / ke(0),
+                1e-6,
+                "energy conservation",
+            )]
+        }
+        Measure::PullOff { .. } => pulloff_rows(mc, traj),
+        Measure::Seam { .. } => Vec::new(),
+    }
+}
+
+/// Eq. 2 of the paper, written out independently of the engine.
+fn eq2(gamma: f64, theta: f64, r: f64, v: f64, s: f64) -> f64 {
+    let sbar = s * (r / v).sqrt();
+    2.0 * PI * gamma * r * theta.cos() / (1.0 + 1.05 * sbar + 2.5 * sbar * sbar)
+}
+
+/// Run the pull-off protocol on the native engine (its motion changes by
+/// phase, so it is not a fixed step count).
+pub fn run_pulloff_native(mc: &MicroCase) -> Result<Trajectory, setup::SetupError> {
+    let Measure::PullOff { speed, overlap } = mc.measure else {
+        panic!("not a pull-off case")
+    };
+    let mut sim = setup::simulation(&mc.case, 1)?;
+    let sc = mc.case.laws().bridge.rupture_distance();
+    let r = 0.5 * D;
+    let gap = |sim: &Simulation| (sim.particles.pos[1] - sim.particles.pos[0]).length() - 2.0 * r;
+    let set = |sim: &mut Simulation, u: f64| {
+        for (k, sign) in [(0usize, 1.0), (1, -1.0)] {
+            let v = DVec3::new(sign * 0.5 * u, 0.0, 0.0);
+            sim.particles.motion[k] = Motion::Prescribed {
+                velocity: v,
+                omega_z: 0.0,
+            };
+            sim.particles.vel[k] = v;
+        }
+    };
+    let mut traj = Trajectory::default();
+    traj.push(&sim);
+    // Approach to the target overlap.
+    while gap(&sim) > -overlap {
+        sim.step()?;
+        traj.push(&sim);
+    }
+    // Pull apart past 1.5 S_c.
+    set(&mut sim, -speed);
+    while gap(&sim) < 1.5 * sc {
+        sim.step()?;
+        traj.push(&sim);
+    }
+    // Approach again into contact.
+    set(&mut sim, speed);
+    while gap(&sim) > -overlap {
+        sim.step()?;
+        traj.push(&sim);
+    }
+    Ok(traj)
+}
+
+fn pulloff_rows(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
+    let name = mc.name();
+    let BridgeSpec::Willett { radius, .. } = &mc.case.spec.contact.bridge else {
+        return vec![];
+    };
+    let (gamma, theta, vol) = (0.020, 20f64.to_radians(), mc.case.bridge_volume);
+    let r = 0.5 * D;
+    let r_eff = match radius {
+        RadiusConvention::Harmonic => 2.0 * r * r / (r + r),
+        RadiusConvention::Reduced => r * r / (r + r),
+    };
+    let f0 = 2.0 * PI * gamma * r_eff * theta.cos();
+    let sc = rupture(theta, vol);
+    // Per step: gap s, overlap rate, and the bridge force implied by the
+    // measured force on particle 2 along the axis.
+    let mut approach_max = 0.0f64;
+    let mut contact_dev = 0.0f64;
+    let mut eq2_dev = 0.0f64;
+    let mut rupture_gap = f64::NAN;
+    let mut after_max = 0.0f64;
+    let mut recontact_dev = f64::NAN;
+    let mut phase = 0; // 0 approach, 1 in contact / bridged, 2 ruptured, 3 contact again
+    let mut last_gap = f64::NAN;
+    for k in 1..traj.t.len() {
+        let (p0, p1) = (traj.pos[k][0], traj.pos[k][1]);
+        let d = p1 - p0;
+        let dist = d.length();
+        let n = d / dist;
+        let s = dist - 2.0 * r;
+        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
+        let f_n = if s < 0.0 {
+            K * (-s) + GAMMA * ddot
+        } else {
+            0.0
+        };
+        let fb = f_n - traj.force[k][1].dot(n);
+        match phase {
+            0 if s >= 0.0 => approach_max = approach_max.max(fb.abs() / f0),
+            0 | 1 if s < 0.0 => {
+                phase = 1;
+                contact_dev = contact_dev.max((fb - f0).abs() / f0);
+            }
+            1 => {
+                if fb == 0.0 {
+                    phase = 2;
+                    rupture_gap = s;
+                    after_max = after_max.max(fb.abs() / f0);
+                } else {
+                    let e = eq2(gamma, theta, r_eff, vol, s);
+                    eq2_dev = eq2_dev.max((fb - e).abs() / e);
+                }
+            }
+            2 if s >= 0.0 => after_max = after_max.max(fb.abs() / f0),
+            2 => {
+                phase = 3;
+                recontact_dev = (fb - f0).abs() / f0;
+            }
+            _ => {}
+        }
+        last_gap = s;
+    }
+    let _ = last_gap;
+    let step_gap = sc / 1000.0;
+    let rupt_err = (rupture_gap - sc) / sc;
+    vec![
+        row_err(
+            name,
+            "force on approach before contact",
+            "-",
+            0.0,
+            approach_max,
+            approach_max,
+            1e-12,
+            "max |F| / f_0 while approaching",
+        ),
+        row_err(
+            name,
+            "bridge force in contact",
+            "N",
+            f0,
+            f0 * (1.0 + contact_dev),
+            contact_dev,
+            1e-12,
+            "f_0 = 2 pi gamma r cos(theta), max deviation over the contact",
+        ),
+        row_err(
+            name,
+            "bridge force vs eq. 2",
+            "-",
+            0.0,
+            eq2_dev,
+            eq2_dev,
+            1e-12,
+            "max |F - eq.2| / eq.2 over the separated steps",
+        ),
+        row_err(
+            name,
+            "rupture gap",
+            "m",
+            sc,
+            rupture_gap,
+            if rupt_err > 0.0 {
+                rupt_err
+            } else {
+                f64::INFINITY
+            },
+            step_gap / sc,
+            "S_c = (1 + theta/2) V_b^(1/3); error must be positive and within one step of gap",
+        ),
+        row_err(
+            name,
+            "force after rupture, before next contact",
+            "-",
+            0.0,
+            after_max,
+            after_max,
+            1e-12,
+            "max |F| / f_0",
+        ),
+        row_err(
+            name,
+            "bridge force on the next contact",
+            "N",
+            f0,
+            f0 * (1.0 + recontact_dev),
+            recontact_dev,
+            1e-12,
+            "a new contact forms a new bridge",
+        ),
+    ]
+}
+
+/// Compare the two seam placements: `across` with the reference `away`
+/// rotated back by the placement angle, modulo the sector angle.
+pub fn seam_rows(across: (&MicroCase, &Trajectory), away: (&MicroCase, &Trajectory)) -> Vec<Row> {
+    let Measure::Seam { rotation } = away.0.measure else {
+        return vec![];
+    };
+    let back = Transform::rotation(-rotation);
+    let sector = 30f64.to_radians();
+    let (ta, tb) = (across.1, away.1);
+    let k = ta.t.len() - 1;
+    let mut dx = 0.0f64;
+    let mut dv = 0.0f64;
+    let mut dw = 0.0f64;
+    let vscale = 0.06;
+    let wscale = (0..2)
+        .map(|i| tb.spin[k][i].length())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for i in 0..2 {
+        // The seam particle may sit one sector away: choose the image closest.
+        let b_pos = back.rotate(tb.pos[k][i]);
+        let (best, _) = [-1.0, 0.0, 1.0]
+            .iter()
+            .map(|m| {
+                let t = Transform::rotation(m * sector);
+                (t, (t.rotate(ta.pos[k][i]) - b_pos).length())
+            })
+            .fold((Transform::IDENTITY, f64::INFINITY), |a, b| {
+                if b.1 < a.1 {
+                    b
+                } else {
+                    a
+                }
+            });
+        dx = dx.max((best.rotate(ta.pos[k][i]) - b_pos).length() / 0.02);
+        dv = dv.max((best.rotate(ta.vel[k][i]) - back.rotate(tb.vel[k][i])).length() / vscale);
+        dw = dw.max((best.rotate(ta.spin[k][i]) - back.rotate(tb.spin[k][i])).length() / wscale);
+    }
+    let name = "seam";
+    vec![
+        row_err(
+            name,
+            "position difference",
+            "-",
+            0.0,
+            dx,
+            dx,
+            1e-12,
+            "max |x_across - x_away| / 0.02 m (radius of the placement)",
+        ),
+        row_err(
+            name,
+            "velocity difference",
+            "-",
+            0.0,
+            dv,
+            dv,
+            1e-12,
+            "max |v_across - v_away| / 0.06 m/s (impact speed)",
+        ),
+        row_err(
+            name,
+            "spin difference",
+            "-",
+            0.0,
+            dw,
+            dw,
+            1e-12,
+            "max |w_across - w_away| / max |w|",
+        ),
+    ]
+}
+
+/// Run every case on the native engine and measure it.
+pub fn run_all_native(filter: Option<&str>) -> Result<Vec<Row>, setup::SetupError> {
+    let all = cases();
+    let mut rows = Vec::new();
+    let mut seam: Vec<(MicroCase, Trajectory)> = Vec::new();
+    for mc in all {
+        if let Some(f) = filter {
+            if !mc.name().contains(f) {
+                continue;
+            }
+        }
+        match mc.measure {
+            Measure::PullOff { .. } => {
+                let t = run_pulloff_native(&mc)?;
+                rows.extend(measure(&mc, &t));
+            }
+            Measure::Seam { .. } => {
+                let t = run_native(&mc)?;
+                seam.push((mc, t));
+            }
+            _ => {
+                let t = run_native(&mc)?;
+                rows.extend(measure(&mc, &t));
+            }
+        }
+    }
+    if seam.len() == 2 {
+        rows.extend(seam_rows(
+            (&seam[0].0, &seam[0].1),
+            (&seam[1].0, &seam[1].1),
+        ));
+    }
+    Ok(rows)
+}
+
+/// The table as aligned text.
+pub fn format_table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "{:<34} {:<7} {:<42} {:>14} {:>14} {:>10} {:>8} {}\n",
+        "case", "code", "quantity", "analytic", "measured", "rel.error", "tol", "pass"
+    ));
+    for r in rows {
+        s.push_str(&format!(
+            "{:<34} {:<7} {:<42} {:>14.7e} {:>14.7e} {:>10.2e} {:>8.0e} {}\n",
+            r.case,
+            r.code,
+            format!("{} [{}]", r.quantity, r.unit),
+            r.analytic,
+            r.measured,
+            r.rel_error,
+            r.tolerance,
+            if r.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    s.push_str(&format!(
+        "{} passed, {} failed\n",
+        rows.len() - failed,
+        failed
+    ));
+    s
+}
+
+/// Write the rows as CSV.
+pub fn write_csv(rows: &[Row], path: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    for r in rows {
+        w.serialize(r)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    w.flush()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// Write the rows as JSON.
+pub fn write_json(rows: &[Row], path: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let text = serde_json::to_string_pretty(&serde_json::json!({
+        "units": "SI; each row names its unit",
+        "rows": rows,
+    }))?;
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
