@@ -113,10 +113,10 @@ impl TangentialLaw {
         let fmax = self.friction * f_n.max(0.0);
         let ft2 = ft.length_squared();
         if ft2 > fmax * fmax {
-            let mag = ft2.sqrt();
-            ft *= fmax / mag;
+            // One division for the scale and one for the spring reset.
+            ft *= fmax / ft2.sqrt();
             if self.stiffness > 0.0 {
-                *xi = (ft - self.damping * vt) / self.stiffness;
+                *xi = (ft - self.damping * vt) * (1.0 / self.stiffness);
             } else {
                 *xi = DVec3::ZERO;
             }

@@ -55,6 +55,8 @@ pub struct Particles {
     pub id: Vec<u64>,
     /// Radii, m.
     pub radius: Vec<f64>,
+    /// Densities, kg/m^3.
+    pub density: Vec<f64>,
     /// Masses, kg.
     pub mass: Vec<f64>,
     /// 1 / mass for free particles, 0 otherwise, 1/kg.
@@ -92,6 +94,7 @@ impl Particles {
         let free = init.motion.is_free();
         self.id.push(init.id);
         self.radius.push(init.radius);
+        self.density.push(init.density);
         self.mass.push(m);
         self.inv_mass.push(if free { 1.0 / m } else { 0.0 });
         self.inv_inertia.push(if free {
@@ -113,6 +116,22 @@ impl Particles {
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
         self.motion.push(init.motion);
+    }
+
+    /// The description of particle `i` (its current state).
+    pub fn init(&self, i: usize) -> ParticleInit {
+        ParticleInit {
+            id: self.id[i],
+            radius: self.radius[i],
+            density: self.density[i],
+            position: self.pos[i],
+            velocity: match self.motion[i] {
+                Motion::Prescribed { velocity, .. } => velocity,
+                _ => self.vel[i],
+            },
+            spin: self.spin[i],
+            motion: self.motion[i],
+        }
     }
 
     /// Number of particles.

@@ -26,6 +26,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
+/// Particles per block of the parallel per-particle stages.
+const BLOCK: usize = 2048;
+
 /// A flat wall: the half space `(x - point) . normal >= 0` is the inside.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plane {
@@ -319,7 +322,7 @@ fn pair_rows(
                 continue;
             }
             let dist = dist2.sqrt();
-            let n = d / dist;
+            let n = d * (1.0 / dist);
             let delta = rsum - dist;
             let a_i = ri - 0.5 * delta;
             let a_j = rj - 0.5 * delta;
@@ -555,35 +558,37 @@ impl Simulation {
         let half_skin2 = (0.5 * self.cfg.skin).powi(2);
         let far = p
             .pos
-            .par_iter_mut()
-            .zip(p.vel.par_iter_mut())
-            .zip(p.spin.par_iter_mut())
-            .zip(p.force.par_iter())
-            .zip(p.torque.par_iter())
-            .zip(p.inv_mass.par_iter())
-            .zip(p.inv_inertia.par_iter())
-            .zip(p.motion.par_iter())
-            .zip(self.pos_at_build.par_iter())
-            .map(|((((((((x, v), w), f), t), im), ii), m), x0)| {
-                match *m {
-                    Motion::Free => {
-                        *v += h * (*f * *im + g);
-                        *w += h * *t * *ii;
-                        *x += dt * *v;
-                    }
-                    Motion::Fixed => {}
-                    Motion::Prescribed { velocity, omega_z } => {
-                        if omega_z != 0.0 {
-                            *x = Transform::rotation(omega_z * dt).rotate(*x);
+            .par_chunks_mut(BLOCK)
+            .zip(p.vel.par_chunks_mut(BLOCK))
+            .zip(p.spin.par_chunks_mut(BLOCK))
+            .zip(p.motion.par_chunks(BLOCK))
+            .enumerate()
+            .map(|(b, (((xs, vs), ws), ms))| {
+                let mut far = false;
+                for k in 0..xs.len() {
+                    let i = b * BLOCK + k;
+                    let (x, v, w) = (&mut xs[k], &mut vs[k], &mut ws[k]);
+                    match ms[k] {
+                        Motion::Free => {
+                            *v += h * (p.force[i] * p.inv_mass[i] + g);
+                            *w += h * p.torque[i] * p.inv_inertia[i];
+                            *x += dt * *v;
                         }
-                        *x += velocity * dt;
-                        *v = velocity + omega_z * DVec3::Z.cross(*x);
-                        *w = DVec3::new(0.0, 0.0, omega_z);
+                        Motion::Fixed => {}
+                        Motion::Prescribed { velocity, omega_z } => {
+                            if omega_z != 0.0 {
+                                *x = Transform::rotation(omega_z * dt).rotate(*x);
+                            }
+                            *x += velocity * dt;
+                            *v = velocity + omega_z * DVec3::Z.cross(*x);
+                            *w = DVec3::new(0.0, 0.0, omega_z);
+                        }
                     }
+                    far |= (*x - self.pos_at_build[i]).length_squared() > half_skin2;
                 }
-                (*x - *x0).length_squared() > half_skin2
+                far
             })
-            .any(|b| b);
+            .reduce(|| false, |a, b| a || b);
         self.rebuild_due |= far;
     }
 
@@ -764,60 +769,65 @@ impl Simulation {
         let range = laws.bridge.rupture_distance();
         let p = &mut self.particles;
         let record = self.record;
-        let recs: Vec<ContactRecord> = p
+        let blocks: Vec<Vec<ContactRecord>> = p
             .force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(self.plane_spring.par_chunks_mut(np))
-            .zip(self.plane_flags.par_chunks_mut(np))
+            .par_chunks_mut(BLOCK)
+            .zip(p.torque.par_chunks_mut(BLOCK))
+            .zip(self.plane_spring.par_chunks_mut(BLOCK * np))
+            .zip(self.plane_flags.par_chunks_mut(BLOCK * np))
             .enumerate()
-            .flat_map_iter(|(i, (((f, t), springs), flags))| {
-                let x = p.pos[i];
-                let r = p.radius[i];
+            .map(|(b, (((fs, ts), springs), flags))| {
                 let mut local = Vec::new();
-                for (w, plane) in planes.iter().enumerate() {
-                    let h = (x - plane.point).dot(plane.normal);
-                    let delta = r - h;
-                    if delta <= 0.0 && (flags[w] & BRIDGE == 0 || -delta > range) {
-                        springs[w] = DVec3::ZERO;
-                        flags[w] &= !BRIDGE;
-                        continue;
-                    }
-                    let n = -plane.normal;
-                    let a_i = r - 0.5 * delta;
-                    let vrel = -p.vel[i] - (a_i * p.spin[i]).cross(n);
-                    let g = Geometry {
-                        n,
-                        delta,
-                        a_i,
-                        vrel,
-                        r_eff: bridge_radius.effective(r, f64::INFINITY),
-                    };
-                    let out = interact(laws, willett, &g, &mut springs[w], &mut flags[w], dt_hist);
-                    *f += out.force;
-                    *t += a_i * n.cross(out.ft);
-                    if record {
-                        local.push(ContactRecord {
-                            i: i as u32,
-                            partner: Partner::Plane(w as u16),
-                            normal: n,
-                            overlap: delta,
-                            point: x + a_i * n,
-                            branch: h * n,
-                            normal_force: out.f_n,
-                            bridge_force: out.f_b,
-                            tangential_force: out.ft,
-                            force: out.force,
-                            bridge: flags[w] & BRIDGE != 0,
-                            sliding: out.sliding,
-                        });
+                for ii in 0..fs.len() {
+                    let i = b * BLOCK + ii;
+                    let x = p.pos[i];
+                    let r = p.radius[i];
+                    for (w, plane) in planes.iter().enumerate() {
+                        let h = (x - plane.point).dot(plane.normal);
+                        let delta = r - h;
+                        let hw = ii * np + w;
+                        if delta <= 0.0 && (flags[hw] & BRIDGE == 0 || -delta > range) {
+                            springs[hw] = DVec3::ZERO;
+                            flags[hw] &= !BRIDGE;
+                            continue;
+                        }
+                        let n = -plane.normal;
+                        let a_i = r - 0.5 * delta;
+                        let vrel = -p.vel[i] - (a_i * p.spin[i]).cross(n);
+                        let g = Geometry {
+                            n,
+                            delta,
+                            a_i,
+                            vrel,
+                            r_eff: bridge_radius.effective(r, f64::INFINITY),
+                        };
+                        let out =
+                            interact(laws, willett, &g, &mut springs[hw], &mut flags[hw], dt_hist);
+                        fs[ii] += out.force;
+                        ts[ii] += a_i * n.cross(out.ft);
+                        if record {
+                            local.push(ContactRecord {
+                                i: i as u32,
+                                partner: Partner::Plane(w as u16),
+                                normal: n,
+                                overlap: delta,
+                                point: x + a_i * n,
+                                branch: h * n,
+                                normal_force: out.f_n,
+                                bridge_force: out.f_b,
+                                tangential_force: out.ft,
+                                force: out.force,
+                                bridge: flags[hw] & BRIDGE != 0,
+                                sliding: out.sliding,
+                            });
+                        }
                     }
                 }
                 local
             })
             .collect();
         if record {
-            self.records.extend(recs);
+            self.records.extend(blocks.into_iter().flatten());
         }
     }
 
@@ -827,24 +837,32 @@ impl Simulation {
         let vmax2 = self.cfg.max_speed.powi(2);
         let p = &mut self.particles;
         p.vel
-            .par_iter_mut()
-            .zip(p.spin.par_iter_mut())
-            .zip(p.force.par_iter())
-            .zip(p.torque.par_iter())
-            .zip(p.inv_mass.par_iter())
-            .zip(p.inv_inertia.par_iter())
-            .zip(p.motion.par_iter())
-            .for_each(|((((((v, w), f), t), im), ii), m)| {
-                if m.is_free() {
-                    *v += h * (*f * *im + g);
-                    *w += h * *t * *ii;
+            .par_chunks_mut(BLOCK)
+            .zip(p.spin.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, (vs, ws))| {
+                for k in 0..vs.len() {
+                    let i = b * BLOCK + k;
+                    if p.motion[i].is_free() {
+                        vs[k] += h * (p.force[i] * p.inv_mass[i] + g);
+                        ws[k] += h * p.torque[i] * p.inv_inertia[i];
+                    }
                 }
             });
-        let bad: Vec<usize> = (0..p.len())
-            .into_par_iter()
-            .filter(|&i| {
-                let v2 = p.vel[i].length_squared();
-                !(p.pos[i].is_finite() && v2.is_finite() && p.spin[i].is_finite() && v2 <= vmax2)
+        let bad: Vec<usize> = p
+            .vel
+            .par_chunks(BLOCK)
+            .enumerate()
+            .flat_map_iter(|(b, vs)| {
+                let mut local = Vec::new();
+                for (k, v) in vs.iter().enumerate() {
+                    let i = b * BLOCK + k;
+                    let v2 = v.length_squared();
+                    if !(v2 <= vmax2 && p.pos[i].is_finite() && p.spin[i].is_finite()) {
+                        local.push(i);
+                    }
+                }
+                local
             })
             .collect();
         if bad.is_empty() {
@@ -870,6 +888,36 @@ impl Simulation {
             },
             ids: bad.iter().take(16).map(|&i| p.id[i]).collect(),
         })
+    }
+
+    /// Number of listed pairs in contact (overlap > 0) and of formed liquid
+    /// bridges (in contact or stretched), including plane contacts.
+    pub fn contact_counts(&self) -> (usize, usize) {
+        let p = &self.particles;
+        let mut contacts = 0;
+        let mut bridges = 0;
+        for i in 0..p.len() {
+            for k in self.list.row(i) {
+                let j = self.list.j[k] as usize;
+                let xj = self.images[self.list.image[k] as usize].apply(p.pos[j]);
+                let rs = p.radius[i] + p.radius[j];
+                if (xj - p.pos[i]).length_squared() < rs * rs {
+                    contacts += 1;
+                }
+                if self.list.flags[k] & BRIDGE != 0 {
+                    bridges += 1;
+                }
+            }
+            for (w, plane) in self.cfg.planes.iter().enumerate() {
+                if (p.pos[i] - plane.point).dot(plane.normal) < p.radius[i] {
+                    contacts += 1;
+                }
+                if self.plane_flags[i * self.cfg.planes.len() + w] & BRIDGE != 0 {
+                    bridges += 1;
+                }
+            }
+        }
+        (contacts, bridges)
     }
 
     /// Elastic energy stored in the normal and tangential springs of the

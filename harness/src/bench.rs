@@ -2,8 +2,10 @@
 
 use crate::profiles;
 use crate::setup;
+use crate::state;
 use anyhow::{Context, Result};
 use serde::Serialize;
+use std::path::Path;
 use std::time::Instant;
 use wetcell_engine::{Particles, Simulation, StageTimings};
 
@@ -22,6 +24,10 @@ pub struct BenchResult {
     pub particle_steps_per_s: f64,
     /// Particle-steps per second per thread.
     pub per_thread: f64,
+    /// Listed pairs per particle at the end.
+    pub pairs_per_particle: f64,
+    /// Contacts per particle at the end.
+    pub contacts_per_particle: f64,
     /// Neighbour list builds during the timed steps.
     pub rebuilds: u64,
     /// Share of wall time per stage.
@@ -31,8 +37,28 @@ pub struct BenchResult {
 /// Settle the bench bed: drop the particles and damp them (with 20 times the
 /// normal damping of the case, to settle quickly) until the kinetic energy is
 /// below 1e-4 of the elastic energy, then restore the case's damping.
-pub fn settled_bed(threads: usize, progress: bool) -> Result<Simulation> {
+///
+/// With `cache`, a state file of a previous settling is read if it exists,
+/// and written after settling otherwise.
+pub fn settled_bed(threads: usize, progress: bool, cache: Option<&Path>) -> Result<Simulation> {
     let case = profiles::profile("bench-bed").expect("built-in profile")?;
+    if let Some(path) = cache.filter(|p| p.exists()) {
+        let (name, _, inits) = state::read(path)?;
+        if name != case.spec.name {
+            anyhow::bail!(
+                "{}: state of case `{name}`, expected `{}`",
+                path.display(),
+                case.spec.name
+            );
+        }
+        if progress {
+            eprintln!("read the settled bed from {}", path.display());
+        }
+        return Ok(Simulation::new(
+            setup::engine_config(&case, threads),
+            Particles::from_inits(&inits),
+        )?);
+    }
     let mut sim = setup::simulation(&case, threads)?;
     let laws = case.laws();
     let mut settle = laws;
@@ -59,6 +85,9 @@ pub fn settled_bed(threads: usize, progress: bool) -> Result<Simulation> {
         }
     }
     sim.set_laws(laws);
+    if let Some(path) = cache {
+        state::write(path, &case.spec.name, sim.time(), &sim.particles)?;
+    }
     Ok(sim)
 }
 
@@ -82,6 +111,7 @@ pub fn time_run(settled: &Simulation, threads: usize, steps: u64) -> Result<Benc
         .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64() / wall))
         .collect();
     let rate = n as f64 * steps as f64 / wall;
+    let (contacts, _) = sim.contact_counts();
     Ok(BenchResult {
         threads,
         particles: n,
@@ -89,6 +119,8 @@ pub fn time_run(settled: &Simulation, threads: usize, steps: u64) -> Result<Benc
         wall_s: wall,
         particle_steps_per_s: rate,
         per_thread: rate / threads as f64,
+        pairs_per_particle: sim.neighbour_list().len() as f64 / n as f64,
+        contacts_per_particle: contacts as f64 / n as f64,
         rebuilds: after.rebuilds - before.rebuilds,
         stages,
     })

@@ -7,4 +7,5 @@ pub mod case;
 pub mod micro;
 pub mod profiles;
 pub mod setup;
+pub mod state;
 pub mod units;

@@ -47,6 +47,9 @@ enum Command {
         /// Write the results as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// State file of the settled bed: read if it exists, else written after settling.
+        #[arg(long)]
+        bed: Option<PathBuf>,
     },
 }
 
@@ -140,15 +143,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
             threads,
             steps,
             json,
+            bed,
         } => {
             eprintln!("settling the bench bed (10,000 spheres of 2.2 mm) ...");
-            let settled = bench::settled_bed(*threads.iter().max().unwrap_or(&1), true)?;
+            let settled =
+                bench::settled_bed(*threads.iter().max().unwrap_or(&1), true, bed.as_deref())?;
             let mut results = Vec::new();
             for &t in &threads {
                 let r = bench::time_run(&settled, t, steps)?;
                 println!(
-                    "threads {:>2}: {} particles x {} steps in {:.2} s = {:.3e} particle-steps/s ({:.3e} per thread), {} rebuilds",
-                    r.threads, r.particles, r.steps, r.wall_s, r.particle_steps_per_s, r.per_thread, r.rebuilds
+                    "threads {:>2}: {} particles x {} steps in {:.2} s = {:.3e} particle-steps/s ({:.3e} per thread), {} rebuilds, {:.2} pairs and {:.2} contacts per particle",
+                    r.threads, r.particles, r.steps, r.wall_s, r.particle_steps_per_s, r.per_thread, r.rebuilds,
+                    r.pairs_per_particle, r.contacts_per_particle
                 );
                 for (name, share) in &r.stages {
                     println!("    {name:<18} {:>5.1} %", 100.0 * share);
