@@ -25,6 +25,11 @@ pub struct NeighbourList {
     pub spring: Vec<DVec3>,
     /// State bits of each pair ([`BRIDGE`]).
     pub flags: Vec<u8>,
+    /// Transposed list: offsets per particle into `t_pairs`.
+    pub t_offsets: Vec<u32>,
+    /// Transposed list: the pairs in which each particle is second, in
+    /// increasing pair index.
+    pub t_pairs: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -118,6 +123,9 @@ impl CellGrid {
         out.flags.clear();
         out.offsets.push(0);
         if n == 0 {
+            out.t_offsets.clear();
+            out.t_offsets.push(0);
+            out.t_pairs.clear();
             return Ok(());
         }
         let r_max = input.radius.iter().cloned().fold(0.0, f64::max);
@@ -261,6 +269,22 @@ impl CellGrid {
                 out.flags.push(flags);
             }
             out.offsets.push(out.j.len() as u32);
+        }
+        // Transpose (counting sort by second particle; pair order kept).
+        out.t_offsets.clear();
+        out.t_offsets.resize(n + 1, 0);
+        for &j in &out.j {
+            out.t_offsets[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            out.t_offsets[i + 1] += out.t_offsets[i];
+        }
+        out.t_pairs.clear();
+        out.t_pairs.resize(out.j.len(), 0);
+        let mut fill: Vec<u32> = out.t_offsets[..n].to_vec();
+        for (k, &j) in out.j.iter().enumerate() {
+            out.t_pairs[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
         }
         Ok(())
     }

@@ -8,8 +8,10 @@
 //! 2. `neighbours`: when a particle moved more than half the skin, particles
 //!    that left the periodic domain are wrapped (with their contact history)
 //!    and the neighbour list is rebuilt.
-//! 3. `pair_forces`: every listed pair, in parallel over fixed chunks of rows,
-//!    each chunk accumulating into its own buffer, summed in chunk order.
+//! 3. `pair_forces`: every listed pair, in parallel over chunks of rows; each
+//!    pair writes its force into a per-pair buffer, then every particle
+//!    gathers its own row and the pairs it is second in, in a fixed order, so
+//!    the result does not depend on the thread count (bit for bit).
 //! 4. `wall_forces`: sphere-plane contacts, in parallel over particles.
 //! 5. `integrate_second`: `v += dt/2 a`, `w += dt/2 alpha`; a non-finite or
 //!    exploding state stops the run.
@@ -162,11 +164,19 @@ impl StageTimings {
     }
 }
 
+/// Scratch buffers of the pair stage, rebuilt every step.
 #[derive(Default)]
-struct ChunkBuf {
-    force: Vec<DVec3>,
-    torque: Vec<DVec3>,
-    records: Vec<ContactRecord>,
+struct PairScratch {
+    /// Force on the first particle of each pair, N.
+    pf: Vec<DVec3>,
+    /// Torque on the second particle of each pair (first particle's frame), N m.
+    ptj: Vec<DVec3>,
+    /// Sum of the own row's pair forces per particle, N.
+    row_f: Vec<DVec3>,
+    /// Sum of the own row's pair torques per particle, N m.
+    row_t: Vec<DVec3>,
+    /// Records per chunk of rows.
+    records: Vec<Vec<ContactRecord>>,
 }
 
 /// A DEM simulation.
@@ -183,7 +193,7 @@ pub struct Simulation {
     plane_spring: Vec<DVec3>,
     plane_flags: Vec<u8>,
     row_splits: Vec<usize>,
-    chunks: Vec<ChunkBuf>,
+    scratch: PairScratch,
     pool: std::sync::Arc<rayon::ThreadPool>,
     record: bool,
     records: Vec<ContactRecord>,
@@ -278,8 +288,12 @@ struct PairCtx<'a> {
     dt_hist: f64,
 }
 
-/// Pair forces of rows `rows`; `spring`/`flags` are the slices of those rows'
-/// pairs, `first` the index of their first pair.
+/// Pair forces of rows `rows`. `spring`, `flags`, `pf` and `ptj` are the
+/// slices of those rows' pairs (`first` is the index of their first pair).
+/// Each pair writes the force on its first particle `pf` and the torque on its
+/// second particle `ptj` (both in the first particle's frame); the sums over a
+/// row go to `row_f`/`row_t` (slices of those rows). Nothing is scattered, so
+/// chunks of rows can run on any thread without changing a bit.
 #[allow(clippy::too_many_arguments)]
 fn pair_rows(
     ctx: &PairCtx,
@@ -289,12 +303,15 @@ fn pair_rows(
     rows: std::ops::Range<usize>,
     spring: &mut [DVec3],
     flags: &mut [u8],
+    pf: &mut [DVec3],
+    ptj: &mut [DVec3],
     first: usize,
-    force: &mut [DVec3],
-    torque: &mut [DVec3],
+    row_f: &mut [DVec3],
+    row_t: &mut [DVec3],
     records: Option<&mut Vec<ContactRecord>>,
 ) {
     let mut records = records;
+    let row0 = rows.start;
     for i in rows {
         let xi = ctx.pos[i];
         let vi = ctx.vel[i];
@@ -319,6 +336,8 @@ fn pair_rows(
             let rsum = ri + rj;
             if dist2 >= rsum * rsum && !bridged {
                 spring[kk] = DVec3::ZERO;
+                pf[kk] = DVec3::ZERO;
+                ptj[kk] = DVec3::ZERO;
                 continue;
             }
             let dist = dist2.sqrt();
@@ -359,13 +378,8 @@ fn pair_rows(
             let nft = n.cross(out.ft);
             fi += out.force;
             ti += a_i * nft;
-            let (fj, tj) = if img == 0 {
-                (-out.force, a_j * nft)
-            } else {
-                (t.rotate_back(-out.force), t.rotate_back(a_j * nft))
-            };
-            force[j] += fj;
-            torque[j] += tj;
+            pf[kk] = out.force;
+            ptj[kk] = a_j * nft;
             if let Some(rec) = records.as_deref_mut() {
                 rec.push(ContactRecord {
                     i: i as u32,
@@ -386,8 +400,8 @@ fn pair_rows(
                 });
             }
         }
-        force[i] += fi;
-        torque[i] += ti;
+        row_f[i - row0] = fi;
+        row_t[i - row0] = ti;
     }
 }
 
@@ -437,7 +451,7 @@ impl Simulation {
             spare: NeighbourList::default(),
             grid: CellGrid::default(),
             row_splits: vec![0, n],
-            chunks: Vec::new(),
+            scratch: PairScratch::default(),
             pool,
             record: false,
             records: Vec::new(),
@@ -447,7 +461,6 @@ impl Simulation {
             rebuild_due: true,
             cfg,
         };
-        sim.chunks = (0..sim.cfg.threads).map(|_| ChunkBuf::default()).collect();
         sim.pool_install(|s| {
             s.neighbours()?;
             s.forces(0.0);
@@ -631,8 +644,9 @@ impl Simulation {
         self.pos_at_build.copy_from_slice(&p.pos);
         self.rebuild_due = false;
         self.timings.rebuilds += 1;
-        // Balance the force chunks by pair count.
-        let t = self.cfg.threads;
+        // Balance the chunks of rows by pair count (4 per thread; the split
+        // does not change any result, only the load balance).
+        let t = 4 * self.cfg.threads;
         let n = p.len();
         let total = self.list.len().max(1);
         self.row_splits.clear();
@@ -672,47 +686,53 @@ impl Simulation {
             dt_hist,
         };
         let list = &mut self.list;
-        if self.cfg.threads == 1 {
-            p.force.iter_mut().for_each(|f| *f = DVec3::ZERO);
-            p.torque.iter_mut().for_each(|f| *f = DVec3::ZERO);
-            pair_rows(
-                &ctx,
-                &list.offsets,
-                &list.j,
-                &list.image,
-                0..n,
-                &mut list.spring,
-                &mut list.flags,
-                0,
-                &mut p.force,
-                &mut p.torque,
-                record.then_some(&mut self.records),
-            );
-        } else {
-            // Split the history arrays at the chunk boundaries.
-            let mut jobs = Vec::with_capacity(self.chunks.len());
+        let sc = &mut self.scratch;
+        let npairs = list.len();
+        sc.pf.resize(npairs, DVec3::ZERO);
+        sc.ptj.resize(npairs, DVec3::ZERO);
+        sc.row_f.resize(n, DVec3::ZERO);
+        sc.row_t.resize(n, DVec3::ZERO);
+        let nchunks = self.row_splits.len() - 1;
+        sc.records.resize_with(nchunks, Vec::new);
+        // Split the per-pair and per-row arrays at the chunk boundaries.
+        let mut jobs = Vec::with_capacity(nchunks);
+        {
             let mut spring: &mut [DVec3] = &mut list.spring;
             let mut flags: &mut [u8] = &mut list.flags;
+            let mut pf: &mut [DVec3] = &mut sc.pf;
+            let mut ptj: &mut [DVec3] = &mut sc.ptj;
+            let mut row_f: &mut [DVec3] = &mut sc.row_f;
+            let mut row_t: &mut [DVec3] = &mut sc.row_t;
+            let mut recs: &mut [Vec<ContactRecord>] = &mut sc.records;
             let mut consumed = 0usize;
-            for (c, buf) in self.chunks.iter_mut().enumerate() {
+            for c in 0..nchunks {
                 let rows = self.row_splits[c]..self.row_splits[c + 1];
-                let end = list.offsets[rows.end] as usize;
-                let (s_head, s_tail) = std::mem::take(&mut spring).split_at_mut(end - consumed);
-                let (f_head, f_tail) = std::mem::take(&mut flags).split_at_mut(end - consumed);
-                jobs.push((rows, s_head, f_head, consumed, buf));
-                spring = s_tail;
-                flags = f_tail;
-                consumed = end;
+                let len = list.offsets[rows.end] as usize - consumed;
+                let nrows = rows.len();
+                let (a, b) = std::mem::take(&mut spring).split_at_mut(len);
+                spring = b;
+                let (fa, fb) = std::mem::take(&mut flags).split_at_mut(len);
+                flags = fb;
+                let (pa, pb) = std::mem::take(&mut pf).split_at_mut(len);
+                pf = pb;
+                let (ta, tb) = std::mem::take(&mut ptj).split_at_mut(len);
+                ptj = tb;
+                let (ra, rb) = std::mem::take(&mut row_f).split_at_mut(nrows);
+                row_f = rb;
+                let (qa, qb) = std::mem::take(&mut row_t).split_at_mut(nrows);
+                row_t = qb;
+                let (ca, cb) = std::mem::take(&mut recs).split_at_mut(1);
+                recs = cb;
+                jobs.push((rows, a, fa, pa, ta, consumed, ra, qa, &mut ca[0]));
+                consumed += len;
             }
-            let offsets = &list.offsets;
-            let lj = &list.j;
-            let limg = &list.image;
-            jobs.into_par_iter().for_each(|(rows, s, f, first, buf)| {
-                buf.force.clear();
-                buf.force.resize(n, DVec3::ZERO);
-                buf.torque.clear();
-                buf.torque.resize(n, DVec3::ZERO);
-                buf.records.clear();
+        }
+        let offsets = &list.offsets;
+        let lj = &list.j;
+        let limg = &list.image;
+        jobs.into_par_iter()
+            .for_each(|(rows, s, f, pf, ptj, first, rf, rt, rec)| {
+                rec.clear();
                 pair_rows(
                     &ctx,
                     offsets,
@@ -721,31 +741,47 @@ impl Simulation {
                     rows,
                     s,
                     f,
+                    pf,
+                    ptj,
                     first,
-                    &mut buf.force,
-                    &mut buf.torque,
-                    record.then_some(&mut buf.records),
+                    rf,
+                    rt,
+                    record.then_some(rec),
                 );
             });
-            let chunks = &self.chunks;
-            p.force
-                .par_iter_mut()
-                .zip(p.torque.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (f, t))| {
-                    let mut sf = DVec3::ZERO;
-                    let mut st = DVec3::ZERO;
-                    for c in chunks {
-                        sf += c.force[i];
-                        st += c.torque[i];
+        // Gather: own row first, then the pairs in which the particle is second,
+        // in pair order (a fixed order, whatever the thread count).
+        let (tro, trp) = (&list.t_offsets, &list.t_pairs);
+        let images = &self.images;
+        let sc = &self.scratch;
+        p.force
+            .par_chunks_mut(BLOCK)
+            .zip(p.torque.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, (fs, ts))| {
+                for k in 0..fs.len() {
+                    let i = b * BLOCK + k;
+                    let mut f = sc.row_f[i];
+                    let mut t = sc.row_t[i];
+                    for &q in &trp[tro[i] as usize..tro[i + 1] as usize] {
+                        let q = q as usize;
+                        let img = limg[q];
+                        if img == 0 {
+                            f -= sc.pf[q];
+                            t += sc.ptj[q];
+                        } else {
+                            let tr = &images[img as usize];
+                            f -= tr.rotate_back(sc.pf[q]);
+                            t += tr.rotate_back(sc.ptj[q]);
+                        }
                     }
-                    *f = sf;
-                    *t = st;
-                });
-            if record {
-                for c in &self.chunks {
-                    self.records.extend_from_slice(&c.records);
+                    fs[k] = f;
+                    ts[k] = t;
                 }
+            });
+        if record {
+            for r in &self.scratch.records {
+                self.records.extend_from_slice(r);
             }
         }
         let t1 = Instant::now();

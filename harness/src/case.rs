@@ -40,8 +40,8 @@ pub struct CaseFile {
 }
 
 /// Geometry of the case.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Geometry {
     /// Free space, optionally with angular periodicity about z.
     Free {
@@ -111,8 +111,8 @@ pub struct ParticleSpec {
 }
 
 /// Size distribution of the particles.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum SizeDistribution {
     /// Diameters uniform (by number) in [d_min, d_max].
     Uniform {
@@ -219,8 +219,8 @@ pub enum RadiusConvention {
 }
 
 /// Liquid bridge law.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+#[serde(tag = "law", rename_all = "snake_case")]
 pub enum BridgeSpec {
     /// Dry.
     #[default]
@@ -313,6 +313,182 @@ impl Default for RunSpec {
             gravity: default_gravity(),
             skin: None,
         }
+    }
+}
+
+// Tagged tables (`kind = ...`, `law = ...`) are read by hand rather than by
+// serde's internally tagged enums, which buffer their content and lose the
+// name and line of a wrongly typed field. The variant's fields are read with
+// their own path, which travels to `parse` inside the error message between
+// two FIELD_MARKs.
+const FIELD_MARK: char = '\u{1}';
+
+fn variant_fields<T: serde::de::DeserializeOwned, E: serde::de::Error>(
+    t: toml::Table,
+) -> Result<T, E> {
+    serde_path_to_error::deserialize(toml::Value::Table(t)).map_err(|e| {
+        let path = e.path().to_string();
+        E::custom(format!(
+            "{FIELD_MARK}{path}{FIELD_MARK}{}",
+            e.into_inner().message()
+        ))
+    })
+}
+
+fn take_tag<E: serde::de::Error>(
+    t: &mut toml::Table,
+    tag: &str,
+    variants: &'static [&'static str],
+) -> Result<String, E> {
+    match t.remove(tag) {
+        Some(toml::Value::String(s)) if variants.contains(&s.as_str()) => Ok(s),
+        Some(toml::Value::String(s)) => Err(E::custom(format!(
+            "{FIELD_MARK}{tag}{FIELD_MARK}unknown variant `{s}`, expected one of {}",
+            variants
+                .iter()
+                .map(|v| format!("`{v}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
+        Some(v) => Err(E::custom(format!(
+            "{FIELD_MARK}{tag}{FIELD_MARK}invalid type: {}, expected a string",
+            v.type_str()
+        ))),
+        None => Err(E::custom(format!("missing field `{tag}`"))),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FreeFields {
+    #[serde(default)]
+    sector_angle_deg: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlaneFields {
+    point: [f64; 3],
+    normal: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoxFields {
+    lx: f64,
+    ly: f64,
+    height: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Empty {}
+
+impl<'de> Deserialize<'de> for Geometry {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut t = toml::Table::deserialize(d)?;
+        let kind = take_tag(
+            &mut t,
+            "kind",
+            &["free", "plane", "periodic_box", "shear_cell"],
+        )?;
+        Ok(match kind.as_str() {
+            "free" => {
+                let f: FreeFields = variant_fields(t)?;
+                Geometry::Free {
+                    sector_angle_deg: f.sector_angle_deg,
+                }
+            }
+            "plane" => {
+                let f: PlaneFields = variant_fields(t)?;
+                Geometry::Plane {
+                    point: f.point,
+                    normal: f.normal,
+                }
+            }
+            "periodic_box" => {
+                let f: BoxFields = variant_fields(t)?;
+                Geometry::PeriodicBox {
+                    lx: f.lx,
+                    ly: f.ly,
+                    height: f.height,
+                }
+            }
+            _ => Geometry::ShearCell(variant_fields(t)?),
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UniformFields {
+    d_min: f64,
+    d_max: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BinsFields {
+    diameters: Vec<f64>,
+    fractions: Vec<f64>,
+}
+
+impl<'de> Deserialize<'de> for SizeDistribution {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut t = toml::Table::deserialize(d)?;
+        let kind = take_tag(&mut t, "kind", &["uniform", "bins", "explicit"])?;
+        Ok(match kind.as_str() {
+            "uniform" => {
+                let f: UniformFields = variant_fields(t)?;
+                SizeDistribution::Uniform {
+                    d_min: f.d_min,
+                    d_max: f.d_max,
+                }
+            }
+            "bins" => {
+                let f: BinsFields = variant_fields(t)?;
+                SizeDistribution::Bins {
+                    diameters: f.diameters,
+                    fractions: f.fractions,
+                }
+            }
+            _ => {
+                let _: Empty = variant_fields(t)?;
+                SizeDistribution::Explicit
+            }
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WillettFields {
+    surface_tension: f64,
+    contact_angle_deg: f64,
+    volume: String,
+    #[serde(default)]
+    radius: RadiusConvention,
+}
+
+impl<'de> Deserialize<'de> for BridgeSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut t = toml::Table::deserialize(d)?;
+        let law = take_tag(&mut t, "law", &["none", "willett"])?;
+        Ok(match law.as_str() {
+            "none" => {
+                let _: Empty = variant_fields(t)?;
+                BridgeSpec::None
+            }
+            _ => {
+                let f: WillettFields = variant_fields(t)?;
+                BridgeSpec::Willett {
+                    surface_tension: f.surface_tension,
+                    contact_angle_deg: f.contact_angle_deg,
+                    volume: f.volume,
+                    radius: f.radius,
+                }
+            }
+        })
     }
 }
 
@@ -506,38 +682,66 @@ pub fn load_file(path: &Path) -> Result<Case, CaseError> {
 
 /// Parse and validate case text; `file` names it in diagnostics.
 pub fn parse(file: &str, text: &str) -> Result<Case, CaseError> {
+    if let Err(e) = toml_edit::ImDocument::parse(text) {
+        let loc = Locator::new(file, text);
+        let (line, column) = e.span().map(|s| loc.line_col(s.start)).unwrap_or((0, 0));
+        return Err(CaseError::Invalid(vec![Diagnostic {
+            file: file.to_string(),
+            line,
+            column,
+            field: String::new(),
+            message: format!("invalid TOML: {}", e.message().trim().replace('\n', " ")),
+        }]));
+    }
     let loc = Locator::new(file, text);
     let de = toml::Deserializer::new(text);
-    let spec: CaseFile = match serde_path_to_error::deserialize(de) {
-        Ok(s) => s,
-        Err(e) => {
-            let path: Vec<Seg> = e
-                .path()
-                .iter()
-                .filter_map(|s| match s {
-                    serde_path_to_error::Segment::Map { key } => Some(Seg::Key(key.clone())),
-                    serde_path_to_error::Segment::Seq { index } => Some(Seg::Index(*index)),
-                    _ => None,
-                })
-                .collect();
-            let inner = e.into_inner();
-            let (line, column) = match inner.span() {
-                Some(s) => loc.line_col(s.start),
-                None => loc
-                    .span(&path)
-                    .map(|s| loc.line_col(s.start))
-                    .unwrap_or((0, 0)),
-            };
-            let message = inner.message().trim().to_string();
-            return Err(CaseError::Invalid(vec![Diagnostic {
-                file: file.to_string(),
-                line,
-                column,
-                field: path_string(&path),
-                message: explain_serde(&message),
-            }]));
-        }
-    };
+    let spec: CaseFile =
+        match serde_path_to_error::deserialize(de) {
+            Ok(s) => s,
+            Err(e) => {
+                let path: Vec<Seg> = e
+                    .path()
+                    .iter()
+                    .filter_map(|s| match s {
+                        serde_path_to_error::Segment::Map { key } => Some(Seg::Key(key.clone())),
+                        serde_path_to_error::Segment::Seq { index } => Some(Seg::Index(*index)),
+                        _ => None,
+                    })
+                    .collect();
+                let mut path = path;
+                let inner = e.into_inner();
+                let mut message = inner.message().trim().to_string();
+                let mut span = inner.span();
+                // A field of a tagged table: its own path came in the message.
+                if let Some(rest) = message.strip_prefix(FIELD_MARK) {
+                    if let Some((sub, msg)) = rest.split_once(FIELD_MARK) {
+                        path.extend(sub.split('.').filter(|s| !s.is_empty() && *s != "?").map(
+                            |s| {
+                                s.parse::<usize>()
+                                    .map(Seg::Index)
+                                    .unwrap_or_else(|_| Seg::Key(s.to_string()))
+                            },
+                        ));
+                        message = msg.to_string();
+                        span = loc.span(&path);
+                    }
+                }
+                let (line, column) = match span {
+                    Some(s) => loc.line_col(s.start),
+                    None => loc
+                        .span(&path)
+                        .map(|s| loc.line_col(s.start))
+                        .unwrap_or((0, 0)),
+                };
+                return Err(CaseError::Invalid(vec![Diagnostic {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    field: path_string(&path),
+                    message: explain_serde(&message),
+                }]));
+            }
+        };
     validate(spec, &loc)
 }
 

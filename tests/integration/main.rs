@@ -1,1 +1,15 @@
-mod placeholder {}
+//! wetcell's integration tests: one binary, one module per concern.
+
+mod case_corpus;
+mod cli;
+mod determinism;
+mod engine;
+mod micro;
+
+/// The repository root.
+pub fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
