@@ -344,7 +344,7 @@ mod tests {
     fn rupture_distance_factor_for_20_degrees() {
         let w = willett(BridgeRadius::Harmonic);
         let factor = w.rupture_distance() / w.volume.cbrt();
-        assert!((factor - 1.174_532_925_199_432_9).abs() < 1e-15);
+        assert!((factor - (1.0 + 10f64.to_radians())).abs() < 1e-15);
     }
 
     #[test]

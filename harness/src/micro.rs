@@ -79,6 +79,7 @@ fn row(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn row_err(
     case: &str,
     quantity: &str,

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# wetcell's full test command (the README's second command; .ci/run calls it).
+# Installs LIGGGHTS and YADE from Debian's packages when missing, then checks
+# formatting and lints and runs every test in the release profile, the same
+# build that `cargo run --release` uses.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+missing=()
+command -v liggghts >/dev/null 2>&1 || missing+=(liggghts)
+command -v yade >/dev/null 2>&1 || missing+=(yade)
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "error: ${missing[*]} not installed and not root; run as root, or: sudo apt-get install -y ${missing[*]}" >&2
+    exit 2
+  fi
+  echo "installing ${missing[*]} (Debian packages) ..."
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+echo "external codes: $(command -v liggghts) $(command -v yade)"
+
+cargo fmt --all -- --check
+cargo clippy --release --all-targets --locked -- -D warnings
+cargo test --release --locked
