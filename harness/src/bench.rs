@@ -34,14 +34,14 @@ pub struct BenchResult {
     pub stages: Vec<(String, f64)>,
 }
 
-/// Settle the bench bed: drop the particles and damp them (with 20 times the
+/// Settle a bed (the `bench-bed` profile or another periodic-box case): drop the particles and damp them (with 20 times the
 /// normal damping of the case, to settle quickly) until the kinetic energy is
 /// below 1e-4 of the elastic energy, then restore the case's damping.
 ///
 /// With `cache`, a state file of a previous settling is read if it exists,
 /// and written after settling otherwise.
-pub fn settled_bed(threads: usize, progress: bool, cache: Option<&Path>) -> Result<Simulation> {
-    let case = profiles::profile("bench-bed").expect("built-in profile")?;
+pub fn settled_bed(case: &str, threads: usize, progress: bool, cache: Option<&Path>) -> Result<Simulation> {
+    let case = profiles::load(case)?;
     if let Some(path) = cache.filter(|p| p.exists()) {
         let (name, _, inits) = state::read(path)?;
         if name != case.spec.name {

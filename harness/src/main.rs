@@ -47,6 +47,9 @@ enum Command {
         /// Write the results as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// The bed: a profile or case file with a periodic-box geometry.
+        #[arg(long, default_value = "bench-bed")]
+        case: String,
         /// State file of the settled bed: read if it exists, else written after settling.
         #[arg(long)]
         bed: Option<PathBuf>,
@@ -144,10 +147,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             steps,
             json,
             bed,
+            case,
         } => {
             eprintln!("settling the bench bed (10,000 spheres of 2.2 mm) ...");
             let settled =
-                bench::settled_bed(*threads.iter().max().unwrap_or(&1), true, bed.as_deref())?;
+                bench::settled_bed(&case, *threads.iter().max().unwrap_or(&1), true, bed.as_deref())?;
             let mut results = Vec::new();
             for &t in &threads {
                 let r = bench::time_run(&settled, t, steps)?;
@@ -163,7 +167,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             if let Some(path) = json {
                 let text = serde_json::to_string_pretty(&serde_json::json!({
-                    "benchmark": "bench-bed",
+                    "benchmark": case,
                     "wetcell_version": env!("CARGO_PKG_VERSION"),
                     "results": results,
                 }))?;
