@@ -49,7 +49,7 @@ pub struct ParticleInit {
 }
 
 /// All particles, one array per field.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Particles {
     /// Stable ids.
     pub id: Vec<u64>,
@@ -132,6 +132,32 @@ impl Particles {
             spin: self.spin[i],
             motion: self.motion[i],
         }
+    }
+
+    /// Change the motion of particle `i`; velocity and spin follow a fixed or
+    /// prescribed motion at once. Only non-free particles may change to or
+    /// from free if their inverse mass is set accordingly, which this does.
+    pub fn set_motion(&mut self, i: usize, motion: Motion) {
+        let m = self.mass[i];
+        let free = motion.is_free();
+        self.inv_mass[i] = if free { 1.0 / m } else { 0.0 };
+        self.inv_inertia[i] = if free {
+            1.0 / (0.4 * m * self.radius[i] * self.radius[i])
+        } else {
+            0.0
+        };
+        match motion {
+            Motion::Free => {}
+            Motion::Fixed => {
+                self.vel[i] = DVec3::ZERO;
+                self.spin[i] = DVec3::ZERO;
+            }
+            Motion::Prescribed { velocity, omega_z } => {
+                self.vel[i] = velocity + omega_z * DVec3::Z.cross(self.pos[i]);
+                self.spin[i] = DVec3::new(0.0, 0.0, omega_z);
+            }
+        }
+        self.motion[i] = motion;
     }
 
     /// Number of particles.

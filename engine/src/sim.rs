@@ -12,7 +12,8 @@
 //!    pair writes its force into a per-pair buffer, then every particle
 //!    gathers its own row and the pairs it is second in, in a fixed order, so
 //!    the result does not depend on the thread count (bit for bit).
-//! 4. `wall_forces`: sphere-plane contacts, in parallel over particles.
+//! 4. `wall_forces`: contacts of free particles with geometric walls (planes,
+//!    cylinders), in parallel over particles.
 //! 5. `integrate_second`: `v += dt/2 a`, `w += dt/2 alpha`; a non-finite or
 //!    exploding state stops the run.
 //!
@@ -31,13 +32,53 @@ use std::time::{Duration, Instant};
 /// Particles per block of the parallel per-particle stages.
 const BLOCK: usize = 2048;
 
-/// A flat wall: the half space `(x - point) . normal >= 0` is the inside.
+/// A rigid geometric wall. Walls act on free particles only.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Plane {
-    /// A point on the plane, m.
-    pub point: DVec3,
-    /// Unit normal pointing into the domain.
-    pub normal: DVec3,
+pub enum Wall {
+    /// A flat wall: the half space `(x - point) . normal >= 0` is the inside.
+    Plane {
+        /// A point on the plane, m.
+        point: DVec3,
+        /// Unit normal pointing into the domain.
+        normal: DVec3,
+    },
+    /// A cylinder of radius `radius` (m) about the z axis; the domain is inside
+    /// it (`inside = true`, distance `radius - rho`) or outside it.
+    Cylinder {
+        /// Radius, m.
+        radius: f64,
+        /// Whether the domain is inside the cylinder.
+        inside: bool,
+    },
+}
+
+impl Wall {
+    /// A flat wall through `point` with unit `normal` into the domain.
+    pub fn plane(point: DVec3, normal: DVec3) -> Wall {
+        Wall::Plane { point, normal }
+    }
+
+    /// Distance (m) of a point from the wall (positive inside the domain) and
+    /// the unit normal into the domain there.
+    #[inline(always)]
+    pub fn distance(&self, x: DVec3) -> (f64, DVec3) {
+        match *self {
+            Wall::Plane { point, normal } => ((x - point).dot(normal), normal),
+            Wall::Cylinder { radius, inside } => {
+                let rho = (x.x * x.x + x.y * x.y).sqrt();
+                let radial = if rho > 0.0 {
+                    DVec3::new(x.x / rho, x.y / rho, 0.0)
+                } else {
+                    DVec3::X
+                };
+                if inside {
+                    (radius - rho, -radial)
+                } else {
+                    (rho - radius, radial)
+                }
+            }
+        }
+    }
 }
 
 /// Everything the engine needs besides the particles.
@@ -51,8 +92,8 @@ pub struct Config {
     pub dt: f64,
     /// Periodicity.
     pub boundary: Boundary,
-    /// Flat walls.
-    pub planes: Vec<Plane>,
+    /// Geometric walls (planes, cylinders about z); they act on free particles.
+    pub walls: Vec<Wall>,
     /// Verlet skin, m.
     pub skin: f64,
     /// Skip pairs of two non-free (fixed or prescribed) particles.
@@ -73,8 +114,8 @@ pub enum Partner {
         /// Image transform index.
         image: u8,
     },
-    /// A flat wall (index into `Config::planes`).
-    Plane(u16),
+    /// A geometric wall (index into `Config::walls`).
+    Wall(u16),
 }
 
 /// One interaction as evaluated in a force stage, in the frame of particle `i`.
@@ -127,6 +168,28 @@ pub enum EngineError {
     /// Bad configuration.
     #[error("invalid engine configuration: {0}")]
     Config(String),
+}
+
+/// The complete state of a run at a step boundary (see
+/// [`Simulation::checkpoint`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    /// Steps done.
+    pub step: u64,
+    /// Particles, with the forces of the last evaluation.
+    pub particles: Particles,
+    /// Neighbour list with the pair history.
+    pub list: NeighbourList,
+    /// Positions at the last list build, m.
+    pub pos_at_build: Vec<DVec3>,
+    /// Tangential springs of wall contacts, m.
+    pub wall_spring: Vec<DVec3>,
+    /// State bits of wall contacts.
+    pub wall_flags: Vec<u8>,
+    /// A list rebuild is due before the next force evaluation.
+    pub rebuild_due: bool,
+    /// Range beyond contact that the list was built with, m.
+    pub list_extra: f64,
 }
 
 /// Wall-clock time spent in each stage, accumulated over steps.
@@ -190,8 +253,8 @@ pub struct Simulation {
     grid: CellGrid,
     pos_at_build: Vec<DVec3>,
     wrap: Vec<u8>,
-    plane_spring: Vec<DVec3>,
-    plane_flags: Vec<u8>,
+    wall_spring: Vec<DVec3>,
+    wall_flags: Vec<u8>,
     row_splits: Vec<usize>,
     scratch: PairScratch,
     pool: std::sync::Arc<rayon::ThreadPool>,
@@ -201,6 +264,7 @@ pub struct Simulation {
     time: f64,
     timings: StageTimings,
     rebuild_due: bool,
+    list_extra: f64,
 }
 
 /// Geometry of one interaction, ready for the laws.
@@ -220,7 +284,7 @@ struct Outcome {
     sliding: bool,
 }
 
-/// The laws applied to one interaction (shared by pairs and planes).
+/// The laws applied to one interaction (shared by pairs and walls).
 #[inline(always)]
 fn interact(
     laws: &ContactLaws,
@@ -418,18 +482,17 @@ impl Simulation {
         if cfg.threads == 0 {
             return Err(EngineError::Config("threads must be at least 1".into()));
         }
-        if cfg.planes.len() > u16::MAX as usize {
-            return Err(EngineError::Config("too many planes".into()));
+        if cfg.walls.len() > u16::MAX as usize {
+            return Err(EngineError::Config("too many walls".into()));
         }
-        if let Some(p) = cfg
-            .planes
-            .iter()
-            .find(|p| (p.normal.length() - 1.0).abs() > 1e-9)
-        {
-            return Err(EngineError::Config(format!(
-                "plane normal {} is not a unit vector",
-                p.normal
-            )));
+        for w in &cfg.walls {
+            if let Wall::Plane { normal, .. } = w {
+                if (normal.length() - 1.0).abs() > 1e-9 {
+                    return Err(EngineError::Config(format!(
+                        "plane normal {normal} is not a unit vector"
+                    )));
+                }
+            }
         }
         let pool = std::sync::Arc::new(
             rayon::ThreadPoolBuilder::new()
@@ -438,14 +501,14 @@ impl Simulation {
                 .map_err(|e| EngineError::Config(format!("thread pool: {e}")))?,
         );
         let n = particles.len();
-        let np = cfg.planes.len();
+        let np = cfg.walls.len();
         let images = cfg.boundary.images();
         let mut sim = Simulation {
             images,
             pos_at_build: particles.pos.clone(),
             wrap: vec![0; n],
-            plane_spring: vec![DVec3::ZERO; n * np],
-            plane_flags: vec![0; n * np],
+            wall_spring: vec![DVec3::ZERO; n * np],
+            wall_flags: vec![0; n * np],
             particles,
             list: NeighbourList::default(),
             spare: NeighbourList::default(),
@@ -459,6 +522,7 @@ impl Simulation {
             time: 0.0,
             timings: StageTimings::default(),
             rebuild_due: true,
+            list_extra: 0.0,
             cfg,
         };
         sim.pool_install(|s| {
@@ -483,7 +547,7 @@ impl Simulation {
     /// after a dry preparation). A larger interaction range takes effect at
     /// once: the neighbour list is rebuilt before the next force evaluation.
     pub fn set_laws(&mut self, laws: ContactLaws) {
-        if laws.bridge.rupture_distance() > self.cfg.laws.bridge.rupture_distance() {
+        if laws.bridge.rupture_distance() + self.cfg.skin > self.list_extra {
             self.rebuild_due = true;
         }
         self.cfg.laws = laws;
@@ -524,7 +588,7 @@ impl Simulation {
     }
 
     /// The interactions of the last force evaluation, if recording: pairs in
-    /// row order, then plane contacts by particle.
+    /// row order, then wall contacts by particle.
     pub fn contact_records(&self) -> &[ContactRecord] {
         &self.records
     }
@@ -605,10 +669,97 @@ impl Simulation {
         self.rebuild_due |= far;
     }
 
+    /// Balance the chunks of rows by pair count (4 per thread; the split
+    /// does not change any result, only the load balance).
+    fn balance_chunks(&mut self) {
+        let t = 4 * self.cfg.threads;
+        let n = self.particles.len();
+        let total = self.list.len().max(1);
+        self.row_splits.clear();
+        self.row_splits.push(0);
+        let mut row = 0;
+        for c in 1..t {
+            let target = (total * c / t) as u32;
+            while row < n && self.list.offsets[row] < target {
+                row += 1;
+            }
+            self.row_splits.push(row);
+        }
+        self.row_splits.push(n);
+    }
+
+    /// Everything needed to continue this run bit for bit.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            step: self.step,
+            particles: self.particles.clone(),
+            list: self.list.clone(),
+            pos_at_build: self.pos_at_build.clone(),
+            wall_spring: self.wall_spring.clone(),
+            wall_flags: self.wall_flags.clone(),
+            rebuild_due: self.rebuild_due,
+            list_extra: self.list_extra,
+        }
+    }
+
+    /// Continue from a checkpoint. With the configuration of the run that
+    /// wrote it, the continued run is bit-identical to the uninterrupted one;
+    /// with other laws (say another bridge volume) it branches from it.
+    pub fn restore(cfg: Config, cp: Checkpoint) -> Result<Simulation, EngineError> {
+        let n = cp.particles.len();
+        let nw = cfg.walls.len();
+        if cp.pos_at_build.len() != n || cp.wall_spring.len() != n * nw || cp.wall_flags.len() != n * nw {
+            return Err(EngineError::Config(format!(
+                "checkpoint of {n} particles does not fit a configuration with {nw} walls"
+            )));
+        }
+        if cp.list.offsets.len() != n + 1 {
+            return Err(EngineError::Config("checkpoint neighbour list does not fit its particles".into()));
+        }
+        let pool = std::sync::Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(cfg.threads.max(1))
+                .build()
+                .map_err(|e| EngineError::Config(format!("thread pool: {e}")))?,
+        );
+        // A wider interaction range than the list was built for needs a rebuild.
+        let rebuild_due = cp.rebuild_due || cfg.laws.bridge.rupture_distance() + cfg.skin > cp.list_extra;
+        let mut sim = Simulation {
+            images: cfg.boundary.images(),
+            particles: cp.particles,
+            list: cp.list,
+            spare: NeighbourList::default(),
+            grid: CellGrid::default(),
+            pos_at_build: cp.pos_at_build,
+            wrap: vec![0; n],
+            wall_spring: cp.wall_spring,
+            wall_flags: cp.wall_flags,
+            row_splits: Vec::new(),
+            scratch: PairScratch::default(),
+            pool,
+            record: false,
+            records: Vec::new(),
+            step: cp.step,
+            time: cp.step as f64 * cfg.dt,
+            timings: StageTimings::default(),
+            rebuild_due,
+            list_extra: cp.list_extra,
+            cfg,
+        };
+        sim.balance_chunks();
+        Ok(sim)
+    }
+
+    /// Change how particle `i` moves (for example to set wall particles
+    /// rotating); velocity and spin follow a prescribed or fixed motion at once.
+    pub fn set_motion(&mut self, i: usize, motion: Motion) {
+        self.particles.set_motion(i, motion);
+    }
+
     fn neighbours(&mut self) -> Result<(), EngineError> {
         // Wrap particles that left the periodic domain, with their spring.
         let b = self.cfg.boundary;
-        let np = self.cfg.planes.len();
+        let np = self.cfg.walls.len();
         let p = &mut self.particles;
         for i in 0..p.len() {
             let k = b.wrap_image(p.pos[i]);
@@ -624,18 +775,19 @@ impl Simulation {
                         omega_z,
                     };
                 }
-                for s in &mut self.plane_spring[i * np..(i + 1) * np] {
+                for s in &mut self.wall_spring[i * np..(i + 1) * np] {
                     *s = t.rotate(*s);
                 }
             }
         }
+        let extra = self.cfg.laws.bridge.rupture_distance() + self.cfg.skin;
         let input = SearchInput {
             pos: &p.pos,
             radius: &p.radius,
             motion: &p.motion,
             boundary: b,
             images: &self.images,
-            extra: self.cfg.laws.bridge.rupture_distance() + self.cfg.skin,
+            extra,
             exclude_non_free_pairs: self.cfg.exclude_non_free_pairs,
         };
         self.grid
@@ -643,23 +795,9 @@ impl Simulation {
         std::mem::swap(&mut self.list, &mut self.spare);
         self.pos_at_build.copy_from_slice(&p.pos);
         self.rebuild_due = false;
+        self.list_extra = extra;
         self.timings.rebuilds += 1;
-        // Balance the chunks of rows by pair count (4 per thread; the split
-        // does not change any result, only the load balance).
-        let t = 4 * self.cfg.threads;
-        let n = p.len();
-        let total = self.list.len().max(1);
-        self.row_splits.clear();
-        self.row_splits.push(0);
-        let mut row = 0;
-        for c in 1..t {
-            let target = (total * c / t) as u32;
-            while row < n && self.list.offsets[row] < target {
-                row += 1;
-            }
-            self.row_splits.push(row);
-        }
-        self.row_splits.push(n);
+        self.balance_chunks();
         Ok(())
     }
 
@@ -786,21 +924,21 @@ impl Simulation {
         }
         let t1 = Instant::now();
         self.timings.pair_forces += t1 - t0;
-        self.plane_forces(dt_hist, willett.as_ref(), bridge_radius);
+        self.wall_forces(dt_hist, willett.as_ref(), bridge_radius);
         self.timings.wall_forces += t1.elapsed();
     }
 
-    fn plane_forces(
+    fn wall_forces(
         &mut self,
         dt_hist: f64,
         willett: Option<&WillettLaw>,
         bridge_radius: BridgeRadius,
     ) {
-        let np = self.cfg.planes.len();
+        let np = self.cfg.walls.len();
         if np == 0 {
             return;
         }
-        let planes = &self.cfg.planes;
+        let walls = &self.cfg.walls;
         let laws = &self.cfg.laws;
         let range = laws.bridge.rupture_distance();
         let p = &mut self.particles;
@@ -809,17 +947,20 @@ impl Simulation {
             .force
             .par_chunks_mut(BLOCK)
             .zip(p.torque.par_chunks_mut(BLOCK))
-            .zip(self.plane_spring.par_chunks_mut(BLOCK * np))
-            .zip(self.plane_flags.par_chunks_mut(BLOCK * np))
+            .zip(self.wall_spring.par_chunks_mut(BLOCK * np))
+            .zip(self.wall_flags.par_chunks_mut(BLOCK * np))
             .enumerate()
             .map(|(b, (((fs, ts), springs), flags))| {
                 let mut local = Vec::new();
                 for ii in 0..fs.len() {
                     let i = b * BLOCK + ii;
+                    if !p.motion[i].is_free() {
+                        continue;
+                    }
                     let x = p.pos[i];
                     let r = p.radius[i];
-                    for (w, plane) in planes.iter().enumerate() {
-                        let h = (x - plane.point).dot(plane.normal);
+                    for (w, wall) in walls.iter().enumerate() {
+                        let (h, normal) = wall.distance(x);
                         let delta = r - h;
                         let hw = ii * np + w;
                         if delta <= 0.0 && (flags[hw] & BRIDGE == 0 || -delta > range) {
@@ -827,7 +968,7 @@ impl Simulation {
                             flags[hw] &= !BRIDGE;
                             continue;
                         }
-                        let n = -plane.normal;
+                        let n = -normal;
                         let a_i = r - 0.5 * delta;
                         let vrel = -p.vel[i] - (a_i * p.spin[i]).cross(n);
                         let g = Geometry {
@@ -844,7 +985,7 @@ impl Simulation {
                         if record {
                             local.push(ContactRecord {
                                 i: i as u32,
-                                partner: Partner::Plane(w as u16),
+                                partner: Partner::Wall(w as u16),
                                 normal: n,
                                 overlap: delta,
                                 point: x + a_i * n,
@@ -927,7 +1068,7 @@ impl Simulation {
     }
 
     /// Number of listed pairs in contact (overlap > 0) and of formed liquid
-    /// bridges (in contact or stretched), including plane contacts.
+    /// bridges (in contact or stretched), including wall contacts.
     pub fn contact_counts(&self) -> (usize, usize) {
         let p = &self.particles;
         let mut contacts = 0;
@@ -944,11 +1085,11 @@ impl Simulation {
                     bridges += 1;
                 }
             }
-            for (w, plane) in self.cfg.planes.iter().enumerate() {
-                if (p.pos[i] - plane.point).dot(plane.normal) < p.radius[i] {
+            for (w, wall) in self.cfg.walls.iter().enumerate() {
+                if p.motion[i].is_free() && wall.distance(p.pos[i]).0 < p.radius[i] {
                     contacts += 1;
                 }
-                if self.plane_flags[i * self.cfg.planes.len() + w] & BRIDGE != 0 {
+                if self.wall_flags[i * self.cfg.walls.len() + w] & BRIDGE != 0 {
                     bridges += 1;
                 }
             }
@@ -969,12 +1110,15 @@ impl Simulation {
                 let delta = p.radius[i] + p.radius[j] - (xj - p.pos[i]).length();
                 e += laws.normal.energy(delta) + laws.tangential.energy(self.list.spring[k]);
             }
-            for (w, plane) in self.cfg.planes.iter().enumerate() {
-                let delta = p.radius[i] - (p.pos[i] - plane.point).dot(plane.normal);
+            for (w, wall) in self.cfg.walls.iter().enumerate() {
+                if !p.motion[i].is_free() {
+                    continue;
+                }
+                let delta = p.radius[i] - wall.distance(p.pos[i]).0;
                 e += laws.normal.energy(delta)
                     + laws
                         .tangential
-                        .energy(self.plane_spring[i * self.cfg.planes.len() + w]);
+                        .energy(self.wall_spring[i * self.cfg.walls.len() + w]);
             }
         }
         e

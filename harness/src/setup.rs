@@ -3,7 +3,7 @@
 use crate::case::{Case, Geometry, MotionSpec, SizeDistribution};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wetcell_engine::{Boundary, Config, DVec3, Motion, ParticleInit, Particles, Plane, Simulation};
+use wetcell_engine::{Boundary, Config, DVec3, Motion, ParticleInit, Particles, Wall, Simulation};
 
 /// A free particle faster than this (m/s) stops a run as exploding. The
 /// paper's grains move at most a few cm/s; impacts in the micro cases at 0.1 m/s.
@@ -41,18 +41,12 @@ pub fn engine_config(case: &Case, threads: usize) -> Config {
         ),
         Geometry::Plane { point, normal } => (
             Boundary::Open,
-            vec![Plane {
-                point: DVec3::from_array(*point),
-                normal: DVec3::from_array(*normal).normalize(),
-            }],
+            vec![Wall::plane(DVec3::from_array(*point), DVec3::from_array(*normal).normalize())],
             false,
         ),
         Geometry::PeriodicBox { lx, ly, .. } => (
             Boundary::PeriodicXY { lx: *lx, ly: *ly },
-            vec![Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Z,
-            }],
+            vec![Wall::plane(DVec3::ZERO, DVec3::Z)],
             false,
         ),
         Geometry::ShearCell(c) => (
@@ -68,7 +62,7 @@ pub fn engine_config(case: &Case, threads: usize) -> Config {
         gravity: DVec3::from_array(s.run.gravity),
         dt: case.dt,
         boundary,
-        planes,
+        walls: planes,
         skin: case.skin,
         exclude_non_free_pairs: exclude,
         threads: threads.max(1),

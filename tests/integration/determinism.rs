@@ -5,7 +5,7 @@
 
 use wetcell_engine::{
     Boundary, BridgeLaw, BridgeRadius, Config, ContactLaws, DVec3, Motion, NormalLaw, ParticleInit,
-    Particles, Plane, Simulation, TangentialLaw, WillettLaw,
+    Particles, Wall, Simulation, TangentialLaw, WillettLaw,
 };
 
 /// A wet, frictional, polydisperse system in a 30 degree sector on a floor,
@@ -81,10 +81,7 @@ pub fn wet_sector(threads: usize) -> Simulation {
         gravity: DVec3::new(0.0, 0.0, -9.81),
         dt: 1.35e-5,
         boundary: Boundary::Sector { n: 12 },
-        planes: vec![Plane {
-            point: DVec3::ZERO,
-            normal: DVec3::Z,
-        }],
+        walls: vec![Wall::plane(DVec3::ZERO, DVec3::Z)],
         skin: 1.5e-4,
         exclude_non_free_pairs: true,
         threads,
