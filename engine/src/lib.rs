@@ -22,4 +22,6 @@ pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
 pub use laws::{BridgeLaw, BridgeRadius, ContactLaws, NormalLaw, TangentialLaw, WillettLaw};
 pub use particles::{Motion, ParticleInit, Particles};
-pub use sim::{Checkpoint, Config, ContactRecord, EngineError, Partner, Simulation, Wall, StageTimings};
+pub use sim::{
+    Checkpoint, Config, ContactRecord, EngineError, Partner, Simulation, StageTimings, Wall,
+};

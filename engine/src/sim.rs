@@ -708,13 +708,18 @@ impl Simulation {
     pub fn restore(cfg: Config, cp: Checkpoint) -> Result<Simulation, EngineError> {
         let n = cp.particles.len();
         let nw = cfg.walls.len();
-        if cp.pos_at_build.len() != n || cp.wall_spring.len() != n * nw || cp.wall_flags.len() != n * nw {
+        if cp.pos_at_build.len() != n
+            || cp.wall_spring.len() != n * nw
+            || cp.wall_flags.len() != n * nw
+        {
             return Err(EngineError::Config(format!(
                 "checkpoint of {n} particles does not fit a configuration with {nw} walls"
             )));
         }
         if cp.list.offsets.len() != n + 1 {
-            return Err(EngineError::Config("checkpoint neighbour list does not fit its particles".into()));
+            return Err(EngineError::Config(
+                "checkpoint neighbour list does not fit its particles".into(),
+            ));
         }
         let pool = std::sync::Arc::new(
             rayon::ThreadPoolBuilder::new()
@@ -723,7 +728,8 @@ impl Simulation {
                 .map_err(|e| EngineError::Config(format!("thread pool: {e}")))?,
         );
         // A wider interaction range than the list was built for needs a rebuild.
-        let rebuild_due = cp.rebuild_due || cfg.laws.bridge.rupture_distance() + cfg.skin > cp.list_extra;
+        let rebuild_due =
+            cp.rebuild_due || cfg.laws.bridge.rupture_distance() + cfg.skin > cp.list_extra;
         let mut sim = Simulation {
             images: cfg.boundary.images(),
             particles: cp.particles,

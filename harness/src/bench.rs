@@ -40,17 +40,24 @@ pub struct BenchResult {
 ///
 /// With `cache`, a state file of a previous settling is read if it exists,
 /// and written after settling otherwise.
-pub fn settled_bed(case: &str, threads: usize, progress: bool, cache: Option<&Path>) -> Result<Simulation> {
+pub fn settled_bed(
+    case: &str,
+    threads: usize,
+    progress: bool,
+    cache: Option<&Path>,
+) -> Result<Simulation> {
     let case = profiles::load(case)?;
     if let Some(path) = cache.filter(|p| p.exists()) {
-        let (name, _, inits) = state::read(path)?;
-        if name != case.spec.name {
+        let st = state::read(path)?;
+        if st.case_name != case.spec.name {
             anyhow::bail!(
-                "{}: state of case `{name}`, expected `{}`",
+                "{}: state of case `{}`, expected `{}`",
                 path.display(),
+                st.case_name,
                 case.spec.name
             );
         }
+        let inits = st.particles;
         if progress {
             eprintln!("read the settled bed from {}", path.display());
         }
@@ -86,7 +93,15 @@ pub fn settled_bed(case: &str, threads: usize, progress: bool, cache: Option<&Pa
     }
     sim.set_laws(laws);
     if let Some(path) = cache {
-        state::write(path, &case.spec.name, sim.time(), &sim.particles)?;
+        let groups = vec![state::Group::Mobile; sim.particles.len()];
+        let st = state::State::from_particles(
+            &case.spec.name,
+            &case.to_toml(),
+            sim.time(),
+            &sim.particles,
+            &groups,
+        );
+        state::write(path, &st)?;
     }
     Ok(sim)
 }

@@ -4,8 +4,12 @@
 
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod micro;
+pub mod output;
 pub mod profiles;
 pub mod setup;
+pub mod shearcell;
 pub mod state;
+pub mod stats;
 pub mod units;

@@ -2,9 +2,11 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use wetcell::{bench, micro, profiles};
+use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
+use wetcell::{bench, micro, profiles, state, units};
 
 #[derive(Parser)]
 #[command(
@@ -36,6 +38,49 @@ enum Command {
         #[arg(long, default_value = "native")]
         code: String,
     },
+    /// Prepare a shear cell: particle walls, insertion, settling; writes DIR/state.csv.
+    Prepare {
+        /// Profile name or case file (a shear_cell geometry).
+        #[arg(long)]
+        profile: String,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Shear a prepared state with liquid bridges of one volume.
+    Shear {
+        /// State file written by `wetcell prepare`.
+        #[arg(long, required_unless_present = "resume")]
+        state: Option<PathBuf>,
+        /// Bridge volume with its unit, e.g. 14nl or 0nl (dry).
+        #[arg(long, required_unless_present = "resume")]
+        vb: Option<String>,
+        /// Run directory.
+        #[arg(long, required_unless_present = "resume")]
+        out: Option<PathBuf>,
+        /// Continue the run in this directory from its last checkpoint.
+        #[arg(long, conflicts_with_all = ["state", "vb", "out"])]
+        resume: Option<PathBuf>,
+        #[command(flatten)]
+        args: ShearArgs,
+    },
+    /// Prepare and shear for each bridge volume (the prepared state is shared).
+    Run {
+        /// Profile name or case file.
+        #[arg(long)]
+        profile: String,
+        /// Bridge volumes with units, comma separated (default: the case's).
+        #[arg(long, value_delimiter = ',')]
+        vb: Vec<String>,
+        /// Output directory: DIR/prepare and DIR/vb-<V>nl.
+        #[arg(long, default_value = "wetcell-out/run")]
+        out: PathBuf,
+        #[command(flatten)]
+        args: ShearArgs,
+    },
     /// Engine throughput on the settled bed of 10,000 spheres.
     Bench {
         /// Thread counts to time, comma separated.
@@ -54,6 +99,19 @@ enum Command {
         #[arg(long)]
         bed: Option<PathBuf>,
     },
+}
+
+#[derive(clap::Args, Clone)]
+struct ShearArgs {
+    /// Simulated shear time in s (default: the case's time.duration).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Do not write particle and contact snapshots.
+    #[arg(long)]
+    no_snapshots: bool,
 }
 
 #[derive(Subcommand)]
@@ -83,8 +141,171 @@ fn main() -> ExitCode {
     }
 }
 
+fn threads(t: Option<usize>) -> usize {
+    t.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    })
+}
+
+fn parse_vb(text: &str) -> Result<f64> {
+    units::parse_volume(text)
+        .map_err(|e| anyhow::anyhow!("--vb {text}: {e} (for example --vb 14nl)"))
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} steps, {per_sec}, ETA {eta} {msg}",
+        )
+        .unwrap()
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+fn prepare(profile: &str, out: &std::path::Path, threads: usize) -> Result<PathBuf> {
+    let case = profiles::load(profile)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let spinner = ProgressBar::new_spinner();
+    let (st, rep) = shearcell::prepare(&case, threads, &mut |stage, t, ratio| {
+        spinner.set_message(format!(
+            "{stage}: {t:.2} s simulated, kinetic/elastic = {ratio:.2e}"
+        ));
+        spinner.tick();
+    })?;
+    spinner.finish_and_clear();
+    let path = out.join("state.csv");
+    state::write(&path, &st)?;
+    std::fs::write(
+        out.join("prepare.json"),
+        serde_json::to_string_pretty(&rep)?,
+    )?;
+    println!(
+        "prepared `{}`: {} mobile, {} inner and {} outer wall particles (mould of {}); surface at {:.4} m; \
+         {:.3} s simulated in {:.1} s wall ({:.3e} particle-steps/s); kinetic/elastic = {:.1e}",
+        case.spec.name,
+        rep.mobile,
+        rep.inner_wall,
+        rep.outer_wall,
+        rep.mould_particles,
+        rep.surface_height_m,
+        rep.simulated_s,
+        rep.wall_s,
+        rep.particle_steps_per_s,
+        rep.kinetic_over_elastic
+    );
+    println!("wrote {} (sha256 {})", path.display(), st.hash());
+    Ok(path)
+}
+
+fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> {
+    let total = run.total_steps();
+    let pb = bar(total, label);
+    pb.set_position(run.sim.step_count());
+    let dt = run.case.dt;
+    let s = run.run(None, &mut |step, _| {
+        pb.set_position(step);
+        pb.set_message(format!("t = {:.3} s", step as f64 * dt));
+    })?;
+    pb.finish_and_clear();
+    println!(
+        "{label}: V_b = {} nl, {:.3} s simulated ({} steps) in {:.1} s wall, {:.0} steps/s, particles {} mobile / {} inner / {} outer",
+        s.volume_nl, s.simulated_s, s.steps, s.wall_s, s.steps_per_s, s.particles[0], s.particles[1], s.particles[2]
+    );
+    println!(
+        "    full-cell torque (second half, {} samples): {:.5e} +- {:.1e} N m; contacts {:.0}, bridges {:.0}",
+        s.samples, s.torque_mean_nm, s.torque_se_nm, s.contacts_mean, s.bridges_mean
+    );
+    println!("    wrote {}", run.dir.display());
+    Ok(s)
+}
+
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::Prepare {
+            profile,
+            out,
+            threads: t,
+        } => {
+            prepare(&profile, &out, threads(t))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Shear {
+            state,
+            vb,
+            out,
+            resume,
+            args,
+        } => {
+            let run = match resume {
+                Some(dir) => ShearRun::resume(&dir, args.threads, args.duration)?,
+                None => {
+                    let state = state.expect("clap: required");
+                    let st_case = state::read(&state)?;
+                    let case = wetcell::case::parse("embedded case", &st_case.case_toml)?;
+                    let opts = ShearOptions {
+                        volume_m3: parse_vb(&vb.expect("clap: required"))?,
+                        duration_s: args.duration.unwrap_or(case.spec.time.duration),
+                        threads: threads(args.threads),
+                        snapshots: !args.no_snapshots,
+                    };
+                    ShearRun::start(&state, opts, &out.expect("clap: required"))?
+                }
+            };
+            shear_run(run, "shear")?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run {
+            profile,
+            vb,
+            out,
+            args,
+        } => {
+            let case = profiles::load(&profile)?;
+            let vols: Vec<f64> = if vb.is_empty() {
+                vec![case.bridge_volume]
+            } else {
+                vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+            };
+            let t = threads(args.threads);
+            println!("native engine; LIGGGHTS and YADE: skipped (adapters not built yet)");
+            let state = prepare(&profile, &out.join("prepare"), t)?;
+            let mut rows = Vec::new();
+            for v in vols {
+                let opts = ShearOptions {
+                    volume_m3: v,
+                    duration_s: args.duration.unwrap_or(case.spec.time.duration),
+                    threads: t,
+                    snapshots: !args.no_snapshots,
+                };
+                let dir = out.join(format!("vb-{}nl", v * 1e12));
+                if dir.join("checkpoint.bin").exists() {
+                    anyhow::bail!("{} already holds a run: remove it, or continue it with `wetcell shear --resume {}`", dir.display(), dir.display());
+                }
+                let run = ShearRun::start(&state, opts, &dir)?;
+                rows.push(shear_run(run, &format!("shear {} nl", v * 1e12))?);
+            }
+            println!(
+                "\n{:>10} {:>14} {:>12} {:>10} {:>10} {:>10}",
+                "V_b [nl]", "torque [N m]", "s.e. [N m]", "t [s]", "wall [s]", "steps/s"
+            );
+            for s in &rows {
+                println!(
+                    "{:>10} {:>14.5e} {:>12.2e} {:>10.3} {:>10.1} {:>10.0}",
+                    s.volume_nl,
+                    s.torque_mean_nm,
+                    s.torque_se_nm,
+                    s.simulated_s,
+                    s.wall_s,
+                    s.steps_per_s
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Case { action } => match action {
             CaseAction::Show { case } => {
                 let c = profiles::load(&case)?;
@@ -150,8 +371,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             case,
         } => {
             eprintln!("settling the bench bed (10,000 spheres of 2.2 mm) ...");
-            let settled =
-                bench::settled_bed(&case, *threads.iter().max().unwrap_or(&1), true, bed.as_deref())?;
+            let settled = bench::settled_bed(
+                &case,
+                *threads.iter().max().unwrap_or(&1),
+                true,
+                bed.as_deref(),
+            )?;
             let mut results = Vec::new();
             for &t in &threads {
                 let r = bench::time_run(&settled, t, steps)?;

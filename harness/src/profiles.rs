@@ -6,6 +6,7 @@ use std::path::Path;
 /// Name and TOML text of every built-in profile.
 pub const PROFILES: &[(&str, &str)] = &[
     ("paper", include_str!("../profiles/paper.toml")),
+    ("smoke", include_str!("../profiles/smoke.toml")),
     ("bench-bed", include_str!("../profiles/bench-bed.toml")),
 ];
 

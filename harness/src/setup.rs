@@ -3,7 +3,7 @@
 use crate::case::{Case, Geometry, MotionSpec, SizeDistribution};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wetcell_engine::{Boundary, Config, DVec3, Motion, ParticleInit, Particles, Wall, Simulation};
+use wetcell_engine::{Boundary, Config, DVec3, Motion, ParticleInit, Particles, Simulation, Wall};
 
 /// A free particle faster than this (m/s) stops a run as exploding. The
 /// paper's grains move at most a few cm/s; impacts in the micro cases at 0.1 m/s.
@@ -41,7 +41,10 @@ pub fn engine_config(case: &Case, threads: usize) -> Config {
         ),
         Geometry::Plane { point, normal } => (
             Boundary::Open,
-            vec![Wall::plane(DVec3::from_array(*point), DVec3::from_array(*normal).normalize())],
+            vec![Wall::plane(
+                DVec3::from_array(*point),
+                DVec3::from_array(*normal).normalize(),
+            )],
             false,
         ),
         Geometry::PeriodicBox { lx, ly, .. } => (

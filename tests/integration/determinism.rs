@@ -5,7 +5,7 @@
 
 use wetcell_engine::{
     Boundary, BridgeLaw, BridgeRadius, Config, ContactLaws, DVec3, Motion, NormalLaw, ParticleInit,
-    Particles, Wall, Simulation, TangentialLaw, WillettLaw,
+    Particles, Simulation, TangentialLaw, Wall, WillettLaw,
 };
 
 /// A wet, frictional, polydisperse system in a 30 degree sector on a floor,
