@@ -187,6 +187,72 @@ impl Boundary {
         }
     }
 
+    /// Image offset of an image index: (k, 0) for a rotation by k sector
+    /// angles, (sx, sy) for a translation by (sx lx, sy ly).
+    fn offset(&self, img: u8) -> (i32, i32) {
+        match *self {
+            Boundary::Open | Boundary::Sector { n: 1 } => (0, 0),
+            Boundary::Sector { .. } => match img {
+                1 => (1, 0),
+                2 => (-1, 0),
+                _ => (0, 0),
+            },
+            Boundary::PeriodicXY { .. } => {
+                if img == 0 {
+                    return (0, 0);
+                }
+                let idx = if img > 4 { img as i32 } else { img as i32 - 1 };
+                (idx % 3 - 1, idx / 3 - 1)
+            }
+        }
+    }
+
+    fn index(&self, off: (i32, i32)) -> Option<u8> {
+        match *self {
+            Boundary::Open | Boundary::Sector { n: 1 } => (off == (0, 0)).then_some(0),
+            Boundary::Sector { .. } => match off {
+                (0, 0) => Some(0),
+                (1, 0) => Some(1),
+                (-1, 0) => Some(2),
+                _ => None,
+            },
+            Boundary::PeriodicXY { .. } => {
+                if off == (0, 0) {
+                    return Some(0);
+                }
+                if off.0.abs() > 1 || off.1.abs() > 1 {
+                    return None;
+                }
+                let idx = (off.1 + 1) * 3 + (off.0 + 1);
+                Some(if idx > 4 { idx as u8 } else { idx as u8 + 1 })
+            }
+        }
+    }
+
+    /// The image index of a pair after its particles were wrapped: a pair
+    /// interacting through image `img` continues through
+    /// `img + wrap_i - wrap_j` (as offsets); `None` if that is not a nearest
+    /// image.
+    pub fn compose(&self, img: u8, wrap_i: u8, wrap_j: u8) -> Option<u8> {
+        let (a, b, c) = (self.offset(img), self.offset(wrap_i), self.offset(wrap_j));
+        self.index((a.0 + b.0 - c.0, a.1 + b.1 - c.1))
+    }
+
+    /// Whether a point of the primary domain could need images beyond the
+    /// nearest ones for interaction range `range` (the domain is narrower
+    /// than the range there).
+    pub fn too_narrow_at(&self, p: DVec3, range: f64) -> bool {
+        match *self {
+            Boundary::Open | Boundary::Sector { n: 1 } => false,
+            Boundary::PeriodicXY { lx, ly } => lx < range || ly < range,
+            Boundary::Sector { .. } => {
+                let rho = (p.x * p.x + p.y * p.y).sqrt();
+                // Chord of one sector at this radius.
+                2.0 * rho * (0.5 * self.sector_angle()).sin() < range
+            }
+        }
+    }
+
     /// The images of a point that may lie within `cut` of the primary domain,
     /// as image indices (identity excluded).
     pub fn ghost_images(&self, p: DVec3, cut: f64, out: &mut Vec<u8>) {
@@ -284,6 +350,25 @@ mod tests {
             let s = angle_of(q);
             assert!(s < a, "{psi} -> {s}");
         }
+    }
+
+    #[test]
+    fn image_composition_follows_the_wraps() {
+        let b = Boundary::PeriodicXY { lx: 1.0, ly: 1.0 };
+        let images = b.images();
+        // j seen through image +x; then j wraps by -x: the pair becomes direct.
+        let img = b.index((1, 0)).unwrap();
+        let wrap_j = b.index((-1, 0)).unwrap();
+        assert_eq!(b.compose(img, 0, wrap_j), b.index((2, 0)));
+        assert_eq!(b.compose(img, 0, b.index((1, 0)).unwrap()), Some(0));
+        for k in 0..9u8 {
+            assert_eq!(b.index(b.offset(k)), Some(k));
+            let _ = images[k as usize];
+        }
+        let s = Boundary::Sector { n: 12 };
+        assert_eq!(s.compose(1, 1, 0), None);
+        assert_eq!(s.compose(1, 0, 1), Some(0));
+        assert_eq!(s.compose(0, 2, 0), Some(2));
     }
 
     #[test]

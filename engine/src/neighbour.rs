@@ -81,13 +81,14 @@ pub struct SearchInput<'a> {
 /// A neighbour search failure.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SearchError {
-    /// A pair is in range through two different images.
-    #[error("particles {i} and {j} are in range through two periodic images: the periodic domain is narrower than twice the interaction range {range:.3e} m")]
+    /// The periodic domain is narrower than the interaction range somewhere,
+    /// so that images beyond the nearest ones would be needed.
+    #[error("particle {i} at {at} needs periodic images beyond the nearest: the periodic domain is narrower there than the interaction range {range:.3e} m")]
     DomainTooNarrow {
-        /// First particle index.
+        /// Particle index.
         i: usize,
-        /// Second particle index.
-        j: usize,
+        /// Its position.
+        at: String,
         /// The range, m.
         range: f64,
     },
@@ -130,6 +131,13 @@ impl CellGrid {
         }
         let r_max = input.radius.iter().cloned().fold(0.0, f64::max);
         let range = 2.0 * r_max + input.extra;
+        if let Some(i) = (0..n).find(|&i| input.boundary.too_narrow_at(input.pos[i], range)) {
+            return Err(SearchError::DomainTooNarrow {
+                i,
+                at: format!("{}", input.pos[i]),
+                range,
+            });
+        }
         // Points: real particles, then ghost images near periodic faces.
         self.points.clear();
         for (i, &p) in input.pos.iter().enumerate() {
@@ -236,37 +244,38 @@ impl CellGrid {
                     }
                 }
             }
+            // Sorted by (j, image): a pair may interact through more than one
+            // image where the periodic domain is narrow.
             row.sort_unstable();
-            for w in row.windows(2) {
-                if w[0].0 == w[1].0 {
-                    return Err(SearchError::DomainTooNarrow {
-                        i,
-                        j: w[0].0 as usize,
-                        range,
-                    });
-                }
-            }
-            // Carry the history over from the old row (both rows sorted by j).
+            // Carry the history over from the old row (both rows sorted by j):
+            // an old entry (j, image) continues as (j, image') where image' is
+            // the old image composed with the wraps of i and j since then.
             let old_row = if i + 1 < old.offsets.len() {
                 old.row(i)
             } else {
                 0..0
             };
-            let rot = &input.images[wrap.get(i).copied().unwrap_or(0) as usize];
+            let wrap_i = wrap.get(i).copied().unwrap_or(0);
+            let rot = &input.images[wrap_i as usize];
             let mut o = old_row.start;
             for &(j, img) in &row {
                 while o < old_row.end && old.j[o] < j {
                     o += 1;
                 }
-                let (spring, flags) = if o < old_row.end && old.j[o] == j {
-                    (rot.rotate(old.spring[o]), old.flags[o])
-                } else {
-                    (DVec3::ZERO, 0)
-                };
+                let wrap_j = wrap.get(j as usize).copied().unwrap_or(0);
+                let mut carried = (DVec3::ZERO, 0);
+                let mut q = o;
+                while q < old_row.end && old.j[q] == j {
+                    if input.boundary.compose(old.image[q], wrap_i, wrap_j) == Some(img) {
+                        carried = (rot.rotate(old.spring[q]), old.flags[q]);
+                        break;
+                    }
+                    q += 1;
+                }
                 out.j.push(j);
                 out.image.push(img);
-                out.spring.push(spring);
-                out.flags.push(flags);
+                out.spring.push(carried.0);
+                out.flags.push(carried.1);
             }
             out.offsets.push(out.j.len() as u32);
         }
@@ -389,6 +398,19 @@ mod tests {
                 )
             },
         );
+    }
+
+    #[test]
+    fn cell_search_matches_brute_force_in_a_narrow_sector() {
+        // A 90 degree sector close to the axis: pairs in range through two
+        // images at once.
+        let b = Boundary::Sector { n: 4 };
+        let a = b.sector_angle();
+        check(b, move |r| {
+            let rho: f64 = r.gen_range(0.004..0.012);
+            let psi: f64 = r.gen_range(0.0..a);
+            DVec3::new(rho * psi.cos(), rho * psi.sin(), r.gen_range(0.0..0.03))
+        });
     }
 
     #[test]

@@ -5,6 +5,7 @@ mod cli;
 mod determinism;
 mod engine;
 mod micro;
+mod shearcell;
 
 /// The repository root.
 pub fn root() -> std::path::PathBuf {

@@ -1,0 +1,268 @@
+//! The native shear cell: preparation, wall motion, torque balance, state
+//! files, checkpoints, sector against full cell.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use wetcell::case::{self, Case};
+use wetcell::shearcell::{self, Cell, ShearOptions, ShearRun};
+use wetcell::state::{self, Group, State};
+use wetcell_engine::{DVec3, Partner, Transform};
+
+fn tiny() -> Case {
+    case::load_file(&crate::root().join("tests/data/tiny-cell.toml")).unwrap()
+}
+
+/// One prepared tiny cell shared by the tests: (dir holding state.csv, state).
+fn prepared() -> &'static (tempfile::TempDir, PathBuf, State) {
+    static P: OnceLock<(tempfile::TempDir, PathBuf, State)> = OnceLock::new();
+    P.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let (st, rep) = shearcell::prepare(&tiny(), 2, &mut |_, _, _| {}).unwrap();
+        assert!(
+            rep.mobile > 100 && rep.inner_wall > 10 && rep.outer_wall > 50,
+            "{rep:?}"
+        );
+        assert!(
+            rep.kinetic_over_elastic < shearcell::SETTLE_FRACTION,
+            "{rep:?}"
+        );
+        let path = dir.path().join("state.csv");
+        state::write(&path, &st).unwrap();
+        (dir, path, st)
+    })
+}
+
+#[test]
+fn prepared_packing_fills_the_cell_to_about_its_height() {
+    let (_, _, st) = prepared();
+    let c = tiny();
+    let cell = Cell::of(&c).unwrap();
+    let h = cell.spec.fill_height;
+    for (p, g) in st.particles.iter().zip(&st.groups) {
+        let rho = (p.position.x.powi(2) + p.position.y.powi(2)).sqrt();
+        match g {
+            Group::Mobile => {
+                assert!(
+                    rho > cell.spec.inner_radius - 0.5 * c.d_max
+                        && rho < cell.spec.outer_radius + 0.5 * c.d_max
+                );
+                assert!(
+                    p.position.z > -0.5 * c.d_max && p.position.z < 2.0 * h,
+                    "{:?}",
+                    p.position
+                );
+            }
+            Group::Inner | Group::Outer => assert_eq!(cell.wall_group(p.position), Some(*g)),
+            Group::Other => panic!("no other group in a shear cell"),
+        }
+    }
+}
+
+#[test]
+fn state_file_round_trips_exactly_and_detects_damage() {
+    let (dir, path, st) = prepared();
+    let back = state::read(path).unwrap();
+    assert_eq!(&back, st);
+    // Change one digit of one row: the hash check fails and names the file.
+    let text = std::fs::read_to_string(path).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    let changed = last.replacen(",mobile,", ",inner,", 1);
+    let damaged = dir.path().join("damaged.csv");
+    std::fs::write(&damaged, text.replace(&last, &changed)).unwrap();
+    let err = state::read(&damaged).unwrap_err().to_string();
+    assert!(err.contains("damaged.csv") && err.contains("hash"), "{err}");
+    // A truncated file is refused.
+    let cut = dir.path().join("cut.csv");
+    let n = text.len() * 3 / 4;
+    std::fs::write(&cut, &text[..text[..n].rfind('\n').unwrap() + 1]).unwrap();
+    let err = state::read(&cut).unwrap_err().to_string();
+    assert!(err.contains("truncated"), "{err}");
+}
+
+#[test]
+fn wall_particles_move_only_by_their_prescribed_rotation() {
+    let (_, _, st) = prepared();
+    let c = tiny();
+    let cell = Cell::of(&c).unwrap();
+    let mut sim = shearcell::shear_simulation(&c, st, 14e-12, 2).unwrap();
+    let steps = 1500;
+    sim.run(steps).unwrap();
+    let angle = cell.omega * steps as f64 * c.dt;
+    for (i, (p0, g)) in st.particles.iter().zip(&st.groups).enumerate() {
+        let x = sim.particles.pos[i];
+        match g {
+            Group::Inner => assert_eq!(x, p0.position),
+            Group::Outer => {
+                let expect = Transform::rotation(angle).rotate(p0.position);
+                let off = (-1..=1)
+                    .map(|m| {
+                        (Transform::rotation(m as f64 * cell.sector).rotate(x) - expect).length()
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    off < 1e-12,
+                    "wall particle {} is {off} m off its path",
+                    p0.id
+                );
+            }
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn wall_torque_balances_angular_momentum_of_the_mobile_particles() {
+    // dL/dt of the mobile particles = torque of the wall particles (eq. 8
+    // groups) + torque of the geometric backing walls; velocity Verlet makes
+    // L(n+1) - L(n) = dt/2 (T(n) + T(n+1)) exactly, so only rounding is left.
+    let (_, _, st) = prepared();
+    let c = tiny();
+    let mut sim = shearcell::shear_simulation(&c, st, 200e-12, 1).unwrap();
+    sim.set_recording(true);
+    let groups = &st.groups;
+    let backing = |sim: &wetcell_engine::Simulation| -> f64 {
+        sim.contact_records()
+            .iter()
+            .filter(|r| matches!(r.partner, Partner::Wall(_)))
+            .map(|r| r.point.cross(r.force).z)
+            .sum()
+    };
+    let torque = |sim: &wetcell_engine::Simulation| {
+        let (to, ti) = shearcell::wall_torques(sim, groups);
+        (to + ti + backing(sim), to)
+    };
+    let l0 = shearcell::mobile_angular_momentum(&sim, groups);
+    let (mut t_prev, _) = torque(&sim);
+    let mut integral = 0.0;
+    let mut scale = 0.0;
+    let dt = c.dt;
+    for _ in 0..2000 {
+        sim.step().unwrap();
+        let (t, to) = torque(&sim);
+        integral += 0.5 * dt * (t_prev + t);
+        scale += dt * to.abs();
+        t_prev = t;
+    }
+    let dl = shearcell::mobile_angular_momentum(&sim, groups) - l0;
+    assert!(scale > 0.0);
+    let rel = (dl - integral).abs() / scale;
+    assert!(
+        rel < 1e-6,
+        "dL = {dl:e}, integral = {integral:e}, rel = {rel:e}"
+    );
+}
+
+#[test]
+fn checkpoint_continuation_is_bit_identical() {
+    let (_, path, _) = prepared();
+    let opts = ShearOptions {
+        volume_m3: 14e-12,
+        duration_s: 0.02,
+        threads: 2,
+        snapshots: true,
+    };
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let mut whole = ShearRun::start(path, opts.clone(), a.path()).unwrap();
+    let total = whole.total_steps();
+    whole.run(None, &mut |_, _| {}).unwrap();
+    let mut first = ShearRun::start(path, opts, b.path()).unwrap();
+    first.run(Some(total / 2 + 7), &mut |_, _| {}).unwrap();
+    drop(first);
+    // Continue with another thread count: the results do not depend on it.
+    let mut rest = ShearRun::resume(b.path(), Some(1), None).unwrap();
+    rest.run(None, &mut |_, _| {}).unwrap();
+    let ca = std::fs::read(a.path().join("checkpoint.bin")).unwrap();
+    let cb = std::fs::read(b.path().join("checkpoint.bin")).unwrap();
+    assert!(ca == cb, "final checkpoints differ");
+    let ta = std::fs::read_to_string(a.path().join("timeseries.csv")).unwrap();
+    let tb = std::fs::read_to_string(b.path().join("timeseries.csv")).unwrap();
+    assert_eq!(ta, tb);
+    assert!(a.path().join("snapshots/particles_00001.vtu").exists());
+    assert!(a.path().join("snapshots/contacts_00001.csv").exists());
+    // Starting over an existing run is refused with the flag to use.
+    let err = ShearRun::start(path, whole.opts.clone(), a.path())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("--resume"), "{err}");
+}
+
+#[test]
+fn branching_one_state_into_several_volumes_reuses_the_packing() {
+    let (_, path, st) = prepared();
+    let mut torques = Vec::new();
+    for v in [0.0, 200e-12] {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = ShearOptions {
+            volume_m3: v,
+            duration_s: 0.01,
+            threads: 2,
+            snapshots: false,
+        };
+        let mut run = ShearRun::start(path, opts, dir.path()).unwrap();
+        let s = run.run(None, &mut |_, _| {}).unwrap();
+        let copied = state::read(&dir.path().join("state.csv")).unwrap();
+        assert_eq!(&copied, st);
+        torques.push((s.bridges_mean, s.torque_mean_nm));
+    }
+    assert_eq!(torques[0].0, 0.0, "a dry run has no bridges");
+    assert!(torques[1].0 > 0.0, "a wet run has bridges");
+}
+
+#[test]
+fn sector_and_full_cell_give_the_same_full_cell_torque() {
+    // The same tiny cell as one 360 degree cell and as a 90 degree periodic
+    // sector (times 4), each from its own packing, dry, sheared 0.3 s. Test:
+    // the mean full-cell torques over the second half differ by less than
+    // 3 combined standard errors (block averaging) plus 15 % of their mean,
+    // the allowance for the packing-to-packing spread of two single runs.
+    let base = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml")).unwrap();
+    let mut res = Vec::new();
+    for angle in ["90.0", "360.0"] {
+        let text = base
+            .replace(
+                "sector_angle_deg = 90.0",
+                &format!("sector_angle_deg = {angle}"),
+            )
+            .replace("duration = 0.05 ", "duration = 0.3 ")
+            .replace("interval = 0.001 ", "interval = 0.002 ");
+        let c = case::parse("tiny", &text).unwrap();
+        let (st, _) = shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("state.csv");
+        state::write(&p, &st).unwrap();
+        let opts = ShearOptions {
+            volume_m3: 0.0,
+            duration_s: 0.3,
+            threads: 2,
+            snapshots: false,
+        };
+        let mut run = ShearRun::start(&p, opts, &dir.path().join("run")).unwrap();
+        let s = run.run(None, &mut |_, _| {}).unwrap();
+        res.push((s.torque_mean_nm, s.torque_se_nm));
+    }
+    let ((a, sa), (b, sb)) = (res[0], res[1]);
+    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.15 * 0.5 * (a + b);
+    eprintln!("sector x4: {a:e} +- {sa:e} N m, full cell: {b:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    assert!(a > 0.0 && b > 0.0);
+    assert!(
+        (a - b).abs() < allowed,
+        "sector {a:e} +- {sa:e}, full {b:e} +- {sb:e}, allowed {allowed:e}"
+    );
+}
+
+#[test]
+fn shear_of_a_dry_case_with_a_volume_is_refused() {
+    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml")).unwrap();
+    let text = text.replace(
+        "law = \"willett\"                # paper eqs. 2-4\nsurface_tension = 0.020        # N/m (paper)\ncontact_angle_deg = 20.0       # deg (paper)\nvolume = \"14 nl\"               # V_b; the paper's sweep: 0, 1, 2, 4.2, 8, 14, 20, 75, 140, 200 nl\nradius = \"harmonic\"            # OPEN: paper eq. 3 (harmonic); MercuryDPM's 2015 kernel used \"reduced\"",
+        "law = \"none\"",
+    );
+    let c = case::parse("dry", &text).unwrap();
+    let err = shearcell::laws_with_volume(&c, 1e-12)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("willett"), "{err}");
+    let _ = DVec3::ZERO;
+}
