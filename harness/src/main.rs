@@ -167,14 +167,40 @@ fn bar(len: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// Progress lines for logs: when stderr is not a terminal (no progress bar
+/// is drawn), a line at most every 10 s.
+struct LogTicker {
+    tty: bool,
+    last: std::time::Instant,
+}
+
+impl LogTicker {
+    fn new() -> LogTicker {
+        use std::io::IsTerminal;
+        LogTicker {
+            tty: std::io::stderr().is_terminal(),
+            last: std::time::Instant::now(),
+        }
+    }
+
+    fn line(&mut self, msg: impl FnOnce() -> String) {
+        if !self.tty && self.last.elapsed().as_secs_f64() >= 10.0 {
+            eprintln!("{}", msg());
+            self.last = std::time::Instant::now();
+        }
+    }
+}
+
 fn prepare(profile: &str, out: &std::path::Path, threads: usize) -> Result<PathBuf> {
     let case = profiles::load(profile)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let spinner = ProgressBar::new_spinner();
+    let mut log = LogTicker::new();
+    let start = std::time::Instant::now();
     let (st, rep) = shearcell::prepare(&case, threads, &mut |stage, t, ratio| {
-        spinner.set_message(format!(
-            "{stage}: {t:.2} s simulated, kinetic/elastic = {ratio:.2e}"
-        ));
+        let msg = format!("{stage}: {t:.2} s simulated, kinetic/elastic = {ratio:.2e}");
+        log.line(|| format!("[{:.0} s] {msg}", start.elapsed().as_secs_f64()));
+        spinner.set_message(msg);
         spinner.tick();
     })?;
     spinner.finish_and_clear();
@@ -207,9 +233,21 @@ fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> {
     let pb = bar(total, label);
     pb.set_position(run.sim.step_count());
     let dt = run.case.dt;
-    let s = run.run(None, &mut |step, _| {
+    let mut log = LogTicker::new();
+    let start = std::time::Instant::now();
+    let step0 = run.sim.step_count();
+    let s = run.run(None, &mut |step, total| {
         pb.set_position(step);
         pb.set_message(format!("t = {:.3} s", step as f64 * dt));
+        log.line(|| {
+            let el = start.elapsed().as_secs_f64();
+            let rate = (step - step0) as f64 / el.max(1e-9);
+            format!(
+                "[{el:.0} s] {label}: t = {:.3} s, step {step}/{total}, {rate:.0} steps/s, ETA {:.0} s",
+                step as f64 * dt,
+                (total - step) as f64 / rate.max(1e-9)
+            )
+        });
     })?;
     pb.finish_and_clear();
     println!(
