@@ -225,6 +225,20 @@ impl StageTimings {
     pub fn total(&self) -> Duration {
         self.stages().iter().map(|s| s.1).sum()
     }
+
+    /// Share of each stage in the time spent since `before`, divided by
+    /// `wall` seconds (the stages' own total when `wall` is `None`).
+    pub fn shares_since(&self, before: &StageTimings, wall: Option<f64>) -> Vec<(String, f64)> {
+        let span = wall
+            .unwrap_or_else(|| (self.total() - before.total()).as_secs_f64())
+            .max(1e-12);
+        before
+            .stages()
+            .iter()
+            .zip(self.stages().iter())
+            .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64() / span))
+            .collect()
+    }
 }
 
 /// Scratch buffers of the pair stage, rebuilt every step.

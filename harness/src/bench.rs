@@ -119,12 +119,7 @@ pub fn time_run(settled: &Simulation, threads: usize, steps: u64) -> Result<Benc
     let wall = t0.elapsed().as_secs_f64();
     let after = sim.timings();
     let n = sim.particles.len();
-    let stages = before
-        .stages()
-        .iter()
-        .zip(after.stages().iter())
-        .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64() / wall))
-        .collect();
+    let stages = after.shares_since(&before, Some(wall));
     let rate = n as f64 * steps as f64 / wall;
     let (contacts, _) = sim.contact_counts();
     Ok(BenchResult {

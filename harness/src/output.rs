@@ -11,9 +11,8 @@
 //! normal spring-dashpot force (repulsive positive), `fb` the bridge force
 //! (attractive positive), `ft` the tangential force on i, `f` the total force
 //! on i, `b` the branch vector from i to j, `overlap` negative for the gap of a
-//! stretched bridge, `bridge` 1 when a bridge is formed. `id_j` is empty for
-//! a geometric wall (then `wall` index in the `bridge` column's place is not
-//! given: such rows have `id_j = -1`).
+//! stretched bridge, `bridge` 1 when a bridge is formed. Contacts with a
+//! geometric (backing) wall have `id_j = -1`.
 
 use crate::state::Group;
 use anyhow::{Context, Result};

@@ -279,18 +279,19 @@ pub fn prepare(
         n_mould,
         &mut rng,
     );
+    let at_rest = |id: u64, x: DVec3, rng: &mut ChaCha8Rng| ParticleInit {
+        id,
+        radius: 0.5 * draw_diameter(dist, rng),
+        density,
+        position: x,
+        velocity: DVec3::ZERO,
+        spin: DVec3::ZERO,
+        motion: Motion::Free,
+    };
     let mut inits: Vec<ParticleInit> = sites
         .iter()
         .enumerate()
-        .map(|(k, &x)| ParticleInit {
-            id: k as u64,
-            radius: 0.5 * draw_diameter(dist, &mut rng),
-            density,
-            position: x,
-            velocity: DVec3::ZERO,
-            spin: DVec3::ZERO,
-            motion: Motion::Free,
-        })
+        .map(|(k, &x)| at_rest(k as u64, x, &mut rng))
         .collect();
     let mut cfg = cell_config(case, &cell, settle_laws, threads);
     cfg.exclude_non_free_pairs = true;
@@ -381,15 +382,7 @@ pub fn prepare(
         groups.push(*g);
     }
     for x in candidates {
-        inits.push(ParticleInit {
-            id: next_id,
-            radius: 0.5 * draw_diameter(dist, &mut rng),
-            density,
-            position: x,
-            velocity: DVec3::ZERO,
-            spin: DVec3::ZERO,
-            motion: Motion::Free,
-        });
+        inits.push(at_rest(next_id, x, &mut rng));
         groups.push(Group::Mobile);
         next_id += 1;
     }
@@ -787,14 +780,7 @@ impl ShearRun {
         let half = ts.t.last().copied().unwrap_or(0.0) * 0.5;
         let idx: Vec<usize> = (0..ts.t.len()).filter(|&k| ts.t[k] > half).collect();
         let torque: Vec<f64> = idx.iter().map(|&k| ts.torque_full[k]).collect();
-        let t1 = self.sim.timings();
-        let span = (t1.total() - t0.total()).as_secs_f64().max(1e-12);
-        let stages = t0
-            .stages()
-            .iter()
-            .zip(t1.stages().iter())
-            .map(|(a, b)| (b.0.to_string(), (b.1 - a.1).as_secs_f64() / span))
-            .collect();
+        let stages = self.sim.timings().shares_since(&t0, None);
         let count = |g: Group| self.groups.iter().filter(|&&x| x == g).count();
         Ok(ShearSummary {
             case: self.case.spec.name.clone(),
