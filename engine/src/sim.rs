@@ -285,7 +285,6 @@ pub struct Simulation {
 struct Geometry {
     n: DVec3,
     delta: f64,
-    a_i: f64,
     vrel: DVec3,
     r_eff: f64,
 }
@@ -390,24 +389,26 @@ fn pair_rows(
 ) {
     let mut records = records;
     let row0 = rows.start;
+    row_f.iter_mut().for_each(|f| *f = DVec3::ZERO);
+    row_t.iter_mut().for_each(|t| *t = DVec3::ZERO);
+    // Pairs in range are gathered into lanes and processed in short passes
+    // over the lanes (independent iterations the processor can overlap);
+    // the results are accumulated in pair order, so the sums do not depend
+    // on the batching.
+    let mut lanes = Lanes::new();
     for i in rows {
         let xi = ctx.pos[i];
-        let vi = ctx.vel[i];
-        let wi = ctx.spin[i];
         let ri = ctx.radius[i];
-        let mut fi = DVec3::ZERO;
-        let mut ti = DVec3::ZERO;
         for k in list_offsets[i] as usize..list_offsets[i + 1] as usize {
             let j = list_j[k] as usize;
             let img = list_image[k];
             let kk = k - first;
             let bridged = flags[kk] & BRIDGE != 0;
             let rj = ctx.radius[j];
-            let t = &ctx.images[img as usize];
             let xj = if img == 0 {
                 ctx.pos[j]
             } else {
-                t.apply(ctx.pos[j])
+                ctx.images[img as usize].apply(ctx.pos[j])
             };
             let d = xj - xi;
             let dist2 = d.length_squared();
@@ -418,68 +419,216 @@ fn pair_rows(
                 ptj[kk] = DVec3::ZERO;
                 continue;
             }
-            let dist = dist2.sqrt();
-            let n = d * (1.0 / dist);
-            let delta = rsum - dist;
-            let a_i = ri - 0.5 * delta;
-            let a_j = rj - 0.5 * delta;
-            let vrel = if delta > 0.0 {
-                let (vj, wj) = if img == 0 {
+            let l = lanes.n;
+            lanes.k[l] = kk as u32;
+            lanes.i[l] = i as u32;
+            lanes.j[l] = j as u32;
+            lanes.img[l] = img;
+            lanes.d[l] = d;
+            lanes.dist2[l] = dist2;
+            lanes.ri[l] = ri;
+            lanes.rj[l] = rj;
+            lanes.n += 1;
+            if lanes.n == LANES {
+                lanes.process(
+                    ctx,
+                    spring,
+                    flags,
+                    pf,
+                    ptj,
+                    row0,
+                    row_f,
+                    row_t,
+                    records.as_deref_mut(),
+                );
+            }
+        }
+    }
+    lanes.process(
+        ctx,
+        spring,
+        flags,
+        pf,
+        ptj,
+        row0,
+        row_f,
+        row_t,
+        records.as_deref_mut(),
+    );
+}
+
+/// Pairs per batch of the pair stage.
+const LANES: usize = 64;
+
+/// A batch of interacting pairs, one array per quantity.
+struct Lanes {
+    n: usize,
+    k: [u32; LANES],
+    i: [u32; LANES],
+    j: [u32; LANES],
+    img: [u8; LANES],
+    d: [DVec3; LANES],
+    dist2: [f64; LANES],
+    ri: [f64; LANES],
+    rj: [f64; LANES],
+    nrm: [DVec3; LANES],
+    delta: [f64; LANES],
+    a_i: [f64; LANES],
+    a_j: [f64; LANES],
+    vrel: [DVec3; LANES],
+    f_n: [f64; LANES],
+    ft: [DVec3; LANES],
+    f_b: [f64; LANES],
+    sliding: [bool; LANES],
+}
+
+impl Lanes {
+    fn new() -> Lanes {
+        Lanes {
+            n: 0,
+            k: [0; LANES],
+            i: [0; LANES],
+            j: [0; LANES],
+            img: [0; LANES],
+            d: [DVec3::ZERO; LANES],
+            dist2: [0.0; LANES],
+            ri: [0.0; LANES],
+            rj: [0.0; LANES],
+            nrm: [DVec3::ZERO; LANES],
+            delta: [0.0; LANES],
+            a_i: [0.0; LANES],
+            a_j: [0.0; LANES],
+            vrel: [DVec3::ZERO; LANES],
+            f_n: [0.0; LANES],
+            ft: [DVec3::ZERO; LANES],
+            f_b: [0.0; LANES],
+            sliding: [false; LANES],
+        }
+    }
+
+    /// The laws on every lane, then the results in pair order; empties the batch.
+    #[allow(clippy::too_many_arguments)]
+    fn process(
+        &mut self,
+        ctx: &PairCtx,
+        spring: &mut [DVec3],
+        flags: &mut [u8],
+        pf: &mut [DVec3],
+        ptj: &mut [DVec3],
+        row0: usize,
+        row_f: &mut [DVec3],
+        row_t: &mut [DVec3],
+        mut records: Option<&mut Vec<ContactRecord>>,
+    ) {
+        let m = self.n;
+        // Geometry.
+        for l in 0..m {
+            let dist = self.dist2[l].sqrt();
+            self.nrm[l] = self.d[l] * (1.0 / dist);
+            let delta = (self.ri[l] + self.rj[l]) - dist;
+            self.delta[l] = delta;
+            self.a_i[l] = self.ri[l] - 0.5 * delta;
+            self.a_j[l] = self.rj[l] - 0.5 * delta;
+        }
+        // Relative velocity at the contact point (contacts only).
+        for l in 0..m {
+            self.vrel[l] = if self.delta[l] > 0.0 {
+                let (i, j) = (self.i[l] as usize, self.j[l] as usize);
+                let (vj, wj) = if self.img[l] == 0 {
                     (ctx.vel[j], ctx.spin[j])
                 } else {
+                    let t = &ctx.images[self.img[l] as usize];
                     (t.rotate(ctx.vel[j]), t.rotate(ctx.spin[j]))
                 };
-                vj - vi - (a_i * wi + a_j * wj).cross(n)
+                vj - ctx.vel[i] - (self.a_i[l] * ctx.spin[i] + self.a_j[l] * wj).cross(self.nrm[l])
             } else {
                 DVec3::ZERO
             };
-            let r_eff = if ctx.willett.is_some() {
-                ctx.bridge_radius.effective(ri, rj)
+        }
+        // Normal spring-dashpot.
+        let laws = ctx.laws;
+        for l in 0..m {
+            let vn = self.vrel[l].dot(self.nrm[l]);
+            self.f_n[l] = laws.normal.force(self.delta[l], -vn);
+        }
+        // Tangential spring with Coulomb limit (contacts), reset otherwise.
+        let tang = laws.tangential.active();
+        for l in 0..m {
+            let kk = self.k[l] as usize;
+            if self.delta[l] > 0.0 && tang {
+                let n = self.nrm[l];
+                let vt = self.vrel[l] - self.vrel[l].dot(n) * n;
+                let (ft, sl) =
+                    laws.tangential
+                        .force(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
+                self.ft[l] = ft;
+                self.sliding[l] = sl;
             } else {
-                0.0
+                if self.delta[l] <= 0.0 {
+                    spring[kk] = DVec3::ZERO;
+                }
+                self.ft[l] = DVec3::ZERO;
+                self.sliding[l] = false;
+            }
+        }
+        // Liquid bridge.
+        for l in 0..m {
+            let kk = self.k[l] as usize;
+            self.f_b[l] = match ctx.willett {
+                Some(w) => {
+                    let r_eff = ctx.bridge_radius.effective(self.ri[l], self.rj[l]);
+                    if self.delta[l] > 0.0 {
+                        flags[kk] |= BRIDGE;
+                        w.contact_force(r_eff)
+                    } else if flags[kk] & BRIDGE != 0 {
+                        if -self.delta[l] > w.rupture_distance() {
+                            flags[kk] &= !BRIDGE;
+                            0.0
+                        } else {
+                            w.force(r_eff, -self.delta[l])
+                        }
+                    } else {
+                        0.0
+                    }
+                }
+                None => 0.0,
             };
-            let g = Geometry {
-                n,
-                delta,
-                a_i,
-                vrel,
-                r_eff,
+        }
+        // Results, in pair order.
+        for l in 0..m {
+            let (kk, i) = (self.k[l] as usize, self.i[l] as usize);
+            let n = self.nrm[l];
+            let force = if self.delta[l] > 0.0 {
+                (self.f_b[l] - self.f_n[l]) * n + self.ft[l]
+            } else {
+                self.f_b[l] * n
             };
-            let out = interact(
-                ctx.laws,
-                ctx.willett,
-                &g,
-                &mut spring[kk],
-                &mut flags[kk],
-                ctx.dt_hist,
-            );
-            let nft = n.cross(out.ft);
-            fi += out.force;
-            ti += a_i * nft;
-            pf[kk] = out.force;
-            ptj[kk] = a_j * nft;
+            let nft = n.cross(self.ft[l]);
+            row_f[i - row0] += force;
+            row_t[i - row0] += self.a_i[l] * nft;
+            pf[kk] = force;
+            ptj[kk] = self.a_j[l] * nft;
             if let Some(rec) = records.as_deref_mut() {
                 rec.push(ContactRecord {
                     i: i as u32,
                     partner: Partner::Particle {
-                        j: j as u32,
-                        image: img,
+                        j: self.j[l],
+                        image: self.img[l],
                     },
                     normal: n,
-                    overlap: delta,
-                    point: xi + g.a_i * n,
-                    branch: d,
-                    normal_force: out.f_n,
-                    bridge_force: out.f_b,
-                    tangential_force: out.ft,
-                    force: out.force,
+                    overlap: self.delta[l],
+                    point: ctx.pos[i] + self.a_i[l] * n,
+                    branch: self.d[l],
+                    normal_force: self.f_n[l],
+                    bridge_force: self.f_b[l],
+                    tangential_force: self.ft[l],
+                    force,
                     bridge: flags[kk] & BRIDGE != 0,
-                    sliding: out.sliding,
+                    sliding: self.sliding[l],
                 });
             }
         }
-        row_f[i - row0] = fi;
-        row_t[i - row0] = ti;
+        self.n = 0;
     }
 }
 
@@ -994,7 +1143,6 @@ impl Simulation {
                         let g = Geometry {
                             n,
                             delta,
-                            a_i,
                             vrel,
                             r_eff: bridge_radius.effective(r, f64::INFINITY),
                         };
