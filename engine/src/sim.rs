@@ -453,7 +453,7 @@ fn pair_rows(
         row0,
         row_f,
         row_t,
-        records.as_deref_mut(),
+        records,
     );
 }
 
