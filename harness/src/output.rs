@@ -30,13 +30,13 @@ pub fn particles_csv(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
         w,
         "id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s"
     )?;
-    for i in 0..p.len() {
+    for (i, group) in groups.iter().enumerate().take(p.len()) {
         let (x, v, s) = (p.pos[i], p.vel[i], p.spin[i]);
         writeln!(
             w,
             "{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
             p.id[i],
-            groups[i].name(),
+            group.name(),
             p.radius[i],
             x.x,
             x.y,

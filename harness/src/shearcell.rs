@@ -448,9 +448,9 @@ pub fn prepare(
 pub fn wall_torques(sim: &Simulation, groups: &[Group]) -> (f64, f64) {
     let p = &sim.particles;
     let (mut to, mut ti) = (0.0, 0.0);
-    for i in 0..p.len() {
+    for (i, g) in groups.iter().enumerate().take(p.len()) {
         let t = -(p.pos[i].cross(p.force[i]).z + p.torque[i].z);
-        match groups[i] {
+        match g {
             Group::Outer => to += t,
             Group::Inner => ti += t,
             _ => {}
@@ -463,8 +463,8 @@ pub fn wall_torques(sim: &Simulation, groups: &[Group]) -> (f64, f64) {
 pub fn mobile_angular_momentum(sim: &Simulation, groups: &[Group]) -> f64 {
     let p = &sim.particles;
     let mut l = 0.0;
-    for i in 0..p.len() {
-        if groups[i] == Group::Mobile {
+    for (i, g) in groups.iter().enumerate().take(p.len()) {
+        if *g == Group::Mobile {
             let inertia = 0.4 * p.mass[i] * p.radius[i] * p.radius[i];
             l += p.mass[i] * p.pos[i].cross(p.vel[i]).z + inertia * p.spin[i].z;
         }
@@ -741,7 +741,7 @@ impl ShearRun {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
             let next = next_out.min(end);
-            let is_snap = self.opts.snapshots && next % snap_every == 0;
+            let is_snap = self.opts.snapshots && next.is_multiple_of(snap_every);
             if is_snap {
                 self.sim.run(next - s - 1)?;
                 self.sim.set_recording(true);
@@ -749,14 +749,14 @@ impl ShearRun {
             } else {
                 self.sim.run(next - s)?;
             }
-            if next % every == 0 {
+            if next.is_multiple_of(every) {
                 self.append_row()?;
             }
             if is_snap {
                 self.snapshot(next / snap_every)?;
                 self.sim.set_recording(false);
             }
-            if next % snap_every == 0 || next == end {
+            if next.is_multiple_of(snap_every) || next == end {
                 checkpoint::write(&self.dir.join("checkpoint.bin"), &self.sim.checkpoint())?;
             }
             progress(self.sim.step_count(), total);
