@@ -1,6 +1,178 @@
-//! Adapters that run external DEM codes (LIGGGHTS, YADE) on wetcell cases.
+//! Adapters that run external DEM codes on wetcell jobs.
 //!
-//! Nothing is implemented here yet: the external-code trait and the LIGGGHTS
-//! and YADE adapters are the work of the adapter issues. The crate exists so
-//! that the workspace has its final shape.
+//! One trait, [`Code`], with the three steps every external code goes
+//! through: write the input for a [`Job`] into a run directory, run the
+//! program there, parse what it wrote into the common tables
+//! ([`Trajectory`]). A job is the engine-level description of a run (the
+//! native engine's [`Config`] and particles), so every code gets the very
+//! same particles, packing and laws; a code that cannot express part of a
+//! job refuses it with [`AdapterError::Unsupported`], naming what and why.
+//!
+//! Implemented: LIGGGHTS 3.8.0 for jobs of free and fixed particles in free
+//! space with the linear spring-dashpot law ([`liggghts`]). Research notes and
+//! tested decks: `adapters/liggghts/RESEARCH.md`.
 #![warn(missing_docs)]
+
+pub mod dump;
+pub mod liggghts;
+
+use std::path::{Path, PathBuf};
+use wetcell_engine::{Config, DVec3, ParticleInit};
+
+/// What a code is asked to run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Job name (the micro case or run name).
+    pub name: String,
+    /// Laws, time step, boundaries, walls: the native engine's configuration.
+    pub config: Config,
+    /// The particles, with their motion.
+    pub particles: Vec<ParticleInit>,
+    /// Steps to run.
+    pub steps: u64,
+    /// Output every this many steps.
+    pub every: u64,
+}
+
+/// Per-output state of every particle (in the job's particle order).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trajectory {
+    /// Times, s (index 0 is the initial state).
+    pub t: Vec<f64>,
+    /// Positions per output and particle, m.
+    pub pos: Vec<Vec<DVec3>>,
+    /// Velocities, m/s.
+    pub vel: Vec<Vec<DVec3>>,
+    /// Spins, rad/s.
+    pub spin: Vec<Vec<DVec3>>,
+    /// Contact forces, N.
+    pub force: Vec<Vec<DVec3>>,
+}
+
+/// What went wrong with an external code.
+#[derive(Debug, thiserror::Error)]
+pub enum AdapterError {
+    /// The program is not installed.
+    #[error("{code} not found: {hint}")]
+    NotFound {
+        /// Code name.
+        code: String,
+        /// How to get it.
+        hint: String,
+    },
+    /// The job asks for something the code cannot express.
+    #[error("{code} cannot run job `{job}`: {what}")]
+    Unsupported {
+        /// Code name.
+        code: String,
+        /// Job name.
+        job: String,
+        /// What is missing.
+        what: String,
+    },
+    /// The program failed.
+    #[error("{code} failed ({status}) in {dir}; last lines of its output:\n{tail}")]
+    Failed {
+        /// Code name.
+        code: String,
+        /// Exit status.
+        status: String,
+        /// Run directory (kept).
+        dir: PathBuf,
+        /// The last lines of its screen output (lossy UTF-8).
+        tail: String,
+    },
+    /// An output file is truncated or garbled.
+    #[error("{file}:{line}: {message}")]
+    Parse {
+        /// File.
+        file: PathBuf,
+        /// Line, 1-based.
+        line: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// Path.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+impl AdapterError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> AdapterError {
+        AdapterError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// An external DEM code.
+pub trait Code {
+    /// Short name (`liggghts`, `yade`).
+    fn name(&self) -> &'static str;
+    /// The program's version line (fails with [`AdapterError::NotFound`]).
+    fn version(&self) -> Result<String, AdapterError>;
+    /// Write the input for `job` into `dir`.
+    fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError>;
+    /// Run the program in `dir`.
+    fn run(&self, dir: &Path) -> Result<(), AdapterError>;
+    /// Parse the program's outputs in `dir` into the common tables.
+    fn parse(&self, job: &Job, dir: &Path) -> Result<Trajectory, AdapterError>;
+}
+
+/// The outcome of [`run_job`].
+#[derive(Debug)]
+pub struct Outcome {
+    /// The parsed trajectory.
+    pub trajectory: Trajectory,
+    /// The program's version line.
+    pub version: String,
+    /// Wall time of the run step, s.
+    pub wall_s: f64,
+}
+
+/// Write, run and parse `job` with `code`, in `dir` or in a temporary
+/// directory that is removed on success and kept (and named in the error) on
+/// failure.
+pub fn run_job(code: &dyn Code, job: &Job, dir: Option<&Path>) -> Result<Outcome, AdapterError> {
+    let version = code.version()?;
+    let (tmp, path) = match dir {
+        Some(d) => {
+            std::fs::create_dir_all(d).map_err(|e| AdapterError::io(d, e))?;
+            (None, d.to_path_buf())
+        }
+        None => {
+            let t = tempfile::Builder::new()
+                .prefix(&format!("wetcell-{}-", code.name()))
+                .tempdir()
+                .map_err(|e| AdapterError::io(Path::new("temporary directory"), e))?;
+            let p = t.path().to_path_buf();
+            (Some(t), p)
+        }
+    };
+    let result = (|| {
+        code.write_input(job, &path)?;
+        let t0 = std::time::Instant::now();
+        code.run(&path)?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        let trajectory = code.parse(job, &path)?;
+        Ok(Outcome {
+            trajectory,
+            version: version.clone(),
+            wall_s,
+        })
+    })();
+    if result.is_err() {
+        if let Some(t) = tmp {
+            // Keep the directory for inspection.
+            let _ = t.keep();
+        }
+    }
+    result
+}

@@ -444,17 +444,7 @@ fn pair_rows(
             }
         }
     }
-    lanes.process(
-        ctx,
-        spring,
-        flags,
-        pf,
-        ptj,
-        row0,
-        row_f,
-        row_t,
-        records,
-    );
+    lanes.process(ctx, spring, flags, pf, ptj, row0, row_f, row_t, records);
 }
 
 /// Pairs per batch of the pair stage.

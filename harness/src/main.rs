@@ -34,7 +34,7 @@ enum Command {
         /// Directory for micro.csv and micro.json.
         #[arg(long, default_value = "wetcell-out/micro")]
         out: PathBuf,
-        /// Code to run (only `native` so far).
+        /// Codes to run: native, liggghts (comma separated), or all.
         #[arg(long, default_value = "native")]
         code: String,
     },
@@ -381,11 +381,52 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
         },
         Command::Micro { case, out, code } => {
-            if code != "native" {
-                anyhow::bail!("--code {code}: only `native` is available so far (LIGGGHTS and YADE adapters are not built yet)");
+            let codes: Vec<&str> = match code.as_str() {
+                "all" => vec!["native", "liggghts"],
+                c => c.split(',').collect(),
+            };
+            let mut rows = Vec::new();
+            let mut skipped = Vec::new();
+            for c in &codes {
+                match *c {
+                    "native" => rows.extend(micro::run_all_native(case.as_deref())?),
+                    "liggghts" => {
+                        let l = wetcell_adapters::liggghts::Liggghts::default();
+                        match wetcell_adapters::Code::version(&l) {
+                            Ok(v) => {
+                                eprintln!("liggghts: {v}");
+                                let (r, s) = micro::run_all_external(&l, case.as_deref())?;
+                                rows.extend(r);
+                                skipped.extend(s);
+                            }
+                            Err(e) if code == "all" => eprintln!("skipped liggghts: {e}"),
+                            Err(e) => return Err(e.into()),
+                        }
+                    }
+                    "yade" => {
+                        if code == "all" {
+                            eprintln!("skipped yade: the YADE adapter is not built yet");
+                        } else {
+                            anyhow::bail!("--code yade: the YADE adapter is not built yet; use --code native or liggghts");
+                        }
+                    }
+                    other => {
+                        anyhow::bail!("--code {other}: expected native, liggghts, yade or all")
+                    }
+                }
             }
-            let rows = micro::run_all_native(case.as_deref())?;
-            print!("{}", micro::format_table(&rows));
+            if codes.len() > 1 {
+                print!("{}", micro::format_by_code(&rows, &codes));
+            } else {
+                print!("{}", micro::format_table(&rows));
+            }
+            for s in &skipped {
+                println!("skipped {} on {}: {}", s.case, s.code, s.reason);
+            }
+            let failed = rows.iter().filter(|r| !r.pass).count();
+            if codes.len() > 1 {
+                println!("{} passed, {} failed", rows.len() - failed, failed);
+            }
             std::fs::create_dir_all(&out)
                 .with_context(|| format!("cannot create {}", out.display()))?;
             micro::write_csv(&rows, &out.join("micro.csv"))?;
@@ -395,7 +436,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 out.join("micro.csv").display(),
                 out.join("micro.json").display()
             );
-            Ok(if rows.iter().all(|r| r.pass) {
+            Ok(if failed == 0 {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::from(1)

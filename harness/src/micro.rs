@@ -97,30 +97,15 @@ fn row_err(
     }
 }
 
-/// Per-step state of every particle.
-#[derive(Clone, Debug, Default)]
-pub struct Trajectory {
-    /// Times, s (index 0 is the initial state).
-    pub t: Vec<f64>,
-    /// Positions per step and particle, m.
-    pub pos: Vec<Vec<DVec3>>,
-    /// Velocities, m/s.
-    pub vel: Vec<Vec<DVec3>>,
-    /// Spins, rad/s.
-    pub spin: Vec<Vec<DVec3>>,
-    /// Contact forces, N.
-    pub force: Vec<Vec<DVec3>>,
-}
+pub use wetcell_adapters::Trajectory;
 
-impl Trajectory {
-    fn push(&mut self, sim: &Simulation) {
-        let p = &sim.particles;
-        self.t.push(sim.time());
-        self.pos.push(p.pos.clone());
-        self.vel.push(p.vel.clone());
-        self.spin.push(p.spin.clone());
-        self.force.push(p.force.clone());
-    }
+fn push(traj: &mut Trajectory, sim: &Simulation) {
+    let p = &sim.particles;
+    traj.t.push(sim.time());
+    traj.pos.push(p.pos.clone());
+    traj.vel.push(p.vel.clone());
+    traj.spin.push(p.spin.clone());
+    traj.force.push(p.force.clone());
 }
 
 fn mass(d: f64) -> f64 {
@@ -591,10 +576,10 @@ pub fn cases() -> Vec<MicroCase> {
 pub fn run_native(mc: &MicroCase) -> Result<Trajectory, setup::SetupError> {
     let mut sim = setup::simulation(&mc.case, 1)?;
     let mut traj = Trajectory::default();
-    traj.push(&sim);
+    push(&mut traj, &sim);
     for _ in 0..mc.steps {
         sim.step()?;
-        traj.push(&sim);
+        push(&mut traj, &sim);
     }
     Ok(traj)
 }
@@ -741,23 +726,23 @@ pub fn run_pulloff_native(mc: &MicroCase) -> Result<Trajectory, setup::SetupErro
         }
     };
     let mut traj = Trajectory::default();
-    traj.push(&sim);
+    push(&mut traj, &sim);
     // Approach to the target overlap.
     while gap(&sim) > -overlap {
         sim.step()?;
-        traj.push(&sim);
+        push(&mut traj, &sim);
     }
     // Pull apart past 1.5 S_c.
     set(&mut sim, -speed);
     while gap(&sim) < 1.5 * sc {
         sim.step()?;
-        traj.push(&sim);
+        push(&mut traj, &sim);
     }
     // Approach again into contact.
     set(&mut sim, speed);
     while gap(&sim) > -overlap {
         sim.step()?;
-        traj.push(&sim);
+        push(&mut traj, &sim);
     }
     Ok(traj)
 }
@@ -1000,6 +985,113 @@ pub fn run_all_native(filter: Option<&str>) -> Result<Vec<Row>, setup::SetupErro
         ));
     }
     Ok(rows)
+}
+
+/// The engine-level job of a micro case, for an external code.
+pub fn job(mc: &MicroCase) -> wetcell_adapters::Job {
+    wetcell_adapters::Job {
+        name: mc.name().to_string(),
+        config: setup::engine_config(&mc.case, 1),
+        particles: setup::explicit_particles(&mc.case),
+        steps: mc.steps,
+        every: 1,
+    }
+}
+
+/// A case an external code could not run, and why.
+#[derive(Clone, Debug, Serialize)]
+pub struct Skipped {
+    /// Case.
+    pub case: String,
+    /// Code.
+    pub code: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// Run every case that `code` can express and measure it the same way as
+/// the native runs; the cases it cannot express are returned as skipped.
+pub fn run_all_external(
+    code: &dyn wetcell_adapters::Code,
+    filter: Option<&str>,
+) -> Result<(Vec<Row>, Vec<Skipped>), wetcell_adapters::AdapterError> {
+    let mut rows = Vec::new();
+    let mut skipped = Vec::new();
+    for mc in cases() {
+        if filter.is_some_and(|f| !mc.name().contains(f)) {
+            continue;
+        }
+        let skip = |reason: String| Skipped {
+            case: mc.name().to_string(),
+            code: code.name().to_string(),
+            reason,
+        };
+        if matches!(mc.measure, Measure::PullOff { .. } | Measure::Seam { .. }) {
+            skipped.push(skip(match mc.measure {
+                Measure::PullOff { .. } => {
+                    "the Willett bridge is not in this code (easo parity: adapter issue)".into()
+                }
+                _ => "no angular periodic boundary in this code".into(),
+            }));
+            continue;
+        }
+        match wetcell_adapters::run_job(code, &job(&mc), None) {
+            Ok(out) => rows.extend(measure(&mc, &out.trajectory).into_iter().map(|mut r| {
+                r.code = code.name().to_string();
+                r
+            })),
+            Err(wetcell_adapters::AdapterError::Unsupported { what, .. }) => {
+                skipped.push(skip(what))
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok((rows, skipped))
+}
+
+/// One table with a column of measured values (and pass marks) per code.
+pub fn format_by_code(rows: &[Row], codes: &[&str]) -> String {
+    let mut keys: Vec<(String, String, String, f64)> = Vec::new();
+    for r in rows {
+        let k = (
+            r.case.clone(),
+            r.quantity.clone(),
+            r.unit.clone(),
+            r.analytic,
+        );
+        if !keys.iter().any(|x| x.0 == k.0 && x.1 == k.1) {
+            keys.push(k);
+        }
+    }
+    let mut s = format!("{:<30} {:<34} {:>14}", "case", "quantity", "analytic");
+    for c in codes {
+        s.push_str(&format!(" {:>24}", c));
+    }
+    s.push('\n');
+    for (case, q, unit, analytic) in keys {
+        s.push_str(&format!(
+            "{:<30} {:<34} {:>14.7e}",
+            case,
+            format!("{q} [{unit}]"),
+            analytic
+        ));
+        for c in codes {
+            match rows
+                .iter()
+                .find(|r| r.case == case && r.quantity == q && r.code == *c)
+            {
+                Some(r) => s.push_str(&format!(
+                    " {:>14.7e} {:>4} {:>4}",
+                    r.measured,
+                    format!("{:.0e}", r.rel_error).replace("e-0", "e-"),
+                    if r.pass { "ok" } else { "FAIL" }
+                )),
+                None => s.push_str(&format!(" {:>24}", "-")),
+            }
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// The table as aligned text.

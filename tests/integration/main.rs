@@ -4,6 +4,7 @@ mod case_corpus;
 mod cli;
 mod determinism;
 mod engine;
+mod liggghts;
 mod micro;
 mod shearcell;
 

@@ -1,0 +1,417 @@
+//! LIGGGHTS 3.8.0 (Debian's `liggghts`).
+//!
+//! Facts used (each checked in runs, see `adapters/liggghts/RESEARCH.md`):
+//! the exact linear spring-dashpot is `pair_style gran model hooke/stiffness
+//! tangential history absolute_damping on` with `kn`, `kt`, `gamman_abs`
+//! (kg/s), `gammat_abs`, `coefficientFriction` as `property/global
+//! peratomtypepair`; particles come from a data file (`atom_style granular`:
+//! `id type diameter density x y z`, plus a `Velocities` section); particles
+//! without an integrator stay fixed and still get their forces computed;
+//! `stdbuf -o0` keeps the error message when the screen goes to a file;
+//! `dump custom` with `%.17g` gives round-trip doubles, frames at step 0 and
+//! every N steps, positions and velocities at the end of the step.
+//!
+//! Supported jobs so far: free and fixed particles in free space, the linear
+//! normal and tangential laws, gravity, pairs of fixed particles excluded.
+//! Refused with the reason: geometric walls, periodic boundaries, liquid
+//! bridges, a normal force clipped at zero, prescribed motions.
+
+use crate::dump;
+use crate::{AdapterError, Code, Job, Trajectory};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
+
+/// The LIGGGHTS adapter.
+#[derive(Clone, Debug)]
+pub struct Liggghts {
+    /// The program (from `WETCELL_LIGGGHTS`, else `liggghts` on PATH).
+    pub program: PathBuf,
+}
+
+impl Default for Liggghts {
+    fn default() -> Self {
+        Liggghts {
+            program: std::env::var_os("WETCELL_LIGGGHTS")
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("liggghts")),
+        }
+    }
+}
+
+const DECK: &str = "in.wetcell";
+const DATA: &str = "particles.data";
+const DUMP: &str = "dump.wetcell";
+const SCREEN: &str = "screen.txt";
+
+fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
+    AdapterError::Unsupported {
+        code: "liggghts".into(),
+        job: job.name.clone(),
+        what: what.into(),
+    }
+}
+
+/// Check that LIGGGHTS can express the job.
+pub fn check(job: &Job) -> Result<(), AdapterError> {
+    let c = &job.config;
+    if !c.walls.is_empty() {
+        return Err(unsupported(
+            job,
+            "geometric walls are not translated yet (LIGGGHTS needs fix wall/gran meshes)",
+        ));
+    }
+    if c.boundary != Boundary::Open {
+        return Err(unsupported(
+            job,
+            "periodic boundaries: LIGGGHTS has no angular periodicity (use a 360 degree profile); translational periodicity is not translated yet",
+        ));
+    }
+    if c.laws.bridge != BridgeLaw::None {
+        return Err(unsupported(
+            job,
+            "LIGGGHTS has no Willett liquid bridge (its cohesion models are easo, washino, sjkr)",
+        ));
+    }
+    if c.laws.normal.clip_at_zero {
+        return Err(unsupported(
+            job,
+            "hooke/stiffness does not clip the normal force at zero",
+        ));
+    }
+    if job
+        .particles
+        .iter()
+        .any(|p| matches!(p.motion, Motion::Prescribed { .. }))
+    {
+        return Err(unsupported(
+            job,
+            "prescribed motions are not translated yet (fix move)",
+        ));
+    }
+    if job.particles.is_empty() {
+        return Err(unsupported(job, "no particles"));
+    }
+    Ok(())
+}
+
+fn g(x: f64) -> String {
+    format!("{x:e}")
+}
+
+/// The deck and data file of a job.
+pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
+    check(job)?;
+    let c = &job.config;
+    let l = &c.laws;
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let mut rmax: f64 = 0.0;
+    for p in &job.particles {
+        lo = lo.min(p.position);
+        hi = hi.max(p.position);
+        rmax = rmax.max(p.radius);
+    }
+    let margin = 20.0 * rmax.max(1e-6);
+    let (lo, hi) = (lo - DVec3::splat(margin), hi + DVec3::splat(margin));
+    let mut data = String::new();
+    let _ = writeln!(data, "wetcell job {} (generated)\n", job.name);
+    let _ = writeln!(data, "{} atoms\n1 atom types\n", job.particles.len());
+    let _ = writeln!(
+        data,
+        "{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n",
+        g(lo.x),
+        g(hi.x),
+        g(lo.y),
+        g(hi.y),
+        g(lo.z),
+        g(hi.z)
+    );
+    let _ = writeln!(data, "Atoms\n");
+    for (k, p) in job.particles.iter().enumerate() {
+        let x = p.position;
+        let _ = writeln!(
+            data,
+            "{} 1 {} {} {} {} {}",
+            k + 1,
+            g(2.0 * p.radius),
+            g(p.density),
+            g(x.x),
+            g(x.y),
+            g(x.z)
+        );
+    }
+    let _ = writeln!(data, "\nVelocities\n");
+    for (k, p) in job.particles.iter().enumerate() {
+        let (v, w) = match p.motion {
+            Motion::Free => (p.velocity, p.spin),
+            _ => (DVec3::ZERO, DVec3::ZERO),
+        };
+        let _ = writeln!(
+            data,
+            "{} {} {} {} {} {} {}",
+            k + 1,
+            g(v.x),
+            g(v.y),
+            g(v.z),
+            g(w.x),
+            g(w.y),
+            g(w.z)
+        );
+    }
+    let free: Vec<String> = job
+        .particles
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.motion.is_free())
+        .map(|(k, _)| (k + 1).to_string())
+        .collect();
+    let fixed: Vec<String> = job
+        .particles
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| !p.motion.is_free())
+        .map(|(k, _)| (k + 1).to_string())
+        .collect();
+    let mut d = String::new();
+    let _ = writeln!(
+        d,
+        "# wetcell job `{}`: generated deck (atom k+1 is particle k of the job)",
+        job.name
+    );
+    for line in [
+        "atom_style    granular",
+        "atom_modify   map array",
+        "boundary      f f f",
+        "newton        off",
+        "communicate   single vel yes",
+        "units         si",
+    ] {
+        let _ = writeln!(d, "{line}");
+    }
+    let _ = writeln!(d, "read_data     {DATA}");
+    let _ = writeln!(d, "neighbor      {} bin", g(c.skin.max(1e-9)));
+    let _ = writeln!(d, "neigh_modify  delay 0");
+    let _ = writeln!(
+        d,
+        "fix m1 all property/global kn peratomtypepair 1 {}",
+        g(l.normal.stiffness)
+    );
+    let _ = writeln!(
+        d,
+        "fix m2 all property/global kt peratomtypepair 1 {}",
+        g(l.tangential.stiffness)
+    );
+    let _ = writeln!(
+        d,
+        "fix m3 all property/global gamman_abs peratomtypepair 1 {}",
+        g(l.normal.damping)
+    );
+    let _ = writeln!(
+        d,
+        "fix m4 all property/global gammat_abs peratomtypepair 1 {}",
+        g(l.tangential.damping)
+    );
+    let _ = writeln!(
+        d,
+        "fix m5 all property/global coefficientFriction peratomtypepair 1 {}",
+        g(l.tangential.friction)
+    );
+    let _ = writeln!(
+        d,
+        "pair_style gran model hooke/stiffness tangential history absolute_damping on"
+    );
+    let _ = writeln!(d, "pair_coeff * *");
+    let _ = writeln!(d, "timestep {}", g(c.dt));
+    if !free.is_empty() {
+        let _ = writeln!(d, "group mobile id {}", free.join(" "));
+        let _ = writeln!(d, "fix integr mobile nve/sphere");
+    }
+    if !fixed.is_empty() {
+        let _ = writeln!(d, "group walls id {}", fixed.join(" "));
+        if c.exclude_non_free_pairs {
+            let _ = writeln!(d, "neigh_modify exclude group walls walls");
+        }
+    }
+    let gv = c.gravity;
+    if gv.length() > 0.0 {
+        let u = gv.normalize();
+        let _ = writeln!(
+            d,
+            "fix grav all gravity {} vector {} {} {}",
+            g(gv.length()),
+            g(u.x),
+            g(u.y),
+            g(u.z)
+        );
+    }
+    let _ = writeln!(d, "thermo {}", job.steps.max(1));
+    let _ = writeln!(d, "thermo_modify norm no lost ignore");
+    let cols = "id x y z vx vy vz omegax omegay omegaz fx fy fz";
+    let _ = writeln!(d, "dump d1 all custom {} {DUMP} {cols}", job.every.max(1));
+    let _ = writeln!(
+        d,
+        "dump_modify d1 sort id format \"%d{}\"",
+        " %.17g".repeat(12)
+    );
+    let _ = writeln!(d, "run {}", job.steps);
+    Ok((d, data))
+}
+
+fn tail(path: &Path, n: usize) -> String {
+    match std::fs::read(path) {
+        Ok(b) => {
+            let s = String::from_utf8_lossy(&b);
+            let lines: Vec<&str> = s.lines().collect();
+            lines[lines.len().saturating_sub(n)..].join("\n")
+        }
+        Err(e) => format!("(no output: {e})"),
+    }
+}
+
+impl Code for Liggghts {
+    fn name(&self) -> &'static str {
+        "liggghts"
+    }
+
+    fn version(&self) -> Result<String, AdapterError> {
+        let out = Command::new(&self.program).arg("-h").stdin(Stdio::null()).output().map_err(|_| AdapterError::NotFound {
+            code: "liggghts".into(),
+            hint: format!(
+                "`{}` cannot be started; install it with `apt-get install -y liggghts` (as root) or set WETCELL_LIGGGHTS to the program",
+                self.program.display()
+            ),
+        })?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        text.lines()
+            .find(|l| l.starts_with("LIGGGHTS"))
+            .map(|l| l.trim().to_string())
+            .ok_or_else(|| AdapterError::NotFound {
+                code: "liggghts".into(),
+                hint: format!(
+                    "`{} -h` printed no LIGGGHTS version line",
+                    self.program.display()
+                ),
+            })
+    }
+
+    fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
+        let (d, data) = deck(job)?;
+        for (name, text) in [(DECK, d), (DATA, data)] {
+            let p = dir.join(name);
+            std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
+        }
+        Ok(())
+    }
+
+    fn run(&self, dir: &Path) -> Result<(), AdapterError> {
+        let screen = dir.join(SCREEN);
+        let f = std::fs::File::create(&screen).map_err(|e| AdapterError::io(&screen, e))?;
+        let f2 = f.try_clone().map_err(|e| AdapterError::io(&screen, e))?;
+        // stdbuf -o0 keeps the error message of an MPI abort (RESEARCH.md).
+        let stdbuf = Path::new("/usr/bin/stdbuf");
+        let mut cmd = if stdbuf.exists() {
+            let mut c = Command::new(stdbuf);
+            c.arg("-o0").arg(&self.program);
+            c
+        } else {
+            Command::new(&self.program)
+        };
+        let status = cmd
+            .args(["-echo", "none", "-log", "log.liggghts", "-in", DECK])
+            .current_dir(dir)
+            .stdin(Stdio::null())
+            .stdout(f)
+            .stderr(f2)
+            .status()
+            .map_err(|e| AdapterError::io(&self.program, e))?;
+        if !status.success() {
+            return Err(AdapterError::Failed {
+                code: "liggghts".into(),
+                status: status.to_string(),
+                dir: dir.to_path_buf(),
+                tail: tail(&screen, 15),
+            });
+        }
+        Ok(())
+    }
+
+    fn parse(&self, job: &Job, dir: &Path) -> Result<Trajectory, AdapterError> {
+        let p = dir.join(DUMP);
+        let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
+        let frames = dump::parse(&p, &bytes)?;
+        trajectory(job, &p, &frames)
+    }
+}
+
+/// The trajectory of a job from its dump frames (atom k+1 = particle k).
+pub fn trajectory(
+    job: &Job,
+    file: &Path,
+    frames: &[dump::Frame],
+) -> Result<Trajectory, AdapterError> {
+    let n = job.particles.len();
+    let expected = job.steps / job.every.max(1) + 1;
+    if frames.len() as u64 != expected {
+        return Err(AdapterError::Parse {
+            file: file.to_path_buf(),
+            line: 0,
+            message: format!(
+                "{} frames, expected {expected} (run cut short?)",
+                frames.len()
+            ),
+        });
+    }
+    let mut t = Trajectory::default();
+    for f in frames {
+        let col = |name: &str| {
+            f.col(name).ok_or_else(|| AdapterError::Parse {
+                file: file.to_path_buf(),
+                line: 0,
+                message: format!("frame of step {} has no column `{name}`", f.step),
+            })
+        };
+        let c: Vec<usize> = [
+            "id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "fx", "fy", "fz",
+        ]
+        .iter()
+        .map(|s| col(s))
+        .collect::<Result<_, _>>()?;
+        if f.rows.len() != n {
+            return Err(AdapterError::Parse {
+                file: file.to_path_buf(),
+                line: 0,
+                message: format!(
+                    "frame of step {} has {} atoms, the job {n}",
+                    f.step,
+                    f.rows.len()
+                ),
+            });
+        }
+        let v3 = |r: &Vec<f64>, k: usize| DVec3::new(r[c[k]], r[c[k + 1]], r[c[k + 2]]);
+        let mut pos = vec![DVec3::ZERO; n];
+        let mut vel = vec![DVec3::ZERO; n];
+        let mut spin = vec![DVec3::ZERO; n];
+        let mut force = vec![DVec3::ZERO; n];
+        for r in &f.rows {
+            let id = r[c[0]] as usize;
+            if id == 0 || id > n {
+                return Err(AdapterError::Parse {
+                    file: file.to_path_buf(),
+                    line: 0,
+                    message: format!("frame of step {} has atom id {id} outside 1..={n}", f.step),
+                });
+            }
+            pos[id - 1] = v3(r, 1);
+            vel[id - 1] = v3(r, 4);
+            spin[id - 1] = v3(r, 7);
+            force[id - 1] = v3(r, 10);
+        }
+        t.t.push(f.step as f64 * job.config.dt);
+        t.pos.push(pos);
+        t.vel.push(vel);
+        t.spin.push(spin);
+        t.force.push(force);
+    }
+    Ok(t)
+}

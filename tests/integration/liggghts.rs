@@ -1,0 +1,141 @@
+//! The LIGGGHTS adapter against the real program (installed by the test
+//! command; when it is missing these tests print why and pass, and the
+//! command-line test `liggghts_is_installed_for_ci` fails in CI).
+
+use wetcell::micro;
+use wetcell_adapters::liggghts::Liggghts;
+use wetcell_adapters::{run_job, AdapterError, Code};
+
+fn liggghts() -> Option<Liggghts> {
+    let l = Liggghts::default();
+    match l.version() {
+        Ok(_) => Some(l),
+        Err(e) => {
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+#[test]
+fn liggghts_is_installed_for_ci() {
+    if std::env::var_os("CI").is_some() {
+        let v = Liggghts::default()
+            .version()
+            .expect("CI installs LIGGGHTS (scripts/test.sh)");
+        assert!(v.contains("3.8.0"), "{v}");
+    }
+}
+
+#[test]
+fn liggghts_impacts_match_the_analytic_values_as_tightly_as_native() {
+    let Some(l) = liggghts() else { return };
+    let (rows, skipped) = micro::run_all_external(&l, Some("impact")).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(rows.len(), 12);
+    let native = micro::run_all_native(Some("impact")).unwrap();
+    for r in &rows {
+        assert!(r.pass, "{}", micro::format_table(&rows));
+        // Same scheme (velocity Verlet, half-step velocities in the damping):
+        // the two codes agree far below the tolerance.
+        let n = native
+            .iter()
+            .find(|x| x.case == r.case && x.quantity == r.quantity)
+            .unwrap();
+        assert!(
+            ((r.measured - n.measured) / n.measured).abs() < 1e-9,
+            "{r:?} vs {n:?}"
+        );
+    }
+}
+
+#[test]
+fn liggghts_conserves_energy_of_an_elastic_impact() {
+    let Some(l) = liggghts() else { return };
+    let (rows, _) = micro::run_all_external(&l, Some("energy")).unwrap();
+    assert_eq!(rows.len(), 1);
+    assert!(rows[0].pass, "{rows:?}");
+}
+
+#[test]
+fn cases_liggghts_cannot_express_are_skipped_with_the_reason() {
+    let Some(l) = liggghts() else { return };
+    let (_, skipped) = micro::run_all_external(&l, Some("oblique-t4-70")).unwrap();
+    assert_eq!(skipped.len(), 1);
+    assert!(skipped[0].reason.contains("walls"), "{skipped:?}");
+    let (_, skipped) = micro::run_all_external(&l, Some("seam")).unwrap();
+    assert!(
+        skipped.iter().all(|s| s.reason.contains("periodic")),
+        "{skipped:?}"
+    );
+}
+
+#[test]
+fn missing_liggghts_says_how_to_install_it() {
+    let l = Liggghts {
+        program: "/nonexistent/liggghts".into(),
+    };
+    let e = l.version().unwrap_err().to_string();
+    assert!(
+        e.contains("apt-get install -y liggghts") && e.contains("WETCELL_LIGGGHTS"),
+        "{e}"
+    );
+}
+
+#[test]
+fn liggghts_crash_reports_exit_code_and_log_tail_and_keeps_the_directory() {
+    let Some(l) = liggghts() else { return };
+    let mc = micro::cases()
+        .into_iter()
+        .find(|c| c.name() == "impact-equal-coarse")
+        .unwrap();
+    let job = micro::job(&mc);
+    let dir = tempfile::tempdir().unwrap();
+    l.write_input(&job, dir.path()).unwrap();
+    // Break the deck: an unknown command.
+    let deck = dir.path().join("in.wetcell");
+    let text = std::fs::read_to_string(&deck)
+        .unwrap()
+        .replace("run ", "frobnicate 1\nrun ");
+    std::fs::write(&deck, text).unwrap();
+    match l.run(dir.path()) {
+        Err(AdapterError::Failed {
+            status,
+            tail,
+            dir: d,
+            ..
+        }) => {
+            assert!(status.contains('1'), "{status}");
+            assert!(
+                tail.contains("frobnicate") || tail.contains("ERROR"),
+                "{tail}"
+            );
+            assert_eq!(d, dir.path());
+        }
+        other => panic!("expected a failure, got {other:?}"),
+    }
+}
+
+#[test]
+fn truncated_liggghts_output_is_an_error_naming_the_file() {
+    let Some(l) = liggghts() else { return };
+    let mc = micro::cases()
+        .into_iter()
+        .find(|c| c.name() == "impact-equal-coarse")
+        .unwrap();
+    let job = micro::job(&mc);
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_job(&l, &job, Some(dir.path())).unwrap();
+    assert_eq!(out.trajectory.t.len() as u64, job.steps + 1);
+    let dump = dir.path().join("dump.wetcell");
+    let text = std::fs::read_to_string(&dump).unwrap();
+    // Cut the file after half of its frames, at a frame boundary.
+    let cut = text.match_indices("ITEM: TIMESTEP").nth(20).unwrap().0;
+    std::fs::write(&dump, &text[..cut]).unwrap();
+    let e = l.parse(&job, dir.path()).unwrap_err().to_string();
+    assert!(e.contains("dump.wetcell") && e.contains("frames"), "{e}");
+    // Cut inside a frame.
+    std::fs::write(&dump, &text[..cut + 40]).unwrap();
+    let e = l.parse(&job, dir.path()).unwrap_err().to_string();
+    assert!(e.contains("dump.wetcell") && e.contains("truncated"), "{e}");
+}
