@@ -211,45 +211,87 @@ fn branching_one_state_into_several_volumes_reuses_the_packing() {
 }
 
 #[test]
-fn sector_and_full_cell_give_the_same_full_cell_torque() {
+fn sector_and_full_cell_give_the_same_torque_and_velocity_profile() {
     // The same tiny cell as one 360 degree cell and as a 90 degree periodic
-    // sector (times 4), each from its own packing, dry, sheared 0.3 s. Test:
-    // the mean full-cell torques over the second half differ by less than
-    // 3 combined standard errors (block averaging) plus 15 % of their mean,
-    // the allowance for the packing-to-packing spread of two single runs.
+    // sector (times 4), each from its own packing, dry, sheared 0.3 s,
+    // sampled every 100 steps over the second half. Test: the mean full-cell
+    // torques differ by less than 3 combined standard errors (block
+    // averaging) plus 15 % of their mean, and the mean angular velocity of
+    // the mobile particles in three radial bins differs by less than 3
+    // combined standard errors plus 10 % of the wall's Omega; the allowances
+    // cover the packing-to-packing spread of two single runs.
     let base = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml")).unwrap();
     let mut res = Vec::new();
     for angle in ["90.0", "360.0"] {
-        let text = base
-            .replace(
-                "sector_angle_deg = 90.0",
-                &format!("sector_angle_deg = {angle}"),
-            )
-            .replace("duration = 0.05 ", "duration = 0.3 ")
-            .replace("interval = 0.001 ", "interval = 0.002 ");
+        let text = base.replace(
+            "sector_angle_deg = 90.0",
+            &format!("sector_angle_deg = {angle}"),
+        );
         let c = case::parse("tiny", &text).unwrap();
+        let cell = Cell::of(&c).unwrap();
         let (st, _) = shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("state.csv");
-        state::write(&p, &st).unwrap();
-        let opts = ShearOptions {
-            volume_m3: 0.0,
-            duration_s: 0.3,
-            threads: 2,
-            snapshots: false,
+        let mut sim = shearcell::shear_simulation(&c, &st, 0.0, 2).unwrap();
+        let steps = (0.3 / c.dt).round() as u64;
+        let (r_i, r_o) = (cell.spec.inner_radius, cell.spec.outer_radius);
+        let mut torque = Vec::new();
+        let mut bins: Vec<Vec<f64>> = vec![Vec::new(); 3];
+        let mut done = 0;
+        while done < steps {
+            sim.run(100).unwrap();
+            done += 100;
+            if done < steps / 2 {
+                continue;
+            }
+            let (to, ti) = shearcell::wall_torques(&sim, &st.groups);
+            torque.push((2.0 * std::f64::consts::PI / cell.sector) * (to - ti));
+            let mut sum = [0.0; 3];
+            let mut n = [0usize; 3];
+            for (i, g) in st.groups.iter().enumerate() {
+                if *g != Group::Mobile {
+                    continue;
+                }
+                let (x, v) = (sim.particles.pos[i], sim.particles.vel[i]);
+                let rho2 = x.x * x.x + x.y * x.y;
+                let b = (((rho2.sqrt() - r_i) / (r_o - r_i)) * 3.0)
+                    .floor()
+                    .clamp(0.0, 2.0) as usize;
+                sum[b] += (x.x * v.y - x.y * v.x) / rho2;
+                n[b] += 1;
+            }
+            for b in 0..3 {
+                bins[b].push(sum[b] / n[b].max(1) as f64);
+            }
+        }
+        let ms = |x: &[f64]| {
+            (
+                wetcell::stats::mean(x),
+                wetcell::stats::block_standard_error(x),
+            )
         };
-        let mut run = ShearRun::start(&p, opts, &dir.path().join("run")).unwrap();
-        let s = run.run(None, &mut |_, _| {}).unwrap();
-        res.push((s.torque_mean_nm, s.torque_se_nm));
+        res.push((
+            ms(&torque),
+            bins.iter().map(|b| ms(b)).collect::<Vec<_>>(),
+            cell.omega,
+        ));
     }
-    let ((a, sa), (b, sb)) = (res[0], res[1]);
+    let ((a, sa), (b, sb)) = (res[0].0, res[1].0);
     let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.15 * 0.5 * (a + b);
-    eprintln!("sector x4: {a:e} +- {sa:e} N m, full cell: {b:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    eprintln!("torque: sector x4 {a:e} +- {sa:e} N m, full cell {b:e} +- {sb:e} N m, allowed difference {allowed:e}");
     assert!(a > 0.0 && b > 0.0);
     assert!(
         (a - b).abs() < allowed,
-        "sector {a:e} +- {sa:e}, full {b:e} +- {sb:e}, allowed {allowed:e}"
+        "torque: sector {a:e} +- {sa:e}, full {b:e} +- {sb:e}, allowed {allowed:e}"
     );
+    let omega = res[0].2;
+    for k in 0..3 {
+        let ((wa, ea), (wb, eb)) = (res[0].1[k], res[1].1[k]);
+        let allowed = 3.0 * (ea * ea + eb * eb).sqrt() + 0.1 * omega;
+        eprintln!("angular velocity, radial bin {k}: sector {wa:.4} +- {ea:.4}, full {wb:.4} +- {eb:.4} rad/s, allowed {allowed:.4}");
+        assert!(
+            (wa - wb).abs() < allowed,
+            "bin {k}: sector {wa} +- {ea}, full {wb} +- {eb}"
+        );
+    }
 }
 
 #[test]
