@@ -8,8 +8,9 @@
 //! same particles, packing and laws; a code that cannot express part of a
 //! job refuses it with [`AdapterError::Unsupported`], naming what and why.
 //!
-//! Implemented: LIGGGHTS 3.8.0 for jobs of free and fixed particles in free
-//! space with the linear spring-dashpot law ([`liggghts`]). Research notes and
+//! Implemented: LIGGGHTS 3.8.0 for jobs of free, fixed and rotating particles
+//! in free space with the linear spring-dashpot law ([`liggghts`]): the
+//! micro impacts and dry shear cells with particle walls. Research notes and
 //! tested decks: `adapters/liggghts/RESEARCH.md`.
 #![warn(missing_docs)]
 
@@ -32,6 +33,34 @@ pub struct Job {
     pub steps: u64,
     /// Output every this many steps.
     pub every: u64,
+    /// Write the particle trajectory (positions, velocities, spins, forces)
+    /// at every output.
+    pub trajectory: bool,
+    /// Groups whose torque about z is written at every output: name and
+    /// particle indices.
+    pub torque_groups: Vec<(String, Vec<usize>)>,
+}
+
+/// Torques about z on groups of particles at each output: for each group
+/// the sum over its particles of `(x cross F + T)_z` (N m), the torque that
+/// the rest of the system exerts on the group.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TorqueTable {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Group names.
+    pub groups: Vec<String>,
+    /// `values[k][g]`: torque on group g at output k, N m.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// What a run produced, in the common tables.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outputs {
+    /// Particle trajectory (when the job asked for it).
+    pub trajectory: Option<Trajectory>,
+    /// Group torques (when the job named groups).
+    pub torques: Option<TorqueTable>,
 }
 
 /// Per-output state of every particle (in the job's particle order).
@@ -120,17 +149,17 @@ pub trait Code {
     fn version(&self) -> Result<String, AdapterError>;
     /// Write the input for `job` into `dir`.
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError>;
-    /// Run the program in `dir`.
-    fn run(&self, dir: &Path) -> Result<(), AdapterError>;
+    /// Run the program in `dir` (on the input written for `job`).
+    fn run(&self, job: &Job, dir: &Path) -> Result<(), AdapterError>;
     /// Parse the program's outputs in `dir` into the common tables.
-    fn parse(&self, job: &Job, dir: &Path) -> Result<Trajectory, AdapterError>;
+    fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError>;
 }
 
 /// The outcome of [`run_job`].
 #[derive(Debug)]
 pub struct Outcome {
-    /// The parsed trajectory.
-    pub trajectory: Trajectory,
+    /// The parsed outputs.
+    pub outputs: Outputs,
     /// The program's version line.
     pub version: String,
     /// Wall time of the run step, s.
@@ -159,11 +188,11 @@ pub fn run_job(code: &dyn Code, job: &Job, dir: Option<&Path>) -> Result<Outcome
     let result = (|| {
         code.write_input(job, &path)?;
         let t0 = std::time::Instant::now();
-        code.run(&path)?;
+        code.run(job, &path)?;
         let wall_s = t0.elapsed().as_secs_f64();
-        let trajectory = code.parse(job, &path)?;
+        let outputs = code.parse(job, &path)?;
         Ok(Outcome {
-            trajectory,
+            outputs,
             version: version.clone(),
             wall_s,
         })

@@ -14,14 +14,14 @@
 //! Supported jobs so far: free and fixed particles in free space, the linear
 //! normal and tangential laws, gravity, pairs of fixed particles excluded.
 //! Refused with the reason: geometric walls, periodic boundaries, liquid
-//! bridges, a normal force clipped at zero, prescribed motions.
+//! bridges, a normal force clipped at zero, prescribed translations.
 
 use crate::dump;
-use crate::{AdapterError, Code, Job, Trajectory};
+use crate::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
+use wetcell_engine::{Boundary, DVec3, Motion};
 
 /// The LIGGGHTS adapter.
 #[derive(Clone, Debug)]
@@ -44,6 +44,7 @@ const DECK: &str = "in.wetcell";
 const DATA: &str = "particles.data";
 const DUMP: &str = "dump.wetcell";
 const SCREEN: &str = "screen.txt";
+const TORQUE: &str = "torque.txt";
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
     AdapterError::Unsupported {
@@ -62,13 +63,13 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "geometric walls are not translated yet (LIGGGHTS needs fix wall/gran meshes)",
         ));
     }
-    if c.boundary != Boundary::Open {
+    if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
             job,
             "periodic boundaries: LIGGGHTS has no angular periodicity (use a 360 degree profile); translational periodicity is not translated yet",
         ));
     }
-    if c.laws.bridge != BridgeLaw::None {
+    if c.laws.bridge.wet() {
         return Err(unsupported(
             job,
             "LIGGGHTS has no Willett liquid bridge (its cohesion models are easo, washino, sjkr)",
@@ -80,14 +81,28 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "hooke/stiffness does not clip the normal force at zero",
         ));
     }
-    if job
+    let omegas: Vec<f64> = job
         .particles
         .iter()
-        .any(|p| matches!(p.motion, Motion::Prescribed { .. }))
-    {
+        .filter_map(|p| match p.motion {
+            Motion::Prescribed { velocity, omega_z } => Some(if velocity == DVec3::ZERO {
+                Ok(omega_z)
+            } else {
+                Err(())
+            }),
+            _ => None,
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            unsupported(
+                job,
+                "prescribed translations are not translated yet (only rotations about z)",
+            )
+        })?;
+    if omegas.iter().any(|&w| w != omegas[0] || w == 0.0) {
         return Err(unsupported(
             job,
-            "prescribed motions are not translated yet (fix move)",
+            "prescribed rotations must share one non-zero rate",
         ));
     }
     if job.particles.is_empty() {
@@ -166,13 +181,24 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         .filter(|(_, p)| p.motion.is_free())
         .map(|(k, _)| (k + 1).to_string())
         .collect();
-    let fixed: Vec<String> = job
+    let ids = |f: &dyn Fn(&Motion) -> bool| -> Vec<String> {
+        job.particles
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| f(&p.motion))
+            .map(|(k, _)| (k + 1).to_string())
+            .collect()
+    };
+    let fixed = ids(&|m| !m.is_free());
+    let rotating = ids(&|m| matches!(m, Motion::Prescribed { .. }));
+    let omega = job
         .particles
         .iter()
-        .enumerate()
-        .filter(|(_, p)| !p.motion.is_free())
-        .map(|(k, _)| (k + 1).to_string())
-        .collect();
+        .find_map(|p| match p.motion {
+            Motion::Prescribed { omega_z, .. } => Some(omega_z),
+            _ => None,
+        })
+        .unwrap_or(0.0);
     let mut d = String::new();
     let _ = writeln!(
         d,
@@ -223,15 +249,34 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     );
     let _ = writeln!(d, "pair_coeff * *");
     let _ = writeln!(d, "timestep {}", g(c.dt));
+    let group = |d: &mut String, name: &str, ids: &[String]| {
+        // Long id lists in chunks (LIGGGHTS lines are limited in length).
+        for (k, chunk) in ids.chunks(500).enumerate() {
+            if k == 0 {
+                let _ = writeln!(d, "group {name} id {}", chunk.join(" "));
+            } else {
+                let _ = writeln!(d, "group {name}_{k} id {}", chunk.join(" "));
+                let _ = writeln!(d, "group {name} union {name} {name}_{k}");
+            }
+        }
+    };
     if !free.is_empty() {
-        let _ = writeln!(d, "group mobile id {}", free.join(" "));
+        group(&mut d, "mobile", &free);
         let _ = writeln!(d, "fix integr mobile nve/sphere");
     }
     if !fixed.is_empty() {
-        let _ = writeln!(d, "group walls id {}", fixed.join(" "));
+        group(&mut d, "walls", &fixed);
         if c.exclude_non_free_pairs {
             let _ = writeln!(d, "neigh_modify exclude group walls walls");
         }
+    }
+    if !rotating.is_empty() {
+        group(&mut d, "rotating", &rotating);
+        let _ = writeln!(
+            d,
+            "fix spin rotating move rotate 0.0 0.0 0.0 0.0 0.0 1.0 {}",
+            g(2.0 * std::f64::consts::PI / omega)
+        );
     }
     let gv = c.gravity;
     if gv.length() > 0.0 {
@@ -247,13 +292,36 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     }
     let _ = writeln!(d, "thermo {}", job.steps.max(1));
     let _ = writeln!(d, "thermo_modify norm no lost ignore");
-    let cols = "id x y z vx vy vz omegax omegay omegaz fx fy fz";
-    let _ = writeln!(d, "dump d1 all custom {} {DUMP} {cols}", job.every.max(1));
-    let _ = writeln!(
-        d,
-        "dump_modify d1 sort id format \"%d{}\"",
-        " %.17g".repeat(12)
-    );
+    let every = job.every.max(1);
+    if job.trajectory {
+        let cols = "id x y z vx vy vz omegax omegay omegaz fx fy fz";
+        let _ = writeln!(d, "dump d1 all custom {every} {DUMP} {cols}");
+        let _ = writeln!(
+            d,
+            "dump_modify d1 sort id format \"%d{}\"",
+            " %.17g".repeat(12)
+        );
+    }
+    if !job.torque_groups.is_empty() {
+        // Torque about z on each group: sum of x fy - y fx + tqz (RESEARCH.md, case 2).
+        let _ = writeln!(d, "compute tq all property/atom tqx tqy tqz");
+        let _ = writeln!(d, "variable tz atom x*fy-y*fx+c_tq[3]");
+        let mut fields = vec!["$(step)".to_string()];
+        for (k, (_, members)) in job.torque_groups.iter().enumerate() {
+            let ids: Vec<String> = members.iter().map(|i| (i + 1).to_string()).collect();
+            group(&mut d, &format!("tg{k}"), &ids);
+            let _ = writeln!(d, "compute T{k} tg{k} reduce sum v_tz");
+            let _ = writeln!(d, "variable T{k} equal c_T{k}");
+            fields.push(format!("${{T{k}}}"));
+        }
+        let names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+        let _ = writeln!(
+            d,
+            "fix tprint all print {every} \"{}\" file {TORQUE} screen no title \"# step {}\"",
+            fields.join(" "),
+            names.join(" ")
+        );
+    }
     let _ = writeln!(d, "run {}", job.steps);
     Ok((d, data))
 }
@@ -304,7 +372,7 @@ impl Code for Liggghts {
         Ok(())
     }
 
-    fn run(&self, dir: &Path) -> Result<(), AdapterError> {
+    fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let screen = dir.join(SCREEN);
         let f = std::fs::File::create(&screen).map_err(|e| AdapterError::io(&screen, e))?;
         let f2 = f.try_clone().map_err(|e| AdapterError::io(&screen, e))?;
@@ -336,11 +404,18 @@ impl Code for Liggghts {
         Ok(())
     }
 
-    fn parse(&self, job: &Job, dir: &Path) -> Result<Trajectory, AdapterError> {
-        let p = dir.join(DUMP);
-        let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
-        let frames = dump::parse(&p, &bytes)?;
-        trajectory(job, &p, &frames)
+    fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {
+        let mut out = Outputs::default();
+        if job.trajectory {
+            let p = dir.join(DUMP);
+            let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
+            let frames = dump::parse(&p, &bytes)?;
+            out.trajectory = Some(trajectory(job, &p, &frames)?);
+        }
+        if !job.torque_groups.is_empty() {
+            out.torques = Some(torques(job, &dir.join(TORQUE))?);
+        }
+        Ok(out)
     }
 }
 
@@ -412,6 +487,59 @@ pub fn trajectory(
         t.vel.push(vel);
         t.spin.push(spin);
         t.force.push(force);
+    }
+    Ok(t)
+}
+
+/// Parse the `fix print` torque file: a `#` title line, then `step T0 T1 ...`.
+/// LIGGGHTS evaluates the print at step 0 of the run too when the step is a
+/// multiple of the interval; the rows must cover every output.
+pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
+    let bytes = std::fs::read(path).map_err(|e| AdapterError::io(path, e))?;
+    let err = |line: usize, message: String| AdapterError::Parse {
+        file: path.to_path_buf(),
+        line,
+        message,
+    };
+    let text = std::str::from_utf8(&bytes).map_err(|_| err(0, "not UTF-8".into()))?;
+    if !text.is_empty() && !text.ends_with('\n') {
+        return Err(err(
+            text.lines().count(),
+            "the file ends in the middle of a line (truncated)".into(),
+        ));
+    }
+    let ng = job.torque_groups.len();
+    let mut t = TorqueTable {
+        groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
+        ..Default::default()
+    };
+    for (k, line) in text.lines().enumerate() {
+        if line.starts_with('#') || line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
+        if v.len() != ng + 1 {
+            return Err(err(
+                k + 1,
+                format!("{} values, expected the step and {ng} torques", v.len()),
+            ));
+        }
+        t.t.push(v[0] * job.config.dt);
+        t.values.push(v[1..].to_vec());
+    }
+    let expected = (job.steps / job.every.max(1)) as usize;
+    if t.t.len() < expected {
+        return Err(err(
+            0,
+            format!(
+                "{} torque rows, expected at least {expected} (run cut short?)",
+                t.t.len()
+            ),
+        ));
     }
     Ok(t)
 }

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod case;
 pub mod checkpoint;
 pub mod micro;
+pub mod native;
 pub mod output;
 pub mod profiles;
 pub mod setup;

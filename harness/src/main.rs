@@ -75,9 +75,14 @@ enum Command {
         /// Bridge volumes with units, comma separated (default: the case's).
         #[arg(long, value_delimiter = ',')]
         vb: Vec<String>,
-        /// Output directory: DIR/prepare and DIR/vb-<V>nl.
+        /// Output directory: DIR/prepare and DIR/vb-<V>nl (DIR/<code>-vb-<V>nl with --code).
         #[arg(long, default_value = "wetcell-out/run")]
         out: PathBuf,
+        /// Codes, comma separated: native (default) and liggghts. With more
+        /// than native, every code runs the same job from the same state file
+        /// (full 360 degree profiles only, e.g. crosscode-smoke).
+        #[arg(long, default_value = "native", value_delimiter = ',')]
+        code: Vec<String>,
         #[command(flatten)]
         args: ShearArgs,
     },
@@ -112,6 +117,9 @@ struct ShearArgs {
     /// Do not write particle and contact snapshots.
     #[arg(long)]
     no_snapshots: bool,
+    /// `run` only: use this prepared state instead of preparing one.
+    #[arg(long)]
+    state: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -301,7 +309,84 @@ fn run(cli: Cli) -> Result<ExitCode> {
             profile,
             vb,
             out,
+            code,
             args,
+        } if code.iter().any(|c| c != "native") => {
+            let case = profiles::load(&profile)?;
+            let vols: Vec<f64> = if vb.is_empty() {
+                vec![case.bridge_volume]
+            } else {
+                vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+            };
+            let t = threads(args.threads);
+            let duration = args.duration.unwrap_or(case.spec.time.duration);
+            let cell = shearcell::Cell::of(&case)?;
+            let mut codes: Vec<Box<dyn wetcell_adapters::Code>> = Vec::new();
+            for c in &code {
+                match c.as_str() {
+                    "native" => codes.push(Box::new(wetcell::native::Native { threads: t })),
+                    "liggghts" => {
+                        let l = wetcell_adapters::liggghts::Liggghts::default();
+                        match wetcell_adapters::Code::version(&l) {
+                            Ok(v) => {
+                                println!("liggghts: {v}");
+                                codes.push(Box::new(l));
+                            }
+                            Err(e) => println!("skipped liggghts: {e}"),
+                        }
+                    }
+                    "yade" => println!("skipped yade: the YADE adapter is not built yet"),
+                    other => anyhow::bail!("--code {other}: expected native, liggghts or yade"),
+                }
+            }
+            let state = match &args.state {
+                Some(p) => p.clone(),
+                None => prepare(&profile, &out.join("prepare"), t)?,
+            };
+            let st = state::read(&state)?;
+            let mut table = Vec::new();
+            for v in vols {
+                let job = shearcell::crosscode_job(&case, &st, v, duration)?;
+                for c in &codes {
+                    let dir = out.join(format!("{}-vb-{}nl", c.name(), v * 1e12));
+                    println!(
+                        "running {} on `{}` ({} particles, {} steps) in {} ...",
+                        c.name(),
+                        job.name,
+                        job.particles.len(),
+                        job.steps,
+                        dir.display()
+                    );
+                    let o = wetcell_adapters::run_job(c.as_ref(), &job, Some(&dir)).map_err(|e| match e {
+                        wetcell_adapters::AdapterError::Unsupported { .. } if cell.n != 1 => anyhow::anyhow!(
+                            "{e}; profile `{profile}` is a {} degree sector: use a full 360 degree profile such as crosscode-smoke",
+                            360 / cell.n
+                        ),
+                        e => e.into(),
+                    })?;
+                    let (m, se, n) = shearcell::full_torque_stats(
+                        o.outputs.torques.as_ref().expect("torque groups"),
+                        cell.sector,
+                    );
+                    table.push((v * 1e12, c.name(), m, se, n, o.wall_s));
+                }
+            }
+            println!(
+                "\n{:>10} {:>10} {:>14} {:>12} {:>8} {:>10}",
+                "V_b [nl]", "code", "torque [N m]", "s.e. [N m]", "samples", "wall [s]"
+            );
+            for (v, c, m, se, n, w) in &table {
+                println!("{v:>10} {c:>10} {m:>14.5e} {se:>12.2e} {n:>8} {w:>10.1}");
+            }
+            println!("(full-cell torque of the walls on the material, eq. 8, mean over the second half; block-averaged standard error)");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run {
+            profile,
+            vb,
+            out,
+            args,
+            ..
         } => {
             let case = profiles::load(&profile)?;
             let vols: Vec<f64> = if vb.is_empty() {

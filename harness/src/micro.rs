@@ -995,6 +995,8 @@ pub fn job(mc: &MicroCase) -> wetcell_adapters::Job {
         particles: setup::explicit_particles(&mc.case),
         steps: mc.steps,
         every: 1,
+        trajectory: true,
+        torque_groups: Vec::new(),
     }
 }
 
@@ -1036,10 +1038,14 @@ pub fn run_all_external(
             continue;
         }
         match wetcell_adapters::run_job(code, &job(&mc), None) {
-            Ok(out) => rows.extend(measure(&mc, &out.trajectory).into_iter().map(|mut r| {
-                r.code = code.name().to_string();
-                r
-            })),
+            Ok(out) => rows.extend(
+                measure(&mc, out.outputs.trajectory.as_ref().expect("asked for"))
+                    .into_iter()
+                    .map(|mut r| {
+                        r.code = code.name().to_string();
+                        r
+                    }),
+            ),
             Err(wetcell_adapters::AdapterError::Unsupported { what, .. }) => {
                 skipped.push(skip(what))
             }

@@ -7,6 +7,10 @@ use std::path::Path;
 pub const PROFILES: &[(&str, &str)] = &[
     ("paper", include_str!("../profiles/paper.toml")),
     ("smoke", include_str!("../profiles/smoke.toml")),
+    (
+        "crosscode-smoke",
+        include_str!("../profiles/crosscode-smoke.toml"),
+    ),
     ("bench-bed", include_str!("../profiles/bench-bed.toml")),
 ];
 

@@ -876,3 +876,68 @@ pub fn read_timeseries(path: &Path) -> Result<TimeSeries> {
     }
     Ok(ts)
 }
+
+/// The engine-level job of a shear run for any code: the state's particles
+/// (inner group fixed, outer group rotating), the case's laws with the
+/// bridge volume, torque groups `outer` and `inner`, no backing walls (the
+/// external codes have none; the particle walls hold the material).
+pub fn crosscode_job(
+    case: &Case,
+    st: &State,
+    volume: f64,
+    duration: f64,
+) -> Result<wetcell_adapters::Job> {
+    let cell = Cell::of(case)?;
+    let sim_particles: Vec<ParticleInit> = st
+        .particles
+        .iter()
+        .zip(&st.groups)
+        .map(|(p, g)| {
+            let mut p = p.clone();
+            p.motion = match g {
+                Group::Inner => Motion::Fixed,
+                Group::Outer => Motion::Prescribed {
+                    velocity: DVec3::ZERO,
+                    omega_z: cell.omega,
+                },
+                _ => p.motion,
+            };
+            p
+        })
+        .collect();
+    let mut cfg = cell_config(case, &cell, laws_with_volume(case, volume)?, 1);
+    cfg.walls.clear();
+    let members = |want: Group| -> Vec<usize> {
+        (0..st.groups.len())
+            .filter(|&i| st.groups[i] == want)
+            .collect()
+    };
+    Ok(wetcell_adapters::Job {
+        name: format!("{} {} nl", case.spec.name, volume * 1e12),
+        config: cfg,
+        particles: sim_particles,
+        steps: (duration / case.dt).round() as u64,
+        every: ((case.spec.output.interval / case.dt).round() as u64).max(1),
+        trajectory: false,
+        torque_groups: vec![
+            ("outer".into(), members(Group::Outer)),
+            ("inner".into(), members(Group::Inner)),
+        ],
+    })
+}
+
+/// Mean full-cell torque (eq. 8, torque of the walls on the material) over
+/// the second half of a torque table with groups `outer` and `inner`, and
+/// its block-averaged standard error, N m.
+pub fn full_torque_stats(table: &wetcell_adapters::TorqueTable, sector: f64) -> (f64, f64, usize) {
+    let f = 2.0 * std::f64::consts::PI / sector;
+    let half = table.t.last().copied().unwrap_or(0.0) * 0.5;
+    let v: Vec<f64> = table
+        .t
+        .iter()
+        .zip(&table.values)
+        .filter(|(t, _)| **t > half)
+        .map(|(_, row)| f * (-row[0] + row[1]))
+        .collect();
+    (stats::mean(&v), stats::block_standard_error(&v), v.len())
+}

@@ -98,7 +98,7 @@ fn liggghts_crash_reports_exit_code_and_log_tail_and_keeps_the_directory() {
         .unwrap()
         .replace("run ", "frobnicate 1\nrun ");
     std::fs::write(&deck, text).unwrap();
-    match l.run(dir.path()) {
+    match l.run(&job, dir.path()) {
         Err(AdapterError::Failed {
             status,
             tail,
@@ -126,7 +126,10 @@ fn truncated_liggghts_output_is_an_error_naming_the_file() {
     let job = micro::job(&mc);
     let dir = tempfile::tempdir().unwrap();
     let out = run_job(&l, &job, Some(dir.path())).unwrap();
-    assert_eq!(out.trajectory.t.len() as u64, job.steps + 1);
+    assert_eq!(
+        out.outputs.trajectory.unwrap().t.len() as u64,
+        job.steps + 1
+    );
     let dump = dir.path().join("dump.wetcell");
     let text = std::fs::read_to_string(&dump).unwrap();
     // Cut the file after half of its frames, at a frame boundary.
@@ -138,4 +141,41 @@ fn truncated_liggghts_output_is_an_error_naming_the_file() {
     std::fs::write(&dump, &text[..cut + 40]).unwrap();
     let e = l.parse(&job, dir.path()).unwrap_err().to_string();
     assert!(e.contains("dump.wetcell") && e.contains("truncated"), "{e}");
+}
+
+#[test]
+fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
+    // The tiny cell as a full 360 degree cell, prepared once natively; both
+    // codes run the identical job (same particles, walls, laws, dry) for
+    // 0.2 s. Test: the mean full-cell torques over the second half differ by
+    // less than 3 combined standard errors, sqrt(se_native^2 + se_liggghts^2)
+    // with each se from block averaging, plus 10 % of their mean for the
+    // known differences of the laws (LIGGGHTS limits friction by |F_n|, the
+    // native engine by max(F_n, 0); torque lever r against r - delta/2).
+    let Some(l) = liggghts() else { return };
+    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
+        .unwrap()
+        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0");
+    let c = wetcell::case::parse("tiny360", &text).unwrap();
+    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+    let job = wetcell::shearcell::crosscode_job(&c, &st, 0.0, 0.2).unwrap();
+    let native = wetcell::native::Native { threads: 2 };
+    let a = run_job(&native, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let sector = 2.0 * std::f64::consts::PI;
+    let (ma, sa, _) =
+        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
+    let (mb, sb, _) =
+        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
+    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
+    eprintln!("native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    assert!(ma > 0.0 && mb > 0.0);
+    assert!(
+        (ma - mb).abs() < allowed,
+        "native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
+    );
+    // Newton's third law inside LIGGGHTS: the torques on the walls and on the
+    // material cancel, so the wall torques alone balance the material's.
+    let tb = b.outputs.torques.unwrap();
+    assert_eq!(tb.groups, ["outer", "inner"]);
 }

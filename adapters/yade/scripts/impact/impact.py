@@ -42,7 +42,7 @@ if mode == "pair":
     b1 = O.bodies.append(sphere((x1, 0, 0), r, material=mat))
     b2 = O.bodies.append(sphere((x2, 0, 0), r, material=mat))
 else:
-    x1, x2 = -(r + gap0), 0.0
+    x1, x2 = -(d + gap0), 0.0
     v1, v2 = vrel, 0.0
     b1 = O.bodies.append(sphere((x1, 0, 0), r, material=mat))
     b2 = O.bodies.append(sphere((x2, 0, 0), r, material=mat, fixed=True))  # dynamic=False
@@ -63,7 +63,12 @@ O.dt = dt
 # After O.step(): O.iter = n, pos = x(n dt), vel = v((n - 1/2) dt) (leapfrog mid-step),
 # O.forces = forces evaluated in that step (at x((n-1) dt)).
 rows = []
+phys_seen = [float("nan")] * 4
 def rec():
+    if phys_seen[0] != phys_seen[0]:
+        for I in O.interactions:
+            if I.isReal:
+                phys_seen[:] = [I.phys.kn, I.phys.cn, I.phys.ks, I.phys.cs]
     p1 = O.bodies[b1].state.pos[0]; p2 = O.bodies[b2].state.pos[0]
     u1 = O.bodies[b1].state.vel[0]; u2 = O.bodies[b2].state.vel[0]
     f1 = O.forces.f(b1)[0]
@@ -74,6 +79,14 @@ nsteps = int(math.ceil(1.2 * t_needed / dt)) + 5
 for i in range(nsteps):
     O.step()
     rec()
+
+# trajectory first, so that it exists even when the analysis fails
+tmp = outfile + ".traj.tmp"
+with open(tmp, "w") as f:
+    f.write("# iter time x1 x2 v1 v2 fx1 nreal  (x after step iter; v = mid-step velocity)\n")
+    for r_ in rows:
+        f.write("%d %.17g %.17g %.17g %.17g %.17g %.17g %d\n" % r_)
+os.rename(tmp, outfile + ".traj")
 
 # --- analysis ---
 def overlap(row):
@@ -89,13 +102,19 @@ tc_meas = cross[1] - cross[0]
 vrel_in = rows[0][5] - rows[0][4]
 vrel_out = rows[-1][5] - rows[-1][4]
 e_meas = -vrel_out / vrel_in
+# analytic end of the (clipped) force: k x + g0 x' = 0 at w t = pi - atan(g0 w / (k - g0 beta))
+beta = g0 / (2 * meff)
+tf_an = (math.pi - math.atan(g0 * w / (k - g0 * beta))) / w
 # force clipping: any step with an attractive force on body 1 (positive fx) while overlapping?
 max_attr = max(r_[6] for r_ in rows)
 # first step where the force is zero while still overlapping (end of force, clipped)
-pos_force_end = None
-for a in rows[1:]:
-    if overlap(a) > 0 and a[6] == 0.0 and a[7] > 0 and a[1] > cross[0] + tc / 2:
-        pos_force_end = a[1]; break
+# the force recorded after step n was evaluated at x((n-1) dt): bracket its zero between
+# the last evaluation point with a nonzero force and the first with zero force
+tf_lo = tf_hi = float("nan")
+for j in range(1, len(rows)):
+    a = rows[j]
+    if overlap(rows[j - 1]) > 0 and a[6] == 0.0 and rows[j - 1][1] > cross[0] + tc / 2:
+        tf_hi = rows[j - 1][1] - cross[0]; tf_lo = rows[j - 2][1] - cross[0]; break
 
 # clipped analytic solution (force max(0, k x + g0 x')) by fine RK4 integration
 def clipped():
@@ -125,7 +144,10 @@ out.append("nsteps = %d" % nsteps)
 out.append("mass = %.17g" % O.bodies[b1].state.mass)
 out.append("mass_expected = %.17g" % m)
 out.append("meff = %.17g" % meff)
-out.append("kn_phys = %.17g" % float("nan") if True else "")
+out.append("phys_kn = %.17g" % phys_seen[0])
+out.append("phys_cn = %.17g" % phys_seen[1])
+out.append("phys_ks = %.17g" % phys_seen[2])
+out.append("phys_cs = %.17g" % phys_seen[3])
 out.append("tc_analytic_unclipped = %.17g" % tc)
 out.append("e_analytic_unclipped = %.17g" % e_an)
 out.append("tc_analytic_clipped = %.17g" % tc_clip)
@@ -139,18 +161,13 @@ out.append("e_relerr_vs_unclipped = %.6e" % (e_meas / e_an - 1))
 out.append("tc_relerr_vs_clipped = %.6e" % (tc_meas / tc_clip - 1))
 out.append("e_relerr_vs_clipped = %.6e" % (e_meas / e_clip - 1))
 out.append("max_fx_on_body1 = %.17g" % max_attr)
-out.append("first_zero_force_while_overlapping_t = %s" % (repr(pos_force_end)))
+out.append("force_duration_analytic = %.17g" % tf_an)
+out.append("force_duration_measured_bracket = %.17g %.17g" % (tf_lo, tf_hi))
 txt = "\n".join(x for x in out if x) + "\n"
 tmp = outfile + ".tmp"
 with open(tmp, "w") as f:
     f.write(txt)
 os.rename(tmp, outfile)
-tmp = outfile + ".traj.tmp"
-with open(tmp, "w") as f:
-    f.write("# iter time x1 x2 v1 v2 fx1 nreal  (x after step iter; v = mid-step velocity)\n")
-    for r_ in rows:
-        f.write("%d %.17g %.17g %.17g %.17g %.17g %.17g %d\n" % r_)
-os.rename(tmp, outfile + ".traj")
 sys.stdout.write(txt)
 if not (0.9 < e_meas < 1.0 and 0.5 * tc < tc_meas < 1.5 * tc):
     fail(3, "implausible result")
