@@ -10,12 +10,14 @@
 //!
 //! Implemented: LIGGGHTS 3.8.0 for jobs of free, fixed and rotating particles
 //! in free space with the linear spring-dashpot law ([`liggghts`]): the
-//! micro impacts and dry shear cells with particle walls. Research notes and
+//! micro impacts and dry shear cells with particle walls. YADE 2023.02a for
+//! the micro jobs of free and fixed spheres ([`yade`]). Research notes and
 //! tested decks: `adapters/liggghts/RESEARCH.md`.
 #![warn(missing_docs)]
 
 pub mod dump;
 pub mod liggghts;
+pub mod yade;
 
 use std::path::{Path, PathBuf};
 use wetcell_engine::{Config, DVec3, ParticleInit};
@@ -153,6 +155,10 @@ pub trait Code {
     fn run(&self, job: &Job, dir: &Path) -> Result<(), AdapterError>;
     /// Parse the program's outputs in `dir` into the common tables.
     fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError>;
+    /// Whether this code always clips the normal force at zero (YADE).
+    fn clips_normal_force(&self) -> bool {
+        false
+    }
 }
 
 /// The outcome of [`run_job`].

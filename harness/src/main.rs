@@ -467,7 +467,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         },
         Command::Micro { case, out, code } => {
             let codes: Vec<&str> = match code.as_str() {
-                "all" => vec!["native", "liggghts"],
+                "all" => vec!["native", "liggghts", "yade"],
                 c => c.split(',').collect(),
             };
             let mut rows = Vec::new();
@@ -489,10 +489,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         }
                     }
                     "yade" => {
-                        if code == "all" {
-                            eprintln!("skipped yade: the YADE adapter is not built yet");
-                        } else {
-                            anyhow::bail!("--code yade: the YADE adapter is not built yet; use --code native or liggghts");
+                        let y = wetcell_adapters::yade::Yade::default();
+                        match wetcell_adapters::Code::version(&y) {
+                            Ok(v) => {
+                                eprintln!("yade: {v}");
+                                let (r, s) = micro::run_all_external(&y, case.as_deref())?;
+                                rows.extend(r);
+                                skipped.extend(s);
+                            }
+                            Err(e) if code == "all" => eprintln!("skipped yade: {e}"),
+                            Err(e) => return Err(e.into()),
                         }
                     }
                     other => {

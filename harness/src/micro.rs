@@ -589,8 +589,27 @@ fn crossing(t: &[f64], f: &[f64], k: usize) -> f64 {
     t[k - 1] + (t[k] - t[k - 1]) * (0.0 - f[k - 1]) / (f[k] - f[k - 1])
 }
 
+/// Contact time and restitution of the linear law with the normal force
+/// clipped at zero (YADE): the force vanishes at `w t1 = pi - atan(g w /
+/// (k - g beta))`, after which the bodies fly apart freely, so the overlap ends
+/// at `t1 + delta(t1) / |delta'(t1)|` and `e = |delta'(t1)| / v0`.
+fn clipped_tc_e(k: f64, gamma: f64, m: f64) -> (f64, f64) {
+    let beta = gamma / (2.0 * m);
+    let w = (k / m - beta * beta).sqrt();
+    let t1 = (PI - (gamma * w / (k - gamma * beta)).atan()) / w;
+    // For unit approach speed:
+    let delta = (-beta * t1).exp() * (w * t1).sin() / w;
+    let rate = (-beta * t1).exp() * ((w * t1).cos() - beta / w * (w * t1).sin());
+    (t1 + delta / (-rate), -rate)
+}
+
 /// Measure a trajectory of `mc` (produced by any code) into table rows.
 pub fn measure(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
+    measure_with(mc, traj, mc.case.spec.contact.normal.clip_at_zero)
+}
+
+/// [`measure`], against the clipped analytic solution when `clipped`.
+pub fn measure_with(mc: &MicroCase, traj: &Trajectory, clipped: bool) -> Vec<Row> {
     let name = mc.name();
     let list = &mc.case.spec.particles.list;
     match &mc.measure {
@@ -601,7 +620,11 @@ pub fn measure(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
                 .iter()
                 .map(|p| r1 + r2 - (p[1] - p[0]).length())
                 .collect();
-            let (tc, e) = linear_tc_e(K, GAMMA, *m_eff);
+            let (tc, e) = if clipped {
+                clipped_tc_e(K, GAMMA, *m_eff)
+            } else {
+                linear_tc_e(K, GAMMA, *m_eff)
+            };
             let Some(ks) = delta.iter().position(|&d| d > 0.0) else {
                 return vec![row(
                     name,
@@ -628,25 +651,24 @@ pub fn measure(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
             let n = (traj.pos[0][1] - traj.pos[0][0]).normalize();
             let rel_v = |k: usize| (traj.vel[k][1] - traj.vel[k][0]).dot(n);
             let e_meas = -rel_v(traj.t.len() - 1) / rel_v(0);
-            vec![
-                row(
-                    name,
+            let (qt, qe, nt, ne) = if clipped {
+                (
+                    "contact time (force clipped at 0)",
+                    "restitution (force clipped at 0)",
+                    "clipped law: the force ends at w t1 = pi - atan(g w/(k - g b)); t1 + delta(t1)/|delta'(t1)|",
+                    "clipped law: e = |delta'(t1)| / v0",
+                )
+            } else {
+                (
                     "contact time",
-                    "s",
-                    tc,
-                    t_meas,
-                    *tol,
-                    "t_c = pi / sqrt(k/m - (g/2m)^2); start and end interpolated",
-                ),
-                row(
-                    name,
                     "restitution",
-                    "-",
-                    e,
-                    e_meas,
-                    *tol,
+                    "t_c = pi / sqrt(k/m - (g/2m)^2); start and end interpolated",
                     "e = exp(-g t_c / 2m)",
-                ),
+                )
+            };
+            vec![
+                row(name, qt, "s", tc, t_meas, *tol, nt),
+                row(name, qe, "-", e, e_meas, *tol, ne),
             ]
         }
         Measure::Oblique {
@@ -1039,12 +1061,16 @@ pub fn run_all_external(
         }
         match wetcell_adapters::run_job(code, &job(&mc), None) {
             Ok(out) => rows.extend(
-                measure(&mc, out.outputs.trajectory.as_ref().expect("asked for"))
-                    .into_iter()
-                    .map(|mut r| {
-                        r.code = code.name().to_string();
-                        r
-                    }),
+                measure_with(
+                    &mc,
+                    out.outputs.trajectory.as_ref().expect("asked for"),
+                    code.clips_normal_force(),
+                )
+                .into_iter()
+                .map(|mut r| {
+                    r.code = code.name().to_string();
+                    r
+                }),
             ),
             Err(wetcell_adapters::AdapterError::Unsupported { what, .. }) => {
                 skipped.push(skip(what))

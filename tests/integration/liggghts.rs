@@ -11,6 +11,10 @@ fn liggghts() -> Option<Liggghts> {
     match l.version() {
         Ok(_) => Some(l),
         Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI installs LIGGGHTS (scripts/test.sh): {e}"
+            );
             eprintln!("skipped: {e}");
             None
         }

@@ -7,6 +7,7 @@ mod engine;
 mod liggghts;
 mod micro;
 mod shearcell;
+mod yade;
 
 /// The repository root.
 pub fn root() -> std::path::PathBuf {

@@ -146,6 +146,7 @@ fn wall_torque_balances_angular_momentum_of_the_mobile_particles() {
     let dl = shearcell::mobile_angular_momentum(&sim, groups) - l0;
     assert!(scale > 0.0);
     let rel = (dl - integral).abs() / scale;
+    eprintln!("angular momentum balance: dL = {dl:e}, integral = {integral:e}, rel = {rel:e}");
     assert!(
         rel < 1e-6,
         "dL = {dl:e}, integral = {integral:e}, rel = {rel:e}"
