@@ -128,7 +128,10 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         rmax = rmax.max(p.radius);
     }
     let margin = 20.0 * rmax.max(1e-6);
-    let (lo, hi) = (lo - DVec3::splat(margin), hi + DVec3::splat(margin));
+    let (lo, hi) = match c.bounds {
+        Some(b) => b,
+        None => (lo - DVec3::splat(margin), hi + DVec3::splat(margin)),
+    };
     let mut data = String::new();
     let _ = writeln!(data, "wetcell job {} (generated)\n", job.name);
     let _ = writeln!(data, "{} atoms\n1 atom types\n", job.particles.len());

@@ -102,6 +102,10 @@ pub struct Config {
     pub threads: usize,
     /// A free particle faster than this stops the run as exploding, m/s.
     pub max_speed: f64,
+    /// The simulation box (lower and upper corner), m: a free particle found
+    /// outside it at a neighbour list build is lost: it is fixed where it is
+    /// and counted (as LIGGGHTS deletes atoms that leave its box).
+    pub bounds: Option<(DVec3, DVec3)>,
 }
 
 /// The second body of a contact.
@@ -279,6 +283,7 @@ pub struct Simulation {
     timings: StageTimings,
     rebuild_due: bool,
     list_extra: f64,
+    lost: usize,
 }
 
 /// Geometry of one interaction, ready for the laws.
@@ -676,6 +681,7 @@ impl Simulation {
             timings: StageTimings::default(),
             rebuild_due: true,
             list_extra: 0.0,
+            lost: 0,
             cfg,
         };
         sim.pool_install(|s| {
@@ -903,6 +909,7 @@ impl Simulation {
             timings: StageTimings::default(),
             rebuild_due,
             list_extra: cp.list_extra,
+            lost: 0,
             cfg,
         };
         sim.balance_chunks();
@@ -915,7 +922,22 @@ impl Simulation {
         self.particles.set_motion(i, motion);
     }
 
+    /// Number of free particles lost through the box (see [`Config::bounds`]).
+    pub fn lost(&self) -> usize {
+        self.lost
+    }
+
     fn neighbours(&mut self) -> Result<(), EngineError> {
+        if let Some((lo, hi)) = self.cfg.bounds {
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                let x = p.pos[i];
+                if p.motion[i].is_free() && (x.cmplt(lo).any() || x.cmpgt(hi).any()) {
+                    p.set_motion(i, Motion::Fixed);
+                    self.lost += 1;
+                }
+            }
+        }
         // Wrap particles that left the periodic domain, with their spring.
         let b = self.cfg.boundary;
         let np = self.cfg.walls.len();

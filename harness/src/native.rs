@@ -79,7 +79,14 @@ impl Code for Native {
                 .collect();
             writeln!(f, "{done},{}", row.join(",")).map_err(|e| AdapterError::io(&p, e))?;
         }
-        f.flush().map_err(|e| AdapterError::io(&p, e))
+        f.flush().map_err(|e| AdapterError::io(&p, e))?;
+        let log = dir.join("job.txt");
+        let mut j = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&log)
+            .map_err(|e| AdapterError::io(&log, e))?;
+        writeln!(j, "lost particles (left the box): {}", sim.lost())
+            .map_err(|e| AdapterError::io(&log, e))
     }
 
     fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {

@@ -70,6 +70,7 @@ pub fn engine_config(case: &Case, threads: usize) -> Config {
         exclude_non_free_pairs: exclude,
         threads: threads.max(1),
         max_speed: MAX_SPEED,
+        bounds: None,
     }
 }
 

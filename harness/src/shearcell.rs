@@ -907,6 +907,14 @@ pub fn crosscode_job(
         .collect();
     let mut cfg = cell_config(case, &cell, laws_with_volume(case, volume)?, 1);
     cfg.walls.clear();
+    // The box of every code: the cell with a margin of 10 largest diameters;
+    // particles that slip through the wall layer and leave it are lost.
+    let margin = 10.0 * case.d_max;
+    let r = cell.spec.outer_radius + cell.spec.wall_thickness + margin;
+    cfg.bounds = Some((
+        DVec3::new(-r, -r, -cell.spec.wall_thickness - margin),
+        DVec3::new(r, r, cell.spec.fill_height + margin + 2.0 * case.d_max),
+    ));
     let members = |want: Group| -> Vec<usize> {
         (0..st.groups.len())
             .filter(|&i| st.groups[i] == want)

@@ -86,6 +86,7 @@ pub fn wet_sector(threads: usize) -> Simulation {
         exclude_non_free_pairs: true,
         threads,
         max_speed: 20.0,
+        bounds: None,
     };
     Simulation::new(cfg, Particles::from_inits(&inits)).unwrap()
 }

@@ -78,6 +78,7 @@ fn two(dt: f64, motion: Motion) -> Simulation {
         exclude_non_free_pairs: false,
         threads: 1,
         max_speed: 20.0,
+        bounds: None,
     };
     Simulation::new(cfg, Particles::from_inits(&inits)).unwrap()
 }
@@ -147,6 +148,7 @@ fn particles_leaving_the_periodic_box_are_wrapped_with_their_velocity() {
         exclude_non_free_pairs: false,
         threads: 1,
         max_speed: 20.0,
+        bounds: None,
     };
     let mut sim = Simulation::new(cfg, Particles::from_inits(&inits)).unwrap();
     sim.run(100).unwrap();
@@ -156,4 +158,50 @@ fn particles_leaving_the_periodic_box_are_wrapped_with_their_velocity() {
         "x = {x}"
     );
     assert_eq!(sim.particles.vel[0], DVec3::new(1.0, 0.0, 0.0));
+}
+
+#[test]
+fn particles_leaving_the_box_are_lost_and_stop() {
+    let inits = [ParticleInit {
+        id: 1,
+        radius: 1e-3,
+        density: 2000.0,
+        position: DVec3::new(0.0, 0.0, 0.0),
+        velocity: DVec3::new(0.0, 0.0, -1.0),
+        spin: DVec3::ZERO,
+        motion: Motion::Free,
+    }];
+    let cfg = Config {
+        laws: ContactLaws {
+            normal: NormalLaw {
+                stiffness: 120.0,
+                damping: 0.0,
+                clip_at_zero: false,
+            },
+            tangential: TangentialLaw {
+                stiffness: 0.0,
+                damping: 0.0,
+                friction: 0.0,
+            },
+            bridge: BridgeLaw::None,
+        },
+        gravity: DVec3::new(0.0, 0.0, -9.81),
+        dt: 1e-4,
+        boundary: Boundary::Open,
+        walls: vec![],
+        skin: 1e-4,
+        exclude_non_free_pairs: false,
+        threads: 1,
+        max_speed: 20.0,
+        bounds: Some((DVec3::splat(-0.01), DVec3::splat(0.01))),
+    };
+    let mut sim = Simulation::new(cfg, Particles::from_inits(&inits)).unwrap();
+    sim.run(1000).unwrap();
+    assert_eq!(sim.lost(), 1);
+    assert!(!sim.particles.motion[0].is_free());
+    assert!(
+        sim.particles.pos[0].z > -0.0102,
+        "stopped where it left: {}",
+        sim.particles.pos[0]
+    );
 }
