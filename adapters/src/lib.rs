@@ -161,6 +161,43 @@ pub trait Code {
     }
 }
 
+/// The program named by the environment variable `var`, else `name` on PATH.
+pub(crate) fn program(var: &str, name: &str) -> PathBuf {
+    std::env::var_os(var)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(name))
+}
+
+/// Run `cmd` in `dir` with stdout and stderr into `dir/screen`; the exit
+/// status, and the last `n` lines of the screen output (lossy UTF-8).
+pub(crate) fn run_logged(
+    mut cmd: std::process::Command,
+    program: &Path,
+    dir: &Path,
+    screen: &str,
+    n: usize,
+) -> Result<(std::process::ExitStatus, String), AdapterError> {
+    let path = dir.join(screen);
+    let f = std::fs::File::create(&path).map_err(|e| AdapterError::io(&path, e))?;
+    let f2 = f.try_clone().map_err(|e| AdapterError::io(&path, e))?;
+    let status = cmd
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .stdout(f)
+        .stderr(f2)
+        .status()
+        .map_err(|e| AdapterError::io(program, e))?;
+    let tail = match std::fs::read(&path) {
+        Ok(b) => {
+            let s = String::from_utf8_lossy(&b);
+            let lines: Vec<&str> = s.lines().collect();
+            lines[lines.len().saturating_sub(n)..].join("\n")
+        }
+        Err(e) => format!("(no output: {e})"),
+    };
+    Ok((status, tail))
+}
+
 /// The outcome of [`run_job`].
 #[derive(Debug)]
 pub struct Outcome {

@@ -33,9 +33,7 @@ pub struct Liggghts {
 impl Default for Liggghts {
     fn default() -> Self {
         Liggghts {
-            program: std::env::var_os("WETCELL_LIGGGHTS")
-                .map(PathBuf::from)
-                .unwrap_or_else(|| PathBuf::from("liggghts")),
+            program: crate::program("WETCELL_LIGGGHTS", "liggghts"),
         }
     }
 }
@@ -329,17 +327,6 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     Ok((d, data))
 }
 
-fn tail(path: &Path, n: usize) -> String {
-    match std::fs::read(path) {
-        Ok(b) => {
-            let s = String::from_utf8_lossy(&b);
-            let lines: Vec<&str> = s.lines().collect();
-            lines[lines.len().saturating_sub(n)..].join("\n")
-        }
-        Err(e) => format!("(no output: {e})"),
-    }
-}
-
 impl Code for Liggghts {
     fn name(&self) -> &'static str {
         "liggghts"
@@ -376,9 +363,6 @@ impl Code for Liggghts {
     }
 
     fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
-        let screen = dir.join(SCREEN);
-        let f = std::fs::File::create(&screen).map_err(|e| AdapterError::io(&screen, e))?;
-        let f2 = f.try_clone().map_err(|e| AdapterError::io(&screen, e))?;
         // stdbuf -o0 keeps the error message of an MPI abort (RESEARCH.md).
         let stdbuf = Path::new("/usr/bin/stdbuf");
         let mut cmd = if stdbuf.exists() {
@@ -388,20 +372,14 @@ impl Code for Liggghts {
         } else {
             Command::new(&self.program)
         };
-        let status = cmd
-            .args(["-echo", "none", "-log", "log.liggghts", "-in", DECK])
-            .current_dir(dir)
-            .stdin(Stdio::null())
-            .stdout(f)
-            .stderr(f2)
-            .status()
-            .map_err(|e| AdapterError::io(&self.program, e))?;
+        cmd.args(["-echo", "none", "-log", "log.liggghts", "-in", DECK]);
+        let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
         if !status.success() {
             return Err(AdapterError::Failed {
                 code: "liggghts".into(),
                 status: status.to_string(),
                 dir: dir.to_path_buf(),
-                tail: tail(&screen, 15),
+                tail,
             });
         }
         Ok(())

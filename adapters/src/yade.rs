@@ -33,9 +33,7 @@ pub struct Yade {
 impl Default for Yade {
     fn default() -> Self {
         Yade {
-            program: std::env::var_os("WETCELL_YADE")
-                .map(PathBuf::from)
-                .unwrap_or_else(|| PathBuf::from("yade")),
+            program: crate::program("WETCELL_YADE", "yade"),
         }
     }
 }
@@ -217,31 +215,15 @@ impl Code for Yade {
     }
 
     fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
-        let screen = dir.join(SCREEN);
-        let f = std::fs::File::create(&screen).map_err(|e| AdapterError::io(&screen, e))?;
-        let f2 = f.try_clone().map_err(|e| AdapterError::io(&screen, e))?;
-        let status = Command::new(&self.program)
-            .args(["-n", "-x", "-j1", SCRIPT])
-            .current_dir(dir)
-            .stdin(Stdio::null())
-            .stdout(f)
-            .stderr(f2)
-            .status()
-            .map_err(|e| AdapterError::io(&self.program, e))?;
+        let mut cmd = Command::new(&self.program);
+        cmd.args(["-n", "-x", "-j1", SCRIPT]);
+        let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
         if !status.success() {
             let what = match status.code() {
                 Some(1) => "exit 1: a Python exception".to_string(),
                 Some(134) => "exit 134: the engine aborted".to_string(),
                 Some(c) => format!("exit {c}"),
                 None => status.to_string(),
-            };
-            let tail = match std::fs::read(&screen) {
-                Ok(b) => {
-                    let s = String::from_utf8_lossy(&b);
-                    let lines: Vec<&str> = s.lines().collect();
-                    lines[lines.len().saturating_sub(15)..].join("\n")
-                }
-                Err(e) => format!("(no output: {e})"),
             };
             return Err(AdapterError::Failed {
                 code: "yade".into(),

@@ -149,6 +149,14 @@ fn main() -> ExitCode {
     }
 }
 
+/// An external code by name.
+fn external(name: &str) -> Box<dyn wetcell_adapters::Code> {
+    match name {
+        "yade" => Box::new(wetcell_adapters::yade::Yade::default()),
+        _ => Box::new(wetcell_adapters::liggghts::Liggghts::default()),
+    }
+}
+
 fn threads(t: Option<usize>) -> usize {
     t.unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -325,17 +333,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for c in &code {
                 match c.as_str() {
                     "native" => codes.push(Box::new(wetcell::native::Native { threads: t })),
-                    "liggghts" => {
-                        let l = wetcell_adapters::liggghts::Liggghts::default();
-                        match wetcell_adapters::Code::version(&l) {
+                    name @ ("liggghts" | "yade") => {
+                        let c = external(name);
+                        match c.version() {
                             Ok(v) => {
-                                println!("liggghts: {v}");
-                                codes.push(Box::new(l));
+                                println!("{name}: {v}");
+                                codes.push(c);
                             }
-                            Err(e) => println!("skipped liggghts: {e}"),
+                            Err(e) => println!("skipped {name}: {e}"),
                         }
                     }
-                    "yade" => println!("skipped yade: the YADE adapter is not built yet"),
                     other => anyhow::bail!("--code {other}: expected native, liggghts or yade"),
                 }
             }
@@ -475,29 +482,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for c in &codes {
                 match *c {
                     "native" => rows.extend(micro::run_all_native(case.as_deref())?),
-                    "liggghts" => {
-                        let l = wetcell_adapters::liggghts::Liggghts::default();
-                        match wetcell_adapters::Code::version(&l) {
+                    name @ ("liggghts" | "yade") => {
+                        let c = external(name);
+                        match c.version() {
                             Ok(v) => {
-                                eprintln!("liggghts: {v}");
-                                let (r, s) = micro::run_all_external(&l, case.as_deref())?;
+                                eprintln!("{name}: {v}");
+                                let (r, s) = micro::run_all_external(c.as_ref(), case.as_deref())?;
                                 rows.extend(r);
                                 skipped.extend(s);
                             }
-                            Err(e) if code == "all" => eprintln!("skipped liggghts: {e}"),
-                            Err(e) => return Err(e.into()),
-                        }
-                    }
-                    "yade" => {
-                        let y = wetcell_adapters::yade::Yade::default();
-                        match wetcell_adapters::Code::version(&y) {
-                            Ok(v) => {
-                                eprintln!("yade: {v}");
-                                let (r, s) = micro::run_all_external(&y, case.as_deref())?;
-                                rows.extend(r);
-                                skipped.extend(s);
-                            }
-                            Err(e) if code == "all" => eprintln!("skipped yade: {e}"),
+                            Err(e) if code == "all" => eprintln!("skipped {name}: {e}"),
                             Err(e) => return Err(e.into()),
                         }
                     }
