@@ -21,7 +21,7 @@ use crate::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, DVec3, Motion};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
 
 /// The LIGGGHTS adapter.
 #[derive(Clone, Debug)]
@@ -67,11 +67,23 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "periodic boundaries: LIGGGHTS has no angular periodicity (use a 360 degree profile); translational periodicity is not translated yet",
         ));
     }
-    if c.laws.bridge.wet() {
-        return Err(unsupported(
-            job,
-            "LIGGGHTS has no Willett liquid bridge (its cohesion models are easo, washino, sjkr)",
-        ));
+    match c.laws.bridge {
+        BridgeLaw::Willett(w) if w.wet() => {
+            return Err(unsupported(
+                job,
+                "LIGGGHTS has no Willett liquid bridge (its cohesion models are easo, washino, sjkr; use law = \"easo\")",
+            ))
+        }
+        BridgeLaw::Easo(e) if e.volume > 0.0 => {
+            let r0 = job.particles.first().map(|p| p.radius).unwrap_or(0.0);
+            if job.particles.iter().any(|p| p.radius != r0) {
+                return Err(unsupported(
+                    job,
+                    "easo takes the bridge volume from per-particle liquid contents: only equal spheres get the same V_b in every pair",
+                ));
+            }
+        }
+        _ => {}
     }
     if c.laws.normal.clip_at_zero {
         return Err(unsupported(
@@ -79,29 +91,22 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "hooke/stiffness does not clip the normal force at zero",
         ));
     }
-    let omegas: Vec<f64> = job
-        .particles
-        .iter()
-        .filter_map(|p| match p.motion {
-            Motion::Prescribed { velocity, omega_z } => Some(if velocity == DVec3::ZERO {
-                Ok(omega_z)
-            } else {
-                Err(())
-            }),
-            _ => None,
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            unsupported(
-                job,
-                "prescribed translations are not translated yet (only rotations about z)",
-            )
-        })?;
-    if omegas.iter().any(|&w| w != omegas[0] || w == 0.0) {
-        return Err(unsupported(
-            job,
-            "prescribed rotations must share one non-zero rate",
-        ));
+    let mut omegas = Vec::new();
+    for p in &job.particles {
+        if let Motion::Prescribed { velocity, omega_z } = p.motion {
+            if velocity != DVec3::ZERO && omega_z != 0.0 {
+                return Err(unsupported(
+                    job,
+                    "a prescribed motion that both translates and rotates is not translated",
+                ));
+            }
+            if omega_z != 0.0 {
+                omegas.push(omega_z);
+            }
+        }
+    }
+    if omegas.iter().any(|&w| w != omegas[0]) {
+        return Err(unsupported(job, "prescribed rotations must share one rate"));
     }
     if job.particles.is_empty() {
         return Err(unsupported(job, "no particles"));
@@ -191,7 +196,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
             .collect()
     };
     let fixed = ids(&|m| !m.is_free());
-    let rotating = ids(&|m| matches!(m, Motion::Prescribed { .. }));
+    let rotating = ids(&|m| matches!(m, Motion::Prescribed { omega_z, .. } if *omega_z != 0.0));
     let omega = job
         .particles
         .iter()
@@ -244,10 +249,42 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         "fix m5 all property/global coefficientFriction peratomtypepair 1 {}",
         g(l.tangential.friction)
     );
-    let _ = writeln!(
-        d,
-        "pair_style gran model hooke/stiffness tangential history absolute_damping on"
-    );
+    let easo = match l.bridge {
+        BridgeLaw::Easo(e) if e.volume > 0.0 => Some(e),
+        _ => None,
+    };
+    if let Some(e) = easo {
+        // RESEARCH.md, case 3: this build combines contact angles as
+        // 0.5 theta_i theta_j (radians): enter sqrt(2 theta) to get theta.
+        let theta_in = (2.0 * e.contact_angle).sqrt().to_degrees();
+        let rmax = job.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let max_ratio = 1.0 + 2.0 * (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt() / (2.0 * rmax);
+        for line in [
+            "fix m6 all property/global surfaceLiquidContentInitial scalar 0.0".to_string(),
+            format!(
+                "fix m7 all property/global surfaceTension scalar {}",
+                g(e.surface_tension)
+            ),
+            "fix m8 all property/global fluidViscosity scalar 0.0".to_string(),
+            format!("fix m9 all property/global contactAngle peratomtype {theta_in:?}"),
+            "fix m10 all property/global minSeparationDistanceRatio scalar 1.01".to_string(),
+            format!(
+                "fix m11 all property/global maxSeparationDistanceRatio scalar {}",
+                g(max_ratio.max(1.5))
+            ),
+        ] {
+            let _ = writeln!(d, "{line}");
+        }
+        let _ = writeln!(
+            d,
+            "pair_style gran model hooke/stiffness tangential history cohesion easo/capillary/viscous absolute_damping on"
+        );
+    } else {
+        let _ = writeln!(
+            d,
+            "pair_style gran model hooke/stiffness tangential history absolute_damping on"
+        );
+    }
     let _ = writeln!(d, "pair_coeff * *");
     let _ = writeln!(d, "timestep {}", g(c.dt));
     let group = |d: &mut String, name: &str, ids: &[String]| {
@@ -278,6 +315,35 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
             "fix spin rotating move rotate 0.0 0.0 0.0 0.0 0.0 1.0 {}",
             g(2.0 * std::f64::consts::PI / omega)
         );
+    }
+    for (k, p) in job.particles.iter().enumerate() {
+        if let Motion::Prescribed { velocity, omega_z } = p.motion {
+            if omega_z == 0.0 {
+                let _ = writeln!(d, "group pm{} id {}", k + 1, k + 1);
+                let _ = writeln!(
+                    d,
+                    "fix mv{} pm{} move linear {} {} {}",
+                    k + 1,
+                    k + 1,
+                    g(velocity.x),
+                    g(velocity.y),
+                    g(velocity.z)
+                );
+            }
+        }
+    }
+    if let Some(e) = easo {
+        // Every pair of equal spheres gets V_b from a per-particle liquid
+        // content c: V_b = c V_p (1 - sqrt(3)/2) (RESEARCH.md, case 3).
+        let _ = writeln!(d, "run 0");
+        let _ = writeln!(
+            d,
+            "variable slc atom {}/((mass/{})*(1.0-sqrt(3.0)/2.0))",
+            g(e.volume),
+            g(job.particles[0].density)
+        );
+        let _ = writeln!(d, "set group all property/atom surfaceLiquidContent v_slc");
+        let _ = writeln!(d, "fix_modify liquidtransfer integrate stop");
     }
     let gv = c.gravity;
     if gv.length() > 0.0 {

@@ -238,6 +238,52 @@ impl WillettLaw {
     }
 }
 
+/// The capillary law of LIGGGHTS' `easo/capillary/viscous` model (its
+/// capillary part; a Soulie-type expression), for cross-code parity:
+///
+/// `F = pi gamma sqrt(r_i r_j) (exp(A s / R_2 + B) + C)`, with
+/// `R_2 = max(r_i, r_j)`, `V* = V_b / R_2^3`, `A = -1.1 V*^-0.53`,
+/// `B = (-0.148 ln V* - 0.96) theta^2 - 0.0082 ln V* + 0.48`,
+/// `C = 0.0018 ln V* + 0.078`, and `s = 0` while in contact. Like the
+/// Willett law here, the bridge forms only on contact, the force is constant
+/// in contact, and the bridge ruptures at `S_c = (1 + theta/2) V_b^(1/3)`
+/// (EXTERNAL_CODES.md and adapters/liggghts/RESEARCH.md, checked against
+/// LIGGGHTS runs to 2e-10). Against a flat wall `r_j = r_i` is used.
+///
+/// Units: `gamma` N/m, `theta` rad, `V_b` m^3, lengths m, force N (attractive).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EasoLaw {
+    /// Surface tension gamma, N/m.
+    pub surface_tension: f64,
+    /// Contact angle theta, rad.
+    pub contact_angle: f64,
+    /// Bridge volume V_b, m^3.
+    pub volume: f64,
+}
+
+impl EasoLaw {
+    /// Force in N of a formed bridge between radii `ri`, `rj` (m) at gap `s` (m;
+    /// `s <= 0` in contact), zero beyond the rupture distance.
+    #[inline(always)]
+    pub fn force(&self, ri: f64, rj: f64, s: f64) -> f64 {
+        let rj = if rj.is_finite() { rj } else { ri };
+        if s > (1.0 + 0.5 * self.contact_angle) * self.volume.cbrt() {
+            return 0.0;
+        }
+        let s = s.max(0.0);
+        let r2 = ri.max(rj);
+        let lv = (self.volume / (r2 * r2 * r2)).ln();
+        let a = -1.1 * (self.volume / (r2 * r2 * r2)).powf(-0.53);
+        let th = self.contact_angle;
+        let b = (-0.148 * lv - 0.96) * th * th - 0.0082 * lv + 0.48;
+        let c = 0.0018 * lv + 0.078;
+        std::f64::consts::PI
+            * self.surface_tension
+            * (ri * rj).sqrt()
+            * ((a * s / r2 + b).exp() + c)
+    }
+}
+
 /// Liquid bridge law of a case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BridgeLaw {
@@ -245,21 +291,47 @@ pub enum BridgeLaw {
     None,
     /// The paper's Willett law.
     Willett(WillettLaw),
+    /// LIGGGHTS' easo capillary law (parity with LIGGGHTS).
+    Easo(EasoLaw),
 }
 
 impl BridgeLaw {
     /// Rupture distance in m (0 when dry).
     pub fn rupture_distance(&self) -> f64 {
         match self {
-            BridgeLaw::None => 0.0,
             BridgeLaw::Willett(w) if w.wet() => w.rupture_distance(),
-            BridgeLaw::Willett(_) => 0.0,
+            BridgeLaw::Easo(e) if e.volume > 0.0 => (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt(),
+            _ => 0.0,
         }
     }
 
     /// Whether bridges can form.
     pub fn wet(&self) -> bool {
-        matches!(self, BridgeLaw::Willett(w) if w.wet())
+        match self {
+            BridgeLaw::None => false,
+            BridgeLaw::Willett(w) => w.wet(),
+            BridgeLaw::Easo(e) => e.volume > 0.0,
+        }
+    }
+
+    /// Force in N of a formed bridge between radii `ri`, `rj` (m; `rj`
+    /// infinite for a flat wall) at gap `s` (m; `s <= 0` in contact).
+    #[inline(always)]
+    pub fn force(&self, ri: f64, rj: f64, s: f64) -> f64 {
+        match self {
+            BridgeLaw::None => 0.0,
+            BridgeLaw::Willett(w) => w.force(w.radius.effective(ri, rj), s),
+            BridgeLaw::Easo(e) => e.force(ri, rj, s),
+        }
+    }
+
+    /// The bridge volume, m^3 (0 when dry).
+    pub fn volume(&self) -> f64 {
+        match self {
+            BridgeLaw::None => 0.0,
+            BridgeLaw::Willett(w) => w.volume,
+            BridgeLaw::Easo(e) => e.volume,
+        }
     }
 }
 
@@ -337,6 +409,22 @@ mod tests {
             let mut xi = xi0;
             let (f, _) = law.force(&mut xi, DVec3::Z, DVec3::ZERO, 1.0, 0.0);
             assert!((fd - f[axis]).abs() <= 1e-6 * f.length());
+        }
+    }
+
+    /// The easo force of LIGGGHTS, as measured in its runs
+    /// (adapters/liggghts/RESEARCH.md): 1.1580163186e-4 N in contact for
+    /// r = 1.1 mm, 20 nl, theta = 20 degrees; 1.0958560663e-4 N for 200 nl.
+    #[test]
+    fn easo_contact_force_matches_liggghts_runs() {
+        for (v, f) in [(20e-12, 1.1580163186e-4), (200e-12, 1.0958560663e-4)] {
+            let e = EasoLaw {
+                surface_tension: 0.020,
+                contact_angle: 20f64.to_radians(),
+                volume: v,
+            };
+            let got = e.force(1.1e-3, 1.1e-3, 0.0);
+            assert!(((got - f) / f).abs() < 1e-9, "{got} vs {f}");
         }
     }
 

@@ -20,7 +20,9 @@ pub mod sim;
 
 pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
-pub use laws::{BridgeLaw, BridgeRadius, ContactLaws, NormalLaw, TangentialLaw, WillettLaw};
+pub use laws::{
+    BridgeLaw, BridgeRadius, ContactLaws, EasoLaw, NormalLaw, TangentialLaw, WillettLaw,
+};
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{
     Checkpoint, Config, ContactRecord, EngineError, Partner, Simulation, StageTimings, Wall,

@@ -22,7 +22,7 @@
 //! particles.
 
 use crate::domain::{Boundary, Transform};
-use crate::laws::{BridgeLaw, BridgeRadius, ContactLaws, WillettLaw};
+use crate::laws::{BridgeLaw, ContactLaws};
 use crate::neighbour::{CellGrid, NeighbourList, SearchError, SearchInput, BRIDGE};
 use crate::particles::{Motion, Particles};
 use glam::DVec3;
@@ -291,7 +291,8 @@ struct Geometry {
     n: DVec3,
     delta: f64,
     vrel: DVec3,
-    r_eff: f64,
+    /// Radius of the particle, m (the wall counts as flat).
+    ri: f64,
 }
 
 struct Outcome {
@@ -306,7 +307,7 @@ struct Outcome {
 #[inline(always)]
 fn interact(
     laws: &ContactLaws,
-    willett: Option<&WillettLaw>,
+    bridge: Option<&BridgeLaw>,
     g: &Geometry,
     spring: &mut DVec3,
     flags: &mut u8,
@@ -321,10 +322,10 @@ fn interact(
         } else {
             (DVec3::ZERO, false)
         };
-        let f_b = match willett {
-            Some(w) => {
+        let f_b = match bridge {
+            Some(b) => {
                 *flags |= BRIDGE;
-                w.contact_force(g.r_eff)
+                b.force(g.ri, f64::INFINITY, 0.0)
             }
             None => 0.0,
         };
@@ -337,13 +338,13 @@ fn interact(
         }
     } else {
         *spring = DVec3::ZERO;
-        let f_b = match willett {
-            Some(w) if *flags & BRIDGE != 0 => {
-                if -g.delta > w.rupture_distance() {
+        let f_b = match bridge {
+            Some(b) if *flags & BRIDGE != 0 => {
+                if -g.delta > b.rupture_distance() {
                     *flags &= !BRIDGE;
                     0.0
                 } else {
-                    w.force(g.r_eff, -g.delta)
+                    b.force(g.ri, f64::INFINITY, -g.delta)
                 }
             }
             _ => 0.0,
@@ -365,8 +366,7 @@ struct PairCtx<'a> {
     radius: &'a [f64],
     images: &'a [Transform],
     laws: &'a ContactLaws,
-    willett: Option<&'a WillettLaw>,
-    bridge_radius: BridgeRadius,
+    bridge: Option<&'a BridgeLaw>,
     dt_hist: f64,
 }
 
@@ -569,18 +569,17 @@ impl Lanes {
         // Liquid bridge.
         for l in 0..m {
             let kk = self.k[l] as usize;
-            self.f_b[l] = match ctx.willett {
-                Some(w) => {
-                    let r_eff = ctx.bridge_radius.effective(self.ri[l], self.rj[l]);
+            self.f_b[l] = match ctx.bridge {
+                Some(b) => {
                     if self.delta[l] > 0.0 {
                         flags[kk] |= BRIDGE;
-                        w.contact_force(r_eff)
+                        b.force(self.ri[l], self.rj[l], 0.0)
                     } else if flags[kk] & BRIDGE != 0 {
-                        if -self.delta[l] > w.rupture_distance() {
+                        if -self.delta[l] > b.rupture_distance() {
                             flags[kk] &= !BRIDGE;
                             0.0
                         } else {
-                            w.force(r_eff, -self.delta[l])
+                            b.force(self.ri[l], self.rj[l], -self.delta[l])
                         }
                     } else {
                         0.0
@@ -984,11 +983,8 @@ impl Simulation {
 
     fn forces(&mut self, dt_hist: f64) {
         let t0 = Instant::now();
-        let willett = match &self.cfg.laws.bridge {
-            BridgeLaw::Willett(w) if w.wet() => Some(*w),
-            _ => None,
-        };
-        let bridge_radius = willett.map(|w| w.radius).unwrap_or(BridgeRadius::Harmonic);
+        let bridge_law = self.cfg.laws.bridge;
+        let bridge = bridge_law.wet().then_some(&bridge_law);
         let record = self.record;
         self.records.clear();
         let p = &mut self.particles;
@@ -1000,8 +996,7 @@ impl Simulation {
             radius: &p.radius,
             images: &self.images,
             laws: &self.cfg.laws,
-            willett: willett.as_ref(),
-            bridge_radius,
+            bridge,
             dt_hist,
         };
         let list = &mut self.list;
@@ -1105,16 +1100,11 @@ impl Simulation {
         }
         let t1 = Instant::now();
         self.timings.pair_forces += t1 - t0;
-        self.wall_forces(dt_hist, willett.as_ref(), bridge_radius);
+        self.wall_forces(dt_hist, bridge);
         self.timings.wall_forces += t1.elapsed();
     }
 
-    fn wall_forces(
-        &mut self,
-        dt_hist: f64,
-        willett: Option<&WillettLaw>,
-        bridge_radius: BridgeRadius,
-    ) {
+    fn wall_forces(&mut self, dt_hist: f64, bridge: Option<&BridgeLaw>) {
         let np = self.cfg.walls.len();
         if np == 0 {
             return;
@@ -1156,10 +1146,10 @@ impl Simulation {
                             n,
                             delta,
                             vrel,
-                            r_eff: bridge_radius.effective(r, f64::INFINITY),
+                            ri: r,
                         };
                         let out =
-                            interact(laws, willett, &g, &mut springs[hw], &mut flags[hw], dt_hist);
+                            interact(laws, bridge, &g, &mut springs[hw], &mut flags[hw], dt_hist);
                         fs[ii] += out.force;
                         ts[ii] += a_i * n.cross(out.ft);
                         if record {

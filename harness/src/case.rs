@@ -237,6 +237,36 @@ pub enum BridgeSpec {
         #[serde(default)]
         radius: RadiusConvention,
     },
+    /// LIGGGHTS' easo capillary law (for cross-code parity; see
+    /// `wetcell_engine::EasoLaw`).
+    Easo {
+        /// gamma, N/m.
+        surface_tension: f64,
+        /// theta, degrees, in [0, 90).
+        contact_angle_deg: f64,
+        /// V_b with its unit, e.g. "20 nl".
+        volume: String,
+    },
+}
+
+impl BridgeSpec {
+    /// Surface tension, contact angle (degrees) and volume text of a liquid law.
+    pub fn liquid(&self) -> Option<(f64, f64, &str)> {
+        match self {
+            BridgeSpec::None => None,
+            BridgeSpec::Willett {
+                surface_tension,
+                contact_angle_deg,
+                volume,
+                ..
+            }
+            | BridgeSpec::Easo {
+                surface_tension,
+                contact_angle_deg,
+                volume,
+            } => Some((*surface_tension, *contact_angle_deg, volume.as_str())),
+        }
+    }
 }
 
 /// Time integration.
@@ -470,14 +500,30 @@ struct WillettFields {
     radius: RadiusConvention,
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EasoFields {
+    surface_tension: f64,
+    contact_angle_deg: f64,
+    volume: String,
+}
+
 impl<'de> Deserialize<'de> for BridgeSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let mut t = toml::Table::deserialize(d)?;
-        let law = take_tag(&mut t, "law", &["none", "willett"])?;
+        let law = take_tag(&mut t, "law", &["none", "willett", "easo"])?;
         Ok(match law.as_str() {
             "none" => {
                 let _: Empty = variant_fields(t)?;
                 BridgeSpec::None
+            }
+            "easo" => {
+                let f: EasoFields = variant_fields(t)?;
+                BridgeSpec::Easo {
+                    surface_tension: f.surface_tension,
+                    contact_angle_deg: f.contact_angle_deg,
+                    volume: f.volume,
+                }
             }
             _ => {
                 let f: WillettFields = variant_fields(t)?;
@@ -1014,13 +1060,8 @@ fn validate(spec: CaseFile, loc: &Locator) -> Result<Case, CaseError> {
         "friction coefficient",
     );
     let mut bridge_volume = 0.0;
-    if let BridgeSpec::Willett {
-        surface_tension,
-        contact_angle_deg,
-        volume,
-        ..
-    } = &c.bridge
-    {
+    if let Some((surface_tension, contact_angle_deg, volume)) = c.bridge.liquid() {
+        let (surface_tension, contact_angle_deg) = (&surface_tension, &contact_angle_deg);
         positive(
             &mut errs,
             p(&["contact", "bridge", "surface_tension"]),
@@ -1175,6 +1216,15 @@ impl Case {
                         RadiusConvention::Reduced => wetcell_engine::BridgeRadius::Reduced,
                     },
                 }),
+                BridgeSpec::Easo {
+                    surface_tension,
+                    contact_angle_deg,
+                    ..
+                } => wetcell_engine::BridgeLaw::Easo(wetcell_engine::EasoLaw {
+                    surface_tension: *surface_tension,
+                    contact_angle: contact_angle_deg.to_radians(),
+                    volume: self.bridge_volume,
+                }),
             },
         }
     }
@@ -1303,6 +1353,28 @@ impl Case {
         w.table("contact.bridge");
         match &c.bridge {
             BridgeSpec::None => w.kv("law", "\"none\"", "dry"),
+            BridgeSpec::Easo {
+                surface_tension,
+                contact_angle_deg,
+                ..
+            } => {
+                w.kv(
+                    "law",
+                    "\"easo\"",
+                    "LIGGGHTS' easo capillary law (cross-code parity)",
+                );
+                w.kv("surface_tension", &fmt_num(*surface_tension), "N/m, gamma");
+                w.kv(
+                    "contact_angle_deg",
+                    &fmt_num(*contact_angle_deg),
+                    "deg, theta",
+                );
+                w.kv(
+                    "volume",
+                    &toml_str(&format!("{} m^3", fmt_num(self.bridge_volume))),
+                    &format!("V_b = {}", units::format_volume_nl(self.bridge_volume)),
+                );
+            }
             BridgeSpec::Willett {
                 surface_tension,
                 contact_angle_deg,

@@ -219,6 +219,12 @@ pub enum Measure {
         /// Rotation of the reference placement relative to the seam placement.
         rotation: f64,
     },
+    /// An easo bridge (LIGGGHTS' capillary law) pulled apart from contact
+    /// at constant speed: the force curve against the easo formula.
+    PullOffEaso {
+        /// Gap change per step, m.
+        step_gap: f64,
+    },
 }
 
 /// A named two-particle case.
@@ -568,8 +574,129 @@ pub fn cases() -> Vec<MicroCase> {
     v.extend(oblique_cases());
     v.push(energy_case());
     v.extend(pulloff_cases());
+    v.extend(easo_cases());
     v.extend(seam_cases());
     v
+}
+
+fn easo_cases() -> Vec<MicroCase> {
+    let mut out = Vec::new();
+    let theta = 20f64.to_radians();
+    for vnl in [20.0, 200.0] {
+        let v = vnl * 1e-12;
+        let sc = rupture(theta, v);
+        let dt = 1e-6;
+        let speed = 0.05; // relative, m/s
+        let overlap = 5e-6;
+        let steps = ((overlap + 1.2 * sc) / (speed * dt)).ceil() as u64;
+        let x = 0.5 * D - 0.5 * overlap;
+        let list = vec![
+            particle(
+                1,
+                D,
+                [-x, 0.0, 0.0],
+                [-0.5 * speed, 0.0, 0.0],
+                MotionSpec::Prescribed,
+            ),
+            particle(
+                2,
+                D,
+                [x, 0.0, 0.0],
+                [0.5 * speed, 0.0, 0.0],
+                MotionSpec::Prescribed,
+            ),
+        ];
+        let name = format!("pulloff-easo-{vnl}nl");
+        let case = spec(
+            &name,
+            "two prescribed spheres pulled apart from contact; LIGGGHTS' easo capillary law",
+            Geometry::Free {
+                sector_angle_deg: None,
+            },
+            list,
+            (K, GAMMA),
+            (0.0, 0.0, 0.0),
+            BridgeSpec::Easo {
+                surface_tension: 0.020,
+                contact_angle_deg: 20.0,
+                volume: format!("{vnl} nl"),
+            },
+            dt,
+            steps as f64 * dt,
+            None,
+        );
+        out.push(MicroCase {
+            steps,
+            case,
+            measure: Measure::PullOffEaso {
+                step_gap: speed * dt,
+            },
+        });
+    }
+    out
+}
+
+/// The easo capillary force (LIGGGHTS' `easo/capillary/viscous`, capillary
+/// part), written out independently of the engine: `pi gamma sqrt(r_i r_j)
+/// (exp(A s/R2 + B) + C)`, `s = 0` in contact (EXTERNAL_CODES.md).
+fn easo_formula(gamma: f64, theta: f64, ri: f64, rj: f64, v: f64, s: f64) -> f64 {
+    let r2 = ri.max(rj);
+    let vs = v / r2.powi(3);
+    let a = -1.1 * vs.powf(-0.53);
+    let b = (-0.148 * vs.ln() - 0.96) * theta * theta - 0.0082 * vs.ln() + 0.48;
+    let c = 0.0018 * vs.ln() + 0.078;
+    PI * gamma * (ri * rj).sqrt() * ((a * s.max(0.0) / r2 + b).exp() + c)
+}
+
+fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
+    let name = mc.name();
+    let (gamma, theta, vol) = (0.020, 20f64.to_radians(), mc.case.bridge_volume);
+    let r = 0.5 * D;
+    let sc = rupture(theta, vol);
+    let mut dev = 0.0f64;
+    let mut rupture_gap = f64::NAN;
+    for k in 1..traj.t.len() {
+        let d = traj.pos[k][1] - traj.pos[k][0];
+        let dist = d.length();
+        let n = d / dist;
+        let s = dist - 2.0 * r;
+        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
+        let f_n = if s < 0.0 {
+            K * (-s) + GAMMA * ddot
+        } else {
+            0.0
+        };
+        let fb = f_n - traj.force[k][1].dot(n);
+        if s > 0.0 && fb == 0.0 {
+            rupture_gap = s;
+            break;
+        }
+        let e = easo_formula(gamma, theta, r, r, vol, s);
+        dev = dev.max((fb - e).abs() / e);
+    }
+    let rupt = (rupture_gap - sc) / sc;
+    vec![
+        row_err(
+            name,
+            "bridge force vs easo formula",
+            "-",
+            0.0,
+            dev,
+            dev,
+            1e-6,
+            "max |F - easo| / easo until rupture (in contact and stretched)",
+        ),
+        row_err(
+            name,
+            "rupture gap",
+            "m",
+            sc,
+            rupture_gap,
+            if rupt > 0.0 { rupt } else { f64::INFINITY },
+            step_gap / sc,
+            "S_c = (1 + theta/2) V_b^(1/3); error must be positive and within one step of gap",
+        ),
+    ]
 }
 
 /// Run a case on the native engine, recording every step.
@@ -717,6 +844,7 @@ pub fn measure_with(mc: &MicroCase, traj: &Trajectory, clipped: bool) -> Vec<Row
             )]
         }
         Measure::PullOff { .. } => pulloff_rows(mc, traj),
+        Measure::PullOffEaso { step_gap } => easo_rows(mc, traj, *step_gap),
         Measure::Seam { .. } => Vec::new(),
     }
 }

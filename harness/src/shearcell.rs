@@ -526,6 +526,7 @@ pub fn laws_with_volume(case: &Case, v: f64) -> Result<ContactLaws> {
     let mut laws = case.laws();
     match &mut laws.bridge {
         BridgeLaw::Willett(w) => w.volume = v,
+        BridgeLaw::Easo(e) => e.volume = v,
         BridgeLaw::None if v > 0.0 => bail!(
             "case `{}` has contact.bridge.law = \"none\": a bridge volume needs law = \"willett\"",
             case.spec.name

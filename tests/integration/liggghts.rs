@@ -183,3 +183,32 @@ fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
     let tb = b.outputs.torques.unwrap();
     assert_eq!(tb.groups, ["outer", "inner"]);
 }
+
+#[test]
+fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
+    // Both codes are measured against the same easo formula (written out in
+    // micro.rs); each within 1e-6 means the two curves agree to 2e-6, and in
+    // practice LIGGGHTS is at 2e-10 and native at 5e-16.
+    let Some(l) = liggghts() else { return };
+    let (rows, skipped) = micro::run_all_external(&l, Some("pulloff-easo")).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(rows.len(), 4);
+    let native = micro::run_all_native(Some("pulloff-easo")).unwrap();
+    for r in &rows {
+        assert!(r.pass, "{}", micro::format_table(&rows));
+        if r.quantity == "rupture gap" {
+            let n = native
+                .iter()
+                .find(|x| x.case == r.case && x.quantity == r.quantity)
+                .unwrap();
+            // The same step: the gaps differ only by the rounding of the
+            // prescribed positions (5e-8 m per step).
+            assert!(
+                (r.measured - n.measured).abs() < 1e-11,
+                "both rupture at the same step: {} {}",
+                r.measured,
+                n.measured
+            );
+        }
+    }
+}

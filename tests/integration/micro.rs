@@ -45,7 +45,13 @@ fn undamped_frictionless_collision_conserves_energy() {
 
 #[test]
 fn capillary_pull_off_follows_willett() {
-    assert_eq!(check("pulloff").len(), 36);
+    let rows = check("pulloff");
+    assert_eq!(rows.iter().filter(|r| !r.case.contains("easo")).count(), 36);
+}
+
+#[test]
+fn easo_pull_off_follows_the_easo_formula() {
+    assert_eq!(check("pulloff-easo").len(), 4);
 }
 
 #[test]
