@@ -212,3 +212,36 @@ fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
         }
     }
 }
+
+#[test]
+fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
+    // As the dry test, with equal spheres and 20 nl easo bridges (the
+    // crosscode profile's choices), 0.2 s. Same criterion: the difference of
+    // the mean full-cell torques is below 3 combined block-averaged standard
+    // errors plus 10 % of their mean.
+    let Some(l) = liggghts() else { return };
+    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
+        .unwrap()
+        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0")
+        .replace("d_min = 1.5556349186104046e-3", "d_min = 2.2e-3")
+        .replace("d_max = 3.111269837220809e-3", "d_max = 2.2e-3")
+        .replace("law = \"willett\"", "law = \"easo\"")
+        .replace("radius = \"harmonic\"", "");
+    let c = wetcell::case::parse("tiny360-easo", &text).unwrap();
+    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+    let job = wetcell::shearcell::crosscode_job(&c, &st, 20e-12, 0.2).unwrap();
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let sector = 2.0 * std::f64::consts::PI;
+    let (ma, sa, _) =
+        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
+    let (mb, sb, _) =
+        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
+    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
+    eprintln!("wet: native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    assert!(ma > 0.0 && mb > 0.0);
+    assert!(
+        (ma - mb).abs() < allowed,
+        "native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
+    );
+}
