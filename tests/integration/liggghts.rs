@@ -147,41 +147,59 @@ fn truncated_liggghts_output_is_an_error_naming_the_file() {
     assert!(e.contains("dump.wetcell") && e.contains("truncated"), "{e}");
 }
 
-#[test]
-fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
-    // The tiny cell as a full 360 degree cell, prepared once natively; both
-    // codes run the identical job (same particles, walls, laws, dry) for
-    // 0.2 s. Test: the mean full-cell torques over the second half differ by
-    // less than 3 combined standard errors, sqrt(se_native^2 + se_liggghts^2)
-    // with each se from block averaging, plus 10 % of their mean for the
-    // known differences of the laws (LIGGGHTS limits friction by |F_n|, the
-    // native engine by max(F_n, 0); torque lever r against r - delta/2).
-    let Some(l) = liggghts() else { return };
+/// The tiny cell as a full 360 degree cell (`edit` changes its case text),
+/// prepared once natively; both codes run the identical job (same particles,
+/// walls, laws) for 0.2 s with bridges of `volume` (m^3). Test: the mean
+/// full-cell torques over the second half differ by less than 3 combined
+/// standard errors, sqrt(se_native^2 + se_liggghts^2) with each se from block
+/// averaging, plus 10 % of their mean for the known differences of the laws
+/// (LIGGGHTS limits friction by |F_n|, the native engine by max(F_n, 0);
+/// torque lever r against r - delta/2).
+fn compare_shear(l: &Liggghts, label: &str, edit: impl Fn(String) -> String, volume: f64) {
     let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
         .unwrap()
         .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0");
-    let c = wetcell::case::parse("tiny360", &text).unwrap();
+    let c = wetcell::case::parse(label, &edit(text)).unwrap();
     let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
-    let job = wetcell::shearcell::crosscode_job(&c, &st, 0.0, 0.2).unwrap();
-    let native = wetcell::native::Native { threads: 2 };
-    let a = run_job(&native, &job, None).unwrap();
-    let b = run_job(&l, &job, None).unwrap();
+    let job = wetcell::shearcell::crosscode_job(&c, &st, volume, 0.2).unwrap();
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(l, &job, None).unwrap();
     let sector = 2.0 * std::f64::consts::PI;
     let (ma, sa, _) =
         wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
     let (mb, sb, _) =
         wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
     let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
-    eprintln!("native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    eprintln!("{label}: native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
     assert!(ma > 0.0 && mb > 0.0);
     assert!(
         (ma - mb).abs() < allowed,
-        "native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
+        "{label}: native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
     );
-    // Newton's third law inside LIGGGHTS: the torques on the walls and on the
-    // material cancel, so the wall torques alone balance the material's.
-    let tb = b.outputs.torques.unwrap();
-    assert_eq!(tb.groups, ["outer", "inner"]);
+    assert_eq!(b.outputs.torques.unwrap().groups, ["outer", "inner"]);
+}
+
+#[test]
+fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
+    let Some(l) = liggghts() else { return };
+    compare_shear(&l, "dry", |t| t, 0.0);
+}
+
+#[test]
+fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
+    // Equal spheres and 20 nl easo bridges: the crosscode profile's choices.
+    let Some(l) = liggghts() else { return };
+    compare_shear(
+        &l,
+        "wet easo",
+        |t| {
+            t.replace("d_min = 1.5556349186104046e-3", "d_min = 2.2e-3")
+                .replace("d_max = 3.111269837220809e-3", "d_max = 2.2e-3")
+                .replace("law = \"willett\"", "law = \"easo\"")
+                .replace("radius = \"harmonic\"", "")
+        },
+        20e-12,
+    );
 }
 
 #[test]
@@ -211,37 +229,4 @@ fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
             );
         }
     }
-}
-
-#[test]
-fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
-    // As the dry test, with equal spheres and 20 nl easo bridges (the
-    // crosscode profile's choices), 0.2 s. Same criterion: the difference of
-    // the mean full-cell torques is below 3 combined block-averaged standard
-    // errors plus 10 % of their mean.
-    let Some(l) = liggghts() else { return };
-    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
-        .unwrap()
-        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0")
-        .replace("d_min = 1.5556349186104046e-3", "d_min = 2.2e-3")
-        .replace("d_max = 3.111269837220809e-3", "d_max = 2.2e-3")
-        .replace("law = \"willett\"", "law = \"easo\"")
-        .replace("radius = \"harmonic\"", "");
-    let c = wetcell::case::parse("tiny360-easo", &text).unwrap();
-    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
-    let job = wetcell::shearcell::crosscode_job(&c, &st, 20e-12, 0.2).unwrap();
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
-    let b = run_job(&l, &job, None).unwrap();
-    let sector = 2.0 * std::f64::consts::PI;
-    let (ma, sa, _) =
-        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
-    let (mb, sb, _) =
-        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
-    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
-    eprintln!("wet: native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
-    assert!(ma > 0.0 && mb > 0.0);
-    assert!(
-        (ma - mb).abs() < allowed,
-        "native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
-    );
 }
