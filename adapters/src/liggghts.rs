@@ -399,7 +399,7 @@ impl Code for Liggghts {
     }
 
     fn version(&self) -> Result<String, AdapterError> {
-        let out = Command::new(&self.program).arg("-h").stdin(Stdio::null()).output().map_err(|_| AdapterError::NotFound {
+        let out = Command::new(&self.program).args(["-log", "none", "-h"]).stdin(Stdio::null()).output().map_err(|_| AdapterError::NotFound {
             code: "liggghts".into(),
             hint: format!(
                 "`{}` cannot be started; install it with `apt-get install -y liggghts` (as root) or set WETCELL_LIGGGHTS to the program",
