@@ -17,7 +17,7 @@
 //! reason: walls, periodic boundaries, bridges, prescribed motions, torque
 //! groups.
 
-use crate::{AdapterError, Code, Job, Outputs, Trajectory};
+use crate::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -41,6 +41,8 @@ impl Default for Yade {
 const SCRIPT: &str = "wetcell_job.py";
 const TRAJ: &str = "trajectory.txt";
 const SCREEN: &str = "screen.txt";
+const PARTICLES: &str = "particles.txt";
+const TORQUE: &str = "torque.txt";
 
 fn unsupported(job: &Job, what: &str) -> AdapterError {
     AdapterError::Unsupported {
@@ -71,21 +73,33 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "liquid bridges are not translated yet (ViscElCapMat)",
         ));
     }
-    if job
-        .particles
-        .iter()
-        .any(|p| matches!(p.motion, Motion::Prescribed { .. }))
-    {
-        return Err(unsupported(
-            job,
-            "prescribed motions are not translated yet (RotationEngine)",
-        ));
-    }
-    if !job.torque_groups.is_empty() {
-        return Err(unsupported(job, "torque groups are not translated yet"));
+    let mut omega: Option<f64> = None;
+    for p in &job.particles {
+        if let Motion::Prescribed { velocity, omega_z } = p.motion {
+            if velocity != DVec3::ZERO {
+                return Err(unsupported(
+                    job,
+                    "prescribed translations are not translated yet",
+                ));
+            }
+            if omega.is_some_and(|w| w != omega_z) {
+                return Err(unsupported(job, "prescribed rotations must share one rate"));
+            }
+            omega = Some(omega_z);
+        }
     }
     if job.particles.is_empty() {
         return Err(unsupported(job, "no particles"));
+    }
+    if job
+        .particles
+        .iter()
+        .any(|p| p.density != job.particles[0].density)
+    {
+        return Err(unsupported(
+            job,
+            "particles of several densities are not translated yet",
+        ));
     }
     Ok(())
 }
@@ -94,11 +108,64 @@ fn v3(v: DVec3) -> String {
     format!("({:e}, {:e}, {:e})", v.x, v.y, v.z)
 }
 
+/// The particle file of a job: `radius x y z vx vy vz wx wy wz kind` per
+/// line, kind 0 free, 1 fixed, 2 rotating.
+pub fn particle_file(job: &Job) -> String {
+    let mut s = String::new();
+    for p in &job.particles {
+        let (v, w, kind) = match p.motion {
+            Motion::Free => (p.velocity, p.spin, 0),
+            Motion::Fixed => (DVec3::ZERO, DVec3::ZERO, 1),
+            Motion::Prescribed { omega_z, .. } => (
+                omega_z * DVec3::Z.cross(p.position),
+                DVec3::new(0.0, 0.0, omega_z),
+                2,
+            ),
+        };
+        let x = p.position;
+        let _ = writeln!(
+            s,
+            "{:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {kind}",
+            p.radius, x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z
+        );
+    }
+    s
+}
+
 /// The Python script of a job.
 pub fn script(job: &Job) -> Result<String, AdapterError> {
     check(job)?;
     let c = &job.config;
     let l = &c.laws;
+    let every = job.every.max(1);
+    let omega = job
+        .particles
+        .iter()
+        .find_map(|p| match p.motion {
+            Motion::Prescribed { omega_z, .. } => Some(omega_z),
+            _ => None,
+        })
+        .unwrap_or(0.0);
+    // Masks (RESEARCH.md, case 2): mobile 3, walls 6, and
+    // avoidSelfInteractionMask 4 keeps walls from touching walls.
+    let (mm, mw, avoid) = if c.exclude_non_free_pairs {
+        (3, 6, 4)
+    } else {
+        (1, 1, 0)
+    };
+    let groups: Vec<String> = job
+        .torque_groups
+        .iter()
+        .map(|(_, m)| {
+            format!(
+                "[{}]",
+                m.iter()
+                    .map(|i| i.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        })
+        .collect();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -117,64 +184,55 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
         l.tangential.friction.atan(),
         job.particles[0].density
     );
-    if job
-        .particles
-        .iter()
-        .any(|p| p.density != job.particles[0].density)
-    {
-        return Err(unsupported(
-            job,
-            "particles of several densities are not translated yet",
-        ));
-    }
-    let _ = writeln!(s, "ids = []");
-    for p in &job.particles {
-        let fixed = !p.motion.is_free();
+    let body = format!(
+        r#"ids = []; rot = []
+for line in open('{PARTICLES}'):
+    v = line.split()
+    r, x, y, z, vx, vy, vz, wx, wy, wz = [float(a) for a in v[:10]]; kind = int(v[10])
+    b = O.bodies.append(sphere((x, y, z), r, material=mat, fixed=(kind != 0), mask=({mm} if kind == 0 else {mw})))
+    O.bodies[b].state.vel = Vector3(vx, vy, vz); O.bodies[b].state.angVel = Vector3(wx, wy, wz)
+    ids.append(b)
+    if kind == 2: rot.append(b)
+groups = [{groups}]
+trows = []
+def torques():
+    if O.iter == 0: return
+    trows.append(' '.join([str(O.iter)] + ['%.17g' % sumTorques([ids[i] for i in g], (0, 0, 1), (0, 0, 0)) for g in groups]))
+engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], avoidSelfInteractionMask={avoid}),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()])]
+if groups: engines.append(PyRunner(command='torques()', iterPeriod={every}))
+if rot: engines.append(RotationEngine(ids=rot, rotationAxis=(0, 0, 1), angularVelocity={omega:e}, rotateAroundZero=True, zeroPoint=(0, 0, 0)))
+engines.append(NewtonIntegrator(damping=0.0, gravity={gravity}))
+O.engines = engines
+O.dt = {dt:e}
+rows = []
+def rec():
+    vals = [str(O.iter)]
+    for i in ids:
+        st = O.bodies[i].state; f = O.forces.f(i)
+        vals += ['%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (st.pos[0], st.pos[1], st.pos[2], st.vel[0], st.vel[1], st.vel[2], st.angVel[0], st.angVel[1], st.angVel[2], f[0], f[1], f[2])]
+    rows.append(' '.join(vals))
+"#,
+        groups = groups.join(", "),
+        gravity = v3(c.gravity),
+        dt = c.dt,
+    );
+    s.push_str(&body);
+    if job.trajectory {
+        let _ = writeln!(s, "rec()\nfor n in range({}):\n    O.step()\n    if O.iter % {every} == 0:\n        rec()", job.steps);
         let _ = writeln!(
             s,
-            "b = sphere({}, {:e}, material=mat, fixed={})",
-            v3(p.position),
-            p.radius,
-            if fixed { "True" } else { "False" }
+            "tmp = '{TRAJ}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('# iter, then per body: x y z vx vy vz wx wy wz fx fy fz\\n')\n    f.write('\\n'.join(rows) + '\\n')\nos.rename(tmp, '{TRAJ}')"
         );
-        let _ = writeln!(s, "bid = O.bodies.append(b); ids.append(bid)");
-        if !fixed {
-            let _ = writeln!(s, "O.bodies[bid].state.vel = Vector3{}", v3(p.velocity));
-            let _ = writeln!(s, "O.bodies[bid].state.angVel = Vector3{}", v3(p.spin));
-        }
+    } else {
+        let _ = writeln!(s, "O.run({}, True)", job.steps);
     }
-    let g = c.gravity;
-    let _ = writeln!(
-        s,
-        "O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]), \
-         InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()]), \
-         NewtonIntegrator(damping=0.0, gravity={})]",
-        v3(g)
-    );
-    let _ = writeln!(s, "O.dt = {:e}", c.dt);
-    let _ = writeln!(s, "rows = []");
-    let _ = writeln!(s, "def rec():");
-    let _ = writeln!(s, "    vals = [str(O.iter)]");
-    let _ = writeln!(s, "    for i in ids:");
-    let _ = writeln!(s, "        st = O.bodies[i].state; f = O.forces.f(i)");
-    let _ = writeln!(
-        s,
-        "        vals += ['%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (st.pos[0], st.pos[1], st.pos[2], st.vel[0], st.vel[1], st.vel[2], st.angVel[0], st.angVel[1], st.angVel[2], f[0], f[1], f[2])]"
-    );
-    let _ = writeln!(s, "    rows.append(' '.join(vals))");
-    let _ = writeln!(s, "rec()");
-    let _ = writeln!(s, "for n in range({}):", job.steps);
-    let _ = writeln!(s, "    O.step()");
-    let _ = writeln!(s, "    if O.iter % {} == 0:", job.every.max(1));
-    let _ = writeln!(s, "        rec()");
-    let _ = writeln!(s, "tmp = '{TRAJ}.tmp'");
-    let _ = writeln!(s, "with open(tmp, 'w') as f:");
-    let _ = writeln!(
-        s,
-        "    f.write('# iter, then per body: x y z vx vy vz wx wy wz fx fy fz\\n')"
-    );
-    let _ = writeln!(s, "    f.write('\\n'.join(rows) + '\\n')");
-    let _ = writeln!(s, "os.rename(tmp, '{TRAJ}')");
+    if !job.torque_groups.is_empty() {
+        let _ = writeln!(
+            s,
+            "tmp = '{TORQUE}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('# iter, then the torque about z on each group (sumTorques)\\n')\n    f.write(''.join(r + '\\n' for r in trows))\nos.rename(tmp, '{TORQUE}')"
+        );
+    }
     let _ = writeln!(s, "sys.exit(0)");
     Ok(s)
 }
@@ -210,11 +268,14 @@ impl Code for Yade {
     }
 
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
-        let p = dir.join(SCRIPT);
-        std::fs::write(&p, script(job)?).map_err(|e| AdapterError::io(&p, e))
+        for (name, text) in [(SCRIPT, script(job)?), (PARTICLES, particle_file(job))] {
+            let p = dir.join(name);
+            std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
+        }
+        Ok(())
     }
 
-    fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
+    fn run(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let mut cmd = Command::new(&self.program);
         cmd.args(["-n", "-x", "-j1", SCRIPT]);
         let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
@@ -232,12 +293,13 @@ impl Code for Yade {
                 tail,
             });
         }
-        if !dir.join(TRAJ).exists() {
+        let expected = if job.trajectory { TRAJ } else { TORQUE };
+        if (job.trajectory || !job.torque_groups.is_empty()) && !dir.join(expected).exists() {
             return Err(AdapterError::Failed {
                 code: "yade".into(),
                 status: "exit 0 without results".into(),
                 dir: dir.to_path_buf(),
-                tail: format!("{} was not written", TRAJ),
+                tail: format!("{expected} was not written"),
             });
         }
         Ok(())
@@ -248,12 +310,16 @@ impl Code for Yade {
     }
 
     fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {
-        let p = dir.join(TRAJ);
-        let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
-        Ok(Outputs {
-            trajectory: Some(parse_trajectory(job, &p, &bytes)?),
-            torques: None,
-        })
+        let mut out = Outputs::default();
+        if job.trajectory {
+            let p = dir.join(TRAJ);
+            let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
+            out.trajectory = Some(parse_trajectory(job, &p, &bytes)?);
+        }
+        if !job.torque_groups.is_empty() {
+            out.torques = Some(parse_torques(job, &dir.join(TORQUE))?);
+        }
+        Ok(out)
     }
 }
 
@@ -304,6 +370,59 @@ pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajecto
     let expected = (job.steps / job.every.max(1) + 1) as usize;
     if t.t.len() != expected {
         return Err(err(0, format!("{} rows, expected {expected}", t.t.len())));
+    }
+    Ok(t)
+}
+
+/// Parse the script's torque file: `iter T0 T1 ...` per output (sumTorques:
+/// the torque about z on each group, N m).
+pub fn parse_torques(job: &Job, file: &Path) -> Result<TorqueTable, AdapterError> {
+    let bytes = std::fs::read(file).map_err(|e| AdapterError::io(file, e))?;
+    let err = |line: usize, message: String| AdapterError::Parse {
+        file: file.to_path_buf(),
+        line,
+        message,
+    };
+    let text = std::str::from_utf8(&bytes).map_err(|_| err(0, "not UTF-8".into()))?;
+    if !text.is_empty() && !text.ends_with('\n') {
+        return Err(err(
+            text.lines().count(),
+            "the file ends in the middle of a line (truncated)".into(),
+        ));
+    }
+    let ng = job.torque_groups.len();
+    let mut t = TorqueTable {
+        groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
+        ..Default::default()
+    };
+    for (k, line) in text.lines().enumerate() {
+        if line.starts_with('#') || line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
+        if v.len() != ng + 1 {
+            return Err(err(
+                k + 1,
+                format!("{} values, expected the step and {ng} torques", v.len()),
+            ));
+        }
+        t.t.push(v[0] * job.config.dt);
+        t.values.push(v[1..].to_vec());
+    }
+    // The PyRunner runs in iterations every, 2 every, ... below the last.
+    let expected = (job.steps.saturating_sub(1) / job.every.max(1)) as usize;
+    if t.t.len() < expected {
+        return Err(err(
+            0,
+            format!(
+                "{} torque rows, expected {expected} (run cut short?)",
+                t.t.len()
+            ),
+        ));
     }
     Ok(t)
 }

@@ -84,3 +84,34 @@ fn truncated_yade_output_is_an_error_naming_the_file() {
     let e = y.parse(&job, dir.path()).unwrap_err().to_string();
     assert!(e.contains("trajectory.txt"), "{e}");
 }
+
+#[test]
+fn native_and_yade_shear_the_same_dry_cell_to_the_same_torque() {
+    // The tiny cell as a full 360 degree cell, prepared natively, dry, 0.1 s
+    // in both codes from the same job. YADE clips the normal force at zero;
+    // criterion as for LIGGGHTS: less than 3 combined block-averaged standard
+    // errors plus 10 % of the mean.
+    let Some(y) = yade() else { return };
+    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
+        .unwrap()
+        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0");
+    let c = wetcell::case::parse("tiny360", &text).unwrap();
+    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+    let mut job = wetcell::shearcell::crosscode_job(&c, &st, 0.0, 0.1).unwrap();
+    // YADE's normal force is clipped at zero: the native engine does the same.
+    job.config.laws.normal.clip_at_zero = true;
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&y, &job, None).unwrap();
+    let sector = 2.0 * std::f64::consts::PI;
+    let (ma, sa, _) =
+        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
+    let (mb, sb, _) =
+        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
+    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
+    eprintln!("dry: native {ma:e} +- {sa:e} N m, yade {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
+    assert!(ma > 0.0 && mb > 0.0);
+    assert!(
+        (ma - mb).abs() < allowed,
+        "native {ma:e} +- {sa:e}, yade {mb:e} +- {sb:e}"
+    );
+}
