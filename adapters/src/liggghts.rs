@@ -538,55 +538,8 @@ pub fn trajectory(
     Ok(t)
 }
 
-/// Parse the `fix print` torque file: a `#` title line, then `step T0 T1 ...`.
-/// LIGGGHTS evaluates the print at step 0 of the run too when the step is a
-/// multiple of the interval; the rows must cover every output.
+/// Parse the `fix print` torque file: a `#` title line, then `step T0 T1 ...`,
+/// one row per output interval.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
-    let bytes = std::fs::read(path).map_err(|e| AdapterError::io(path, e))?;
-    let err = |line: usize, message: String| AdapterError::Parse {
-        file: path.to_path_buf(),
-        line,
-        message,
-    };
-    let text = std::str::from_utf8(&bytes).map_err(|_| err(0, "not UTF-8".into()))?;
-    if !text.is_empty() && !text.ends_with('\n') {
-        return Err(err(
-            text.lines().count(),
-            "the file ends in the middle of a line (truncated)".into(),
-        ));
-    }
-    let ng = job.torque_groups.len();
-    let mut t = TorqueTable {
-        groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
-        ..Default::default()
-    };
-    for (k, line) in text.lines().enumerate() {
-        if line.starts_with('#') || line.trim().is_empty() {
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split_whitespace()
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
-        if v.len() != ng + 1 {
-            return Err(err(
-                k + 1,
-                format!("{} values, expected the step and {ng} torques", v.len()),
-            ));
-        }
-        t.t.push(v[0] * job.config.dt);
-        t.values.push(v[1..].to_vec());
-    }
-    let expected = (job.steps / job.every.max(1)) as usize;
-    if t.t.len() < expected {
-        return Err(err(
-            0,
-            format!(
-                "{} torque rows, expected at least {expected} (run cut short?)",
-                t.t.len()
-            ),
-        ));
-    }
-    Ok(t)
+    crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
 }

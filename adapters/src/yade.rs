@@ -374,55 +374,12 @@ pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajecto
     Ok(t)
 }
 
-/// Parse the script's torque file: `iter T0 T1 ...` per output (sumTorques:
-/// the torque about z on each group, N m).
+/// Parse the script's torque file: `iter T0 T1 ...` per output (sumTorques).
+/// The PyRunner runs in iterations every, 2 every, ... below the last.
 pub fn parse_torques(job: &Job, file: &Path) -> Result<TorqueTable, AdapterError> {
-    let bytes = std::fs::read(file).map_err(|e| AdapterError::io(file, e))?;
-    let err = |line: usize, message: String| AdapterError::Parse {
-        file: file.to_path_buf(),
-        line,
-        message,
-    };
-    let text = std::str::from_utf8(&bytes).map_err(|_| err(0, "not UTF-8".into()))?;
-    if !text.is_empty() && !text.ends_with('\n') {
-        return Err(err(
-            text.lines().count(),
-            "the file ends in the middle of a line (truncated)".into(),
-        ));
-    }
-    let ng = job.torque_groups.len();
-    let mut t = TorqueTable {
-        groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
-        ..Default::default()
-    };
-    for (k, line) in text.lines().enumerate() {
-        if line.starts_with('#') || line.trim().is_empty() {
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split_whitespace()
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
-        if v.len() != ng + 1 {
-            return Err(err(
-                k + 1,
-                format!("{} values, expected the step and {ng} torques", v.len()),
-            ));
-        }
-        t.t.push(v[0] * job.config.dt);
-        t.values.push(v[1..].to_vec());
-    }
-    // The PyRunner runs in iterations every, 2 every, ... below the last.
-    let expected = (job.steps.saturating_sub(1) / job.every.max(1)) as usize;
-    if t.t.len() < expected {
-        return Err(err(
-            0,
-            format!(
-                "{} torque rows, expected {expected} (run cut short?)",
-                t.t.len()
-            ),
-        ));
-    }
-    Ok(t)
+    crate::parse_torque_table(
+        job,
+        file,
+        (job.steps.saturating_sub(1) / job.every.max(1)) as usize,
+    )
 }

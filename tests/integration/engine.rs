@@ -56,30 +56,7 @@ fn two(dt: f64, motion: Motion) -> Simulation {
             motion,
         },
     ];
-    let cfg = Config {
-        laws: ContactLaws {
-            normal: NormalLaw {
-                stiffness: 1e5,
-                damping: 0.0,
-                clip_at_zero: false,
-            },
-            tangential: TangentialLaw {
-                stiffness: 0.0,
-                damping: 0.0,
-                friction: 0.0,
-            },
-            bridge: BridgeLaw::None,
-        },
-        gravity: DVec3::ZERO,
-        dt,
-        boundary: Boundary::Open,
-        walls: vec![],
-        skin: 1e-4,
-        exclude_non_free_pairs: false,
-        threads: 1,
-        max_speed: 20.0,
-        bounds: None,
-    };
+    let cfg = frictionless(1e5, DVec3::ZERO, dt, Boundary::Open, None);
     Simulation::new(cfg, Particles::from_inits(&inits)).unwrap()
 }
 
@@ -126,30 +103,13 @@ fn particles_leaving_the_periodic_box_are_wrapped_with_their_velocity() {
         spin: DVec3::ZERO,
         motion: Motion::Free,
     }];
-    let cfg = Config {
-        laws: ContactLaws {
-            normal: NormalLaw {
-                stiffness: 120.0,
-                damping: 0.0,
-                clip_at_zero: false,
-            },
-            tangential: TangentialLaw {
-                stiffness: 0.0,
-                damping: 0.0,
-                friction: 0.0,
-            },
-            bridge: BridgeLaw::None,
-        },
-        gravity: DVec3::ZERO,
-        dt: 1e-5,
-        boundary: Boundary::PeriodicXY { lx: 0.01, ly: 0.01 },
-        walls: vec![],
-        skin: 1e-4,
-        exclude_non_free_pairs: false,
-        threads: 1,
-        max_speed: 20.0,
-        bounds: None,
-    };
+    let cfg = frictionless(
+        120.0,
+        DVec3::ZERO,
+        1e-5,
+        Boundary::PeriodicXY { lx: 0.01, ly: 0.01 },
+        None,
+    );
     let mut sim = Simulation::new(cfg, Particles::from_inits(&inits)).unwrap();
     sim.run(100).unwrap();
     let x = sim.particles.pos[0].x;
@@ -171,10 +131,36 @@ fn particles_leaving_the_box_are_lost_and_stop() {
         spin: DVec3::ZERO,
         motion: Motion::Free,
     }];
-    let cfg = Config {
+    let cfg = frictionless(
+        120.0,
+        DVec3::new(0.0, 0.0, -9.81),
+        1e-4,
+        Boundary::Open,
+        Some((DVec3::splat(-0.01), DVec3::splat(0.01))),
+    );
+    let mut sim = Simulation::new(cfg, Particles::from_inits(&inits)).unwrap();
+    sim.run(1000).unwrap();
+    assert_eq!(sim.lost(), 1);
+    assert!(!sim.particles.motion[0].is_free());
+    assert!(
+        sim.particles.pos[0].z > -0.0102,
+        "stopped where it left: {}",
+        sim.particles.pos[0]
+    );
+}
+
+/// A frictionless, undamped, dry configuration of one thread.
+fn frictionless(
+    stiffness: f64,
+    gravity: DVec3,
+    dt: f64,
+    boundary: Boundary,
+    bounds: Option<(DVec3, DVec3)>,
+) -> Config {
+    Config {
         laws: ContactLaws {
             normal: NormalLaw {
-                stiffness: 120.0,
+                stiffness,
                 damping: 0.0,
                 clip_at_zero: false,
             },
@@ -185,23 +171,14 @@ fn particles_leaving_the_box_are_lost_and_stop() {
             },
             bridge: BridgeLaw::None,
         },
-        gravity: DVec3::new(0.0, 0.0, -9.81),
-        dt: 1e-4,
-        boundary: Boundary::Open,
+        gravity,
+        dt,
+        boundary,
         walls: vec![],
         skin: 1e-4,
         exclude_non_free_pairs: false,
         threads: 1,
         max_speed: 20.0,
-        bounds: Some((DVec3::splat(-0.01), DVec3::splat(0.01))),
-    };
-    let mut sim = Simulation::new(cfg, Particles::from_inits(&inits)).unwrap();
-    sim.run(1000).unwrap();
-    assert_eq!(sim.lost(), 1);
-    assert!(!sim.particles.motion[0].is_free());
-    assert!(
-        sim.particles.pos[0].z > -0.0102,
-        "stopped where it left: {}",
-        sim.particles.pos[0]
-    );
+        bounds,
+    }
 }
