@@ -1,9 +1,10 @@
-//! Parser of LAMMPS/LIGGGHTS `dump custom` files.
+//! Parser of LAMMPS/LIGGGHTS `dump custom` and `dump local` files.
 //!
 //! A frame is `ITEM: TIMESTEP`, the step, `ITEM: NUMBER OF ATOMS`, N,
 //! `ITEM: BOX BOUNDS ...` and three bound lines, `ITEM: ATOMS <columns>`, then
-//! N rows of numbers. Every error names the file and line; nothing of a
-//! damaged file is returned.
+//! N rows of numbers; a `dump local` frame has `NUMBER OF ENTRIES` and
+//! `ENTRIES` instead of `NUMBER OF ATOMS` and `ATOMS` (N may be 0). Every
+//! error names the file and line; nothing of a damaged file is returned.
 
 use crate::AdapterError;
 use std::path::Path;
@@ -75,17 +76,21 @@ pub fn parse(file: &Path, bytes: &[u8]) -> Result<Vec<Frame>, AdapterError> {
             .parse()
             .map_err(|_| err(n, format!("step `{step}` is not an integer")))?;
         let (n, h) = next("ITEM: NUMBER OF ATOMS")?;
-        if h != "ITEM: NUMBER OF ATOMS" {
-            return Err(err(
-                n,
-                format!("expected `ITEM: NUMBER OF ATOMS`, found `{h}`"),
-            ));
-        }
-        let (n, count) = next("the atom count")?;
+        let kind = match h.as_str() {
+            "ITEM: NUMBER OF ATOMS" => "ATOMS",
+            "ITEM: NUMBER OF ENTRIES" => "ENTRIES",
+            _ => {
+                return Err(err(
+                    n,
+                    format!("expected `ITEM: NUMBER OF ATOMS` (or ENTRIES), found `{h}`"),
+                ))
+            }
+        };
+        let (n, count) = next("the row count")?;
         let count: usize = count
             .trim()
             .parse()
-            .map_err(|_| err(n, format!("atom count `{count}` is not an integer")))?;
+            .map_err(|_| err(n, format!("row count `{count}` is not an integer")))?;
         let (n, h) = next("ITEM: BOX BOUNDS")?;
         if !h.starts_with("ITEM: BOX BOUNDS") {
             return Err(err(n, format!("expected `ITEM: BOX BOUNDS`, found `{h}`")));
@@ -93,24 +98,28 @@ pub fn parse(file: &Path, bytes: &[u8]) -> Result<Vec<Frame>, AdapterError> {
         for _ in 0..3 {
             next("a box bound line")?;
         }
-        let (n, h) = next("ITEM: ATOMS")?;
-        let Some(cols) = h.strip_prefix("ITEM: ATOMS") else {
-            return Err(err(n, format!("expected `ITEM: ATOMS ...`, found `{h}`")));
+        let (n, h) = next(&format!("ITEM: {kind}"))?;
+        let Some(cols) = h
+            .strip_prefix("ITEM: ")
+            .and_then(|r| r.strip_prefix(kind))
+            .filter(|r| r.is_empty() || r.starts_with(' '))
+        else {
+            return Err(err(n, format!("expected `ITEM: {kind} ...`, found `{h}`")));
         };
         let columns: Vec<String> = cols.split_whitespace().map(str::to_string).collect();
         let mut rows = Vec::with_capacity(count);
         for _ in 0..count {
-            let (n, l) = next("an atom row")?;
+            let (n, l) = next("a data row")?;
             let v: Vec<f64> = l
                 .split_whitespace()
                 .map(|x| x.parse::<f64>())
                 .collect::<Result<_, _>>()
-                .map_err(|_| err(n, format!("atom row `{l}` is not all numbers")))?;
+                .map_err(|_| err(n, format!("row `{l}` is not all numbers")))?;
             if v.len() != columns.len() {
                 return Err(err(
                     n,
                     format!(
-                        "atom row has {} values, the header names {} columns",
+                        "row has {} values, the header names {} columns",
                         v.len(),
                         columns.len()
                     ),

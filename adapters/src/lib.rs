@@ -41,6 +41,11 @@ pub struct Job {
     /// Groups whose torque about z is written at every output: name and
     /// particle indices.
     pub torque_groups: Vec<(String, Vec<usize>)>,
+    /// Particles whose total angular momentum about z is written with the
+    /// torques at every output (empty: none), for the torque balance.
+    pub momentum_group: Vec<usize>,
+    /// Particle and contact snapshots every this many steps (0: none).
+    pub snapshot_every: u64,
 }
 
 /// Torques about z on groups of particles at each output: for each group
@@ -54,6 +59,54 @@ pub struct TorqueTable {
     pub groups: Vec<String>,
     /// `values[k][g]`: torque on group g at output k, N m.
     pub values: Vec<Vec<f64>>,
+    /// Angular momentum about z of the job's `momentum_group` at each
+    /// output, kg m^2/s (empty when the job names no such group): the sum of
+    /// `m (x v_y - y v_x) + I omega_z` with `I = 2/5 m r^2`.
+    pub angular_momentum: Vec<f64>,
+}
+
+/// One particle of a snapshot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapParticle {
+    /// Index in the job's particle list.
+    pub index: usize,
+    /// Radius, m.
+    pub radius: f64,
+    /// Position, m.
+    pub pos: DVec3,
+    /// Velocity, m/s.
+    pub vel: DVec3,
+    /// Spin, rad/s.
+    pub spin: DVec3,
+}
+
+/// One interaction of a snapshot (particle pairs only).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapContact {
+    /// First particle (index in the job's particle list).
+    pub i: usize,
+    /// Second particle.
+    pub j: usize,
+    /// Branch vector from the centre of i to the centre of j, m.
+    pub branch: DVec3,
+    /// Total force on i from j, N.
+    pub force: DVec3,
+    /// Overlap `r_i + r_j - |branch|`, m (negative: the gap of a stretched
+    /// liquid bridge).
+    pub overlap: f64,
+}
+
+/// The particles and interactions at one time: the common table from which
+/// the analysis coarse-grains fields (every code's snapshots are parsed into
+/// it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    /// Time, s.
+    pub t: f64,
+    /// Every particle.
+    pub particles: Vec<SnapParticle>,
+    /// Every interaction between particles.
+    pub contacts: Vec<SnapContact>,
 }
 
 /// What a run produced, in the common tables.
@@ -63,6 +116,8 @@ pub struct Outputs {
     pub trajectory: Option<Trajectory>,
     /// Group torques (when the job named groups).
     pub torques: Option<TorqueTable>,
+    /// Snapshots (when the job asked for them), in time order.
+    pub snapshots: Vec<Snapshot>,
 }
 
 /// Per-output state of every particle (in the job's particle order).
@@ -220,6 +275,7 @@ pub(crate) fn parse_torque_table(
         ));
     }
     let ng = job.torque_groups.len();
+    let nl = usize::from(!job.momentum_group.is_empty());
     let mut t = TorqueTable {
         groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
         ..Default::default()
@@ -233,14 +289,19 @@ pub(crate) fn parse_torque_table(
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
-        if v.len() != ng + 1 {
-            return Err(err(
-                k + 1,
-                format!("{} values, expected the step and {ng} torques", v.len()),
-            ));
+        if v.len() != ng + nl + 1 {
+            let what = if nl == 1 {
+                format!("the step, {ng} torques and the angular momentum")
+            } else {
+                format!("the step and {ng} torques")
+            };
+            return Err(err(k + 1, format!("{} values, expected {what}", v.len())));
         }
         t.t.push(v[0] * job.config.dt);
-        t.values.push(v[1..].to_vec());
+        t.values.push(v[1..=ng].to_vec());
+        if nl == 1 {
+            t.angular_momentum.push(v[ng + 1]);
+        }
     }
     if t.t.len() < expected {
         return Err(err(

@@ -17,7 +17,9 @@
 //! bridges, a normal force clipped at zero, prescribed translations.
 
 use crate::dump;
-use crate::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
+use crate::{
+    AdapterError, Code, Job, Outputs, SnapContact, SnapParticle, Snapshot, TorqueTable, Trajectory,
+};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -43,6 +45,8 @@ const DATA: &str = "particles.data";
 const DUMP: &str = "dump.wetcell";
 const SCREEN: &str = "screen.txt";
 const TORQUE: &str = "torque.txt";
+const SNAP_PARTICLES: &str = "snap.particles";
+const SNAP_CONTACTS: &str = "snap.contacts";
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
     AdapterError::Unsupported {
@@ -64,7 +68,7 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
     if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
             job,
-            "periodic boundaries: LIGGGHTS has no angular periodicity (use a 360 degree profile); translational periodicity is not translated yet",
+            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`); translational periodicity is not translated yet",
         ));
     }
     match c.laws.bridge {
@@ -107,6 +111,13 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
     }
     if omegas.iter().any(|&w| w != omegas[0]) {
         return Err(unsupported(job, "prescribed rotations must share one rate"));
+    }
+    let t = &c.laws.tangential;
+    if t.limit == wetcell_engine::CoulombLimit::Total && t.damping > 0.0 && t.friction.is_finite() {
+        return Err(unsupported(
+            job,
+            "LIGGGHTS bounds only the tangential spring by the Coulomb limit and adds the dashpot unbounded while sticking; with gamma_t > 0 that differs from `coulomb_limit = \"total\"`: set `coulomb_limit = \"spring\"` in [contact.tangential] for parity",
+        ));
     }
     if job.particles.is_empty() {
         return Err(unsupported(job, "no particles"));
@@ -164,9 +175,15 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     }
     let _ = writeln!(data, "\nVelocities\n");
     for (k, p) in job.particles.iter().enumerate() {
+        // Moved atoms start with their prescribed velocity and spin (fix move
+        // sets them from step 1 on; the step-0 forces need them too).
         let (v, w) = match p.motion {
             Motion::Free => (p.velocity, p.spin),
-            _ => (DVec3::ZERO, DVec3::ZERO),
+            Motion::Fixed => (DVec3::ZERO, DVec3::ZERO),
+            Motion::Prescribed { velocity, omega_z } => (
+                velocity + omega_z * DVec3::Z.cross(p.position),
+                DVec3::new(0.0, 0.0, omega_z),
+            ),
         };
         let _ = writeln!(
             data,
@@ -381,12 +398,61 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
             let _ = writeln!(d, "variable T{k} equal c_T{k}");
             fields.push(format!("${{T{k}}}"));
         }
-        let names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+        let mut names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+        if !job.momentum_group.is_empty() {
+            // L_z = m (x v_y - y v_x) + (2/5) m r^2 omega_z (RESEARCH.md, case 2).
+            let ids: Vec<String> = job
+                .momentum_group
+                .iter()
+                .map(|i| (i + 1).to_string())
+                .collect();
+            group(&mut d, "lgroup", &ids);
+            let _ = writeln!(d, "compute sp all property/atom radius omegaz");
+            let _ = writeln!(
+                d,
+                "variable lz atom mass*(x*vy-y*vx)+0.4*mass*c_sp[1]*c_sp[1]*c_sp[2]"
+            );
+            let _ = writeln!(d, "compute Lz lgroup reduce sum v_lz");
+            let _ = writeln!(d, "variable Lz equal c_Lz");
+            fields.push("${Lz}".into());
+            names.push("L_z");
+        }
         let _ = writeln!(
             d,
             "fix tprint all print {every} \"{}\" file {TORQUE} screen no title \"# step {}\"",
             fields.join(" "),
             names.join(" ")
+        );
+    }
+    if job.snapshot_every > 0 {
+        // Particles, and every interaction with the force on its first atom
+        // (pair/gran/local re-evaluates the forces at output time with the
+        // end-of-step velocities: RESEARCH.md, dump local pitfall).
+        let se = job.snapshot_every;
+        let cols = "id radius x y z vx vy vz omegax omegay omegaz";
+        let _ = writeln!(d, "dump snp all custom {se} {SNAP_PARTICLES} {cols}");
+        let _ = writeln!(
+            d,
+            "dump_modify snp sort id format \"%d{}\"",
+            " %.17g".repeat(10)
+        );
+        let _ = writeln!(d, "compute pgl all pair/gran/local pos id force delta");
+        let cols: Vec<String> = (1..=13).map(|k| format!("c_pgl[{k}]")).collect();
+        let _ = writeln!(
+            d,
+            "dump snc all local {se} {SNAP_CONTACTS} {}",
+            cols.join(" ")
+        );
+        let _ = writeln!(
+            d,
+            "dump_modify snc format \"{}\"",
+            ["%.17g"; 6]
+                .iter()
+                .chain(["%.0f"; 3].iter())
+                .chain(["%.17g"; 4].iter())
+                .copied()
+                .collect::<Vec<_>>()
+                .join(" ")
         );
     }
     let _ = writeln!(d, "run {}", job.steps);
@@ -461,6 +527,9 @@ impl Code for Liggghts {
         }
         if !job.torque_groups.is_empty() {
             out.torques = Some(torques(job, &dir.join(TORQUE))?);
+        }
+        if job.snapshot_every > 0 {
+            out.snapshots = snapshots(job, &dir.join(SNAP_PARTICLES), &dir.join(SNAP_CONTACTS))?;
         }
         Ok(out)
     }
@@ -542,4 +611,120 @@ pub fn trajectory(
 /// one row per output interval.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
     crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
+}
+
+fn read_dump(path: &Path) -> Result<Vec<dump::Frame>, AdapterError> {
+    let bytes = std::fs::read(path).map_err(|e| AdapterError::io(path, e))?;
+    dump::parse(path, &bytes)
+}
+
+/// Parse the snapshot dumps: particles (`dump custom id radius x y z vx vy
+/// vz omegax omegay omegaz`) and interactions (`dump local` of
+/// `pair/gran/local pos id force delta`: x_i, x_j, id_i, id_j, periodic,
+/// force on i, delta), one frame each at step 0 and every
+/// `snapshot_every` steps; the snapshots returned are those of steps
+/// `k * snapshot_every`, k >= 1. Atoms lost from the box are missing.
+pub fn snapshots(
+    job: &Job,
+    particles: &Path,
+    contacts: &Path,
+) -> Result<Vec<Snapshot>, AdapterError> {
+    let pf = read_dump(particles)?;
+    let cf = read_dump(contacts)?;
+    let expected = job.steps / job.snapshot_every.max(1) + 1;
+    for (file, frames) in [(particles, &pf), (contacts, &cf)] {
+        if frames.len() as u64 != expected {
+            return Err(AdapterError::Parse {
+                file: file.to_path_buf(),
+                line: 0,
+                message: format!(
+                    "{} frames, expected {expected} (run cut short?)",
+                    frames.len()
+                ),
+            });
+        }
+    }
+    let n = job.particles.len();
+    let bad = |file: &Path, message: String| AdapterError::Parse {
+        file: file.to_path_buf(),
+        line: 0,
+        message,
+    };
+    let mut out = Vec::with_capacity(pf.len());
+    // Step 0 is left out: every code's snapshots are at k * snapshot_every,
+    // k >= 1 (the native engine records interactions in a force stage).
+    for (fp, fc) in pf.iter().zip(&cf).skip(1) {
+        if fp.step != fc.step {
+            return Err(bad(
+                contacts,
+                format!(
+                    "frame of step {} where {} has step {}",
+                    fc.step,
+                    particles.display(),
+                    fp.step
+                ),
+            ));
+        }
+        let names = [
+            "id", "radius", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
+        ];
+        let c: Vec<usize> = names
+            .iter()
+            .map(|s| {
+                fp.col(s).ok_or_else(|| {
+                    bad(
+                        particles,
+                        format!("frame of step {} has no column `{s}`", fp.step),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        let index = |file: &Path, id: f64| -> Result<usize, AdapterError> {
+            let k = id as usize;
+            if id.fract() != 0.0 || k == 0 || k > n {
+                return Err(bad(
+                    file,
+                    format!("frame of step {}: atom id {id} outside 1..={n}", fp.step),
+                ));
+            }
+            Ok(k - 1)
+        };
+        let mut snap = Snapshot {
+            t: fp.step as f64 * job.config.dt,
+            ..Default::default()
+        };
+        for r in &fp.rows {
+            let v3 = |k: usize| DVec3::new(r[c[k]], r[c[k + 1]], r[c[k + 2]]);
+            snap.particles.push(SnapParticle {
+                index: index(particles, r[c[0]])?,
+                radius: r[c[1]],
+                pos: v3(2),
+                vel: v3(5),
+                spin: v3(8),
+            });
+        }
+        for r in &fc.rows {
+            if r.len() != 13 {
+                return Err(bad(
+                    contacts,
+                    format!(
+                        "frame of step {} has {} columns, expected 13 (pos id force delta)",
+                        fc.step,
+                        r.len()
+                    ),
+                ));
+            }
+            let xi = DVec3::new(r[0], r[1], r[2]);
+            let xj = DVec3::new(r[3], r[4], r[5]);
+            snap.contacts.push(SnapContact {
+                i: index(contacts, r[6])?,
+                j: index(contacts, r[7])?,
+                branch: xj - xi,
+                force: DVec3::new(r[9], r[10], r[11]),
+                overlap: r[12],
+            });
+        }
+        out.push(snap);
+    }
+    Ok(out)
 }

@@ -17,7 +17,9 @@
 //! reason: walls, periodic boundaries, bridges, prescribed motions, torque
 //! groups.
 
-use crate::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
+use crate::{
+    AdapterError, Code, Job, Outputs, SnapContact, SnapParticle, Snapshot, TorqueTable, Trajectory,
+};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -43,6 +45,7 @@ const TRAJ: &str = "trajectory.txt";
 const SCREEN: &str = "screen.txt";
 const PARTICLES: &str = "particles.txt";
 const TORQUE: &str = "torque.txt";
+const SNAP: &str = "snap";
 
 fn unsupported(job: &Job, what: &str) -> AdapterError {
     AdapterError::Unsupported {
@@ -64,7 +67,7 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
     if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
             job,
-            "periodic boundaries: YADE has no angular periodicity (use a 360 degree profile)",
+            "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
         ));
     }
     if c.laws.bridge.wet() {
@@ -87,6 +90,13 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             }
             omega = Some(omega_z);
         }
+    }
+    let t = &c.laws.tangential;
+    if t.limit == wetcell_engine::CoulombLimit::Total && t.damping > 0.0 && t.friction.is_finite() {
+        return Err(unsupported(
+            job,
+            "YADE bounds only the tangential spring by the Coulomb limit and adds the dashpot unbounded while sticking; with gamma_t > 0 that differs from `coulomb_limit = \"total\"`: set `coulomb_limit = \"spring\"` in [contact.tangential] for parity",
+        ));
     }
     if job.particles.is_empty() {
         return Err(unsupported(job, "no particles"));
@@ -194,13 +204,41 @@ for line in open('{PARTICLES}'):
     ids.append(b)
     if kind == 2: rot.append(b)
 groups = [{groups}]
+lgroup = [{lgroup}]
 trows = []
 def torques():
     if O.iter == 0: return
-    trows.append(' '.join([str(O.iter)] + ['%.17g' % sumTorques([ids[i] for i in g], (0, 0, 1), (0, 0, 0)) for g in groups]))
+    vals = ['%.17g' % sumTorques([ids[i] for i in g], (0, 0, 1), (0, 0, 0)) for g in groups]
+    if lgroup:
+        # L_z = m (x v_y - y v_x) + I omega_z, velocities half a step behind.
+        L = 0.0
+        for i in lgroup:
+            st = O.bodies[ids[i]].state
+            L += st.mass * (st.pos[0] * st.vel[1] - st.pos[1] * st.vel[0]) + st.inertia[2] * st.angVel[2]
+        vals.append('%.17g' % L)
+    trows.append(' '.join([str(O.iter)] + vals))
+index = dict((b, k) for k, b in enumerate(ids))
+def put(name, text):
+    tmp = name + '.tmp'
+    with open(tmp, 'w') as f:
+        f.write(text)
+    os.rename(tmp, name)
+def snap():
+    if O.iter == 0: return
+    k = O.iter // {snap_every}
+    rows = ['%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % ((k2, O.bodies[b].shape.radius) + tuple(O.bodies[b].state.pos) + tuple(O.bodies[b].state.vel) + tuple(O.bodies[b].state.angVel)) for k2, b in enumerate(ids)]
+    put('{SNAP}_particles_%05d.txt' % k, '# iter %d: index radius x y z vx vy vz wx wy wz\n' % O.iter + '\n'.join(rows) + '\n')
+    rows = []
+    for I in O.interactions:
+        if not I.isReal: continue
+        f = -(I.phys.normalForce + I.phys.shearForce)
+        b = O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos
+        rows.append('%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (index[I.id1], index[I.id2], f[0], f[1], f[2], b[0], b[1], b[2], I.geom.penetrationDepth))
+    put('{SNAP}_contacts_%05d.txt' % k, '# iter %d: i j fx fy fz bx by bz overlap (force on i)\n' % O.iter + ''.join(r + '\n' for r in rows))
 engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], avoidSelfInteractionMask={avoid}),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()])]
 if groups: engines.append(PyRunner(command='torques()', iterPeriod={every}))
+if {snap_every} > 0: engines.append(PyRunner(command='snap()', iterPeriod=max({snap_every}, 1)))
 if rot: engines.append(RotationEngine(ids=rot, rotationAxis=(0, 0, 1), angularVelocity={omega:e}, rotateAroundZero=True, zeroPoint=(0, 0, 0)))
 engines.append(NewtonIntegrator(damping=0.0, gravity={gravity}))
 O.engines = engines
@@ -214,6 +252,13 @@ def rec():
     rows.append(' '.join(vals))
 "#,
         groups = groups.join(", "),
+        lgroup = job
+            .momentum_group
+            .iter()
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+        snap_every = job.snapshot_every,
         gravity = v3(c.gravity),
         dt = c.dt,
     );
@@ -319,6 +364,13 @@ impl Code for Yade {
         if !job.torque_groups.is_empty() {
             out.torques = Some(parse_torques(job, &dir.join(TORQUE))?);
         }
+        // PyRunner runs at iterations snapshot_every, 2 snapshot_every, ...
+        // below the last.
+        if let Some(n) = job.steps.saturating_sub(1).checked_div(job.snapshot_every) {
+            for k in 1..=n {
+                out.snapshots.push(parse_snapshot(job, dir, k)?);
+            }
+        }
         Ok(out)
     }
 }
@@ -382,4 +434,84 @@ pub fn parse_torques(job: &Job, file: &Path) -> Result<TorqueTable, AdapterError
         file,
         (job.steps.saturating_sub(1) / job.every.max(1)) as usize,
     )
+}
+
+/// Parse snapshot `k` (`snap_particles_KKKKK.txt`, `snap_contacts_KKKKK.txt`):
+/// a `# iter N: ...` line, then one row per body (`index radius x y z vx vy
+/// vz wx wy wz`, velocities half a step behind) or per real interaction
+/// (`i j fx fy fz bx by bz overlap`, the force on i is `-(normalForce +
+/// shearForce)`, which leaves out the viscous shear part when cs > 0).
+pub fn parse_snapshot(job: &Job, dir: &Path, k: u64) -> Result<Snapshot, AdapterError> {
+    let read = |name: String, width: usize| -> Result<(u64, Vec<Vec<f64>>), AdapterError> {
+        let file = dir.join(name);
+        let bytes = std::fs::read(&file).map_err(|e| AdapterError::io(&file, e))?;
+        let err = |line: usize, message: String| AdapterError::Parse {
+            file: file.clone(),
+            line,
+            message,
+        };
+        let text = std::str::from_utf8(&bytes).map_err(|_| err(0, "not UTF-8".into()))?;
+        if !text.ends_with('\n') {
+            return Err(err(
+                text.lines().count(),
+                "the file ends in the middle of a line (truncated)".into(),
+            ));
+        }
+        let mut lines = text.lines();
+        let head = lines.next().unwrap_or("");
+        let iter: u64 = head
+            .strip_prefix("# iter ")
+            .and_then(|r| r.split(':').next())
+            .and_then(|r| r.parse().ok())
+            .ok_or_else(|| err(1, format!("expected `# iter N: ...`, found `{head}`")))?;
+        let mut rows = Vec::new();
+        for (n, line) in lines.enumerate() {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(|x| x.parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| err(n + 2, format!("`{line}` is not a row of numbers")))?;
+            if v.len() != width {
+                return Err(err(n + 2, format!("{} values, expected {width}", v.len())));
+            }
+            rows.push(v);
+        }
+        Ok((iter, rows))
+    };
+    let n = job.particles.len();
+    let (iter, pr) = read(format!("{SNAP}_particles_{k:05}.txt"), 11)?;
+    let (_, cr) = read(format!("{SNAP}_contacts_{k:05}.txt"), 9)?;
+    let index = |v: f64| -> Result<usize, AdapterError> {
+        if v < 0.0 || v as usize >= n {
+            return Err(AdapterError::Parse {
+                file: dir.join(format!("{SNAP}_contacts_{k:05}.txt")),
+                line: 0,
+                message: format!("body index {v} outside 0..{n}"),
+            });
+        }
+        Ok(v as usize)
+    };
+    let mut s = Snapshot {
+        t: iter as f64 * job.config.dt,
+        ..Default::default()
+    };
+    for r in &pr {
+        s.particles.push(SnapParticle {
+            index: index(r[0])?,
+            radius: r[1],
+            pos: DVec3::new(r[2], r[3], r[4]),
+            vel: DVec3::new(r[5], r[6], r[7]),
+            spin: DVec3::new(r[8], r[9], r[10]),
+        });
+    }
+    for r in &cr {
+        s.contacts.push(SnapContact {
+            i: index(r[0])?,
+            j: index(r[1])?,
+            force: DVec3::new(r[2], r[3], r[4]),
+            branch: DVec3::new(r[5], r[6], r[7]),
+            overlap: r[8],
+        });
+    }
+    Ok(s)
 }

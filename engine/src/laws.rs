@@ -70,6 +70,22 @@ impl NormalLaw {
     }
 }
 
+/// Which part of the tangential force the Coulomb limit bounds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CoulombLimit {
+    /// The whole force, spring plus dashpot: `|k_t xi + gamma_t v_t| <= mu_p f_n`
+    /// (MercuryDPM's sliding friction, the paper's code).
+    #[default]
+    Total,
+    /// The spring part only: while `|k_t xi| <= mu_p f_n` the force is
+    /// `k_t xi + gamma_t v_t` with the dashpot unbounded; beyond it the spring
+    /// is scaled to the limit and the dashpot is dropped. This is LIGGGHTS
+    /// 3.8.0's `tangential history` and YADE 2023.02a's
+    /// `Law2_ScGeom_ViscElPhys_Basic` (with `k_t = 0` the dashpot is never
+    /// bounded in either code).
+    Spring,
+}
+
 /// Linear tangential spring with history plus dashpot, with a Coulomb limit
 /// (PARAMETERS.md, "tangential"; the paper's group's drivers):
 ///
@@ -80,7 +96,8 @@ impl NormalLaw {
 /// (m/s) is the tangential relative velocity at the contact point and `f_n` is
 /// the normal spring-dashpot force only: the capillary force is not in the
 /// limit. When the limit is exceeded, `f_t` is scaled down to it and the spring
-/// is reset to `xi = (f_t - gamma_t v_t) / k_t`.
+/// is reset to `xi = (f_t - gamma_t v_t) / k_t`. With
+/// [`CoulombLimit::Spring`] the limit bounds `k_t xi` alone (see there).
 ///
 /// Units: `k_t` N/m, `gamma_t` kg/s, `mu_p` dimensionless.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,13 +108,22 @@ pub struct TangentialLaw {
     pub damping: f64,
     /// Sliding friction coefficient mu_p (static = dynamic).
     pub friction: f64,
+    /// What the Coulomb limit bounds.
+    pub limit: CoulombLimit,
 }
 
 impl TangentialLaw {
     /// Whether the law can ever produce a force.
     #[inline(always)]
     pub fn active(&self) -> bool {
-        self.friction > 0.0 && (self.stiffness > 0.0 || self.damping > 0.0)
+        match self.limit {
+            CoulombLimit::Total => {
+                self.friction > 0.0 && (self.stiffness > 0.0 || self.damping > 0.0)
+            }
+            CoulombLimit::Spring => {
+                self.damping > 0.0 || (self.friction > 0.0 && self.stiffness > 0.0)
+            }
+        }
     }
 
     /// Advance the spring `xi` for one step and return the tangential force (N)
@@ -109,20 +135,35 @@ impl TangentialLaw {
     pub fn force(&self, xi: &mut DVec3, n: DVec3, vt: DVec3, f_n: f64, dt: f64) -> (DVec3, bool) {
         let proj = *xi - xi.dot(n) * n;
         *xi = proj + vt * dt;
-        let mut ft = self.stiffness * *xi + self.damping * vt;
         let fmax = self.friction * f_n.max(0.0);
-        let ft2 = ft.length_squared();
-        if ft2 > fmax * fmax {
-            // One division for the scale and one for the spring reset.
-            ft *= fmax / ft2.sqrt();
-            if self.stiffness > 0.0 {
-                *xi = (ft - self.damping * vt) * (1.0 / self.stiffness);
-            } else {
-                *xi = DVec3::ZERO;
+        match self.limit {
+            CoulombLimit::Total => {
+                let mut ft = self.stiffness * *xi + self.damping * vt;
+                let ft2 = ft.length_squared();
+                if ft2 > fmax * fmax {
+                    // One division for the scale and one for the spring reset.
+                    ft *= fmax / ft2.sqrt();
+                    if self.stiffness > 0.0 {
+                        *xi = (ft - self.damping * vt) * (1.0 / self.stiffness);
+                    } else {
+                        *xi = DVec3::ZERO;
+                    }
+                    (ft, true)
+                } else {
+                    (ft, false)
+                }
             }
-            (ft, true)
-        } else {
-            (ft, false)
+            CoulombLimit::Spring => {
+                let fs = self.stiffness * *xi;
+                let fs2 = fs.length_squared();
+                if fs2 > fmax * fmax {
+                    let r = fmax / fs2.sqrt();
+                    *xi *= r;
+                    (fs * r, true)
+                } else {
+                    (fs + self.damping * vt, false)
+                }
+            }
         }
     }
 
@@ -396,6 +437,7 @@ mod tests {
     #[test]
     fn tangential_force_is_derivative_of_energy() {
         let law = TangentialLaw {
+            limit: CoulombLimit::Total,
             stiffness: 34.29,
             damping: 0.0,
             friction: 1e9,
@@ -453,6 +495,7 @@ mod tests {
     #[test]
     fn coulomb_limit_excludes_negative_normal_force() {
         let law = TangentialLaw {
+            limit: CoulombLimit::Total,
             stiffness: 100.0,
             damping: 0.0,
             friction: 0.5,

@@ -21,7 +21,8 @@ pub mod sim;
 pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
 pub use laws::{
-    BridgeLaw, BridgeRadius, ContactLaws, EasoLaw, NormalLaw, TangentialLaw, WillettLaw,
+    BridgeLaw, BridgeRadius, ContactLaws, CoulombLimit, EasoLaw, NormalLaw, TangentialLaw,
+    WillettLaw,
 };
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{

@@ -205,6 +205,23 @@ pub struct TangentialSpec {
     pub damping: f64,
     /// mu_p.
     pub friction: f64,
+    /// What the Coulomb limit bounds: `total` (spring plus dashpot,
+    /// MercuryDPM, the default) or `spring` (the spring only, the dashpot
+    /// added while sticking: LIGGGHTS and YADE).
+    #[serde(default)]
+    pub coulomb_limit: CoulombLimitSpec,
+}
+
+/// What the Coulomb limit of the tangential force bounds.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CoulombLimitSpec {
+    /// Spring plus dashpot (MercuryDPM, the paper's code).
+    #[default]
+    Total,
+    /// The spring only; the dashpot is added while sticking and dropped
+    /// while sliding (LIGGGHTS 3.8.0, YADE 2023.02a).
+    Spring,
 }
 
 /// Effective radius convention of the bridge.
@@ -1199,6 +1216,10 @@ impl Case {
                 stiffness: c.tangential.stiffness,
                 damping: c.tangential.damping,
                 friction: c.tangential.friction,
+                limit: match c.tangential.coulomb_limit {
+                    CoulombLimitSpec::Total => wetcell_engine::CoulombLimit::Total,
+                    CoulombLimitSpec::Spring => wetcell_engine::CoulombLimit::Spring,
+                },
             },
             bridge: match &c.bridge {
                 BridgeSpec::None => wetcell_engine::BridgeLaw::None,
@@ -1350,6 +1371,14 @@ impl Case {
         w.kv("stiffness", &fmt_num(c.tangential.stiffness), "N/m, k_t");
         w.kv("damping", &fmt_num(c.tangential.damping), "kg/s, gamma_t");
         w.kv("friction", &fmt_num(c.tangential.friction), "-, mu_p");
+        w.kv(
+            "coulomb_limit",
+            match c.tangential.coulomb_limit {
+                CoulombLimitSpec::Total => "\"total\"",
+                CoulombLimitSpec::Spring => "\"spring\"",
+            },
+            "what mu_p bounds: total (MercuryDPM) or spring (LIGGGHTS, YADE)",
+        );
         w.table("contact.bridge");
         match &c.bridge {
             BridgeSpec::None => w.kv("law", "\"none\"", "dry"),

@@ -352,6 +352,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             };
             let st = state::read(&state)?;
             let mut table = Vec::new();
+            let mut skipped = Vec::new();
             for v in vols {
                 let job = shearcell::crosscode_job(&case, &st, v, duration)?;
                 for c in &codes {
@@ -364,18 +365,28 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         job.steps,
                         dir.display()
                     );
-                    let o = wetcell_adapters::run_job(c.as_ref(), &job, Some(&dir)).map_err(|e| match e {
-                        wetcell_adapters::AdapterError::Unsupported { .. } if cell.n != 1 => anyhow::anyhow!(
+                    let o = match wetcell_adapters::run_job(c.as_ref(), &job, Some(&dir)) {
+                        Ok(o) => o,
+                        Err(e @ wetcell_adapters::AdapterError::Unsupported { .. }) if cell.n != 1 => anyhow::bail!(
                             "{e}; profile `{profile}` is a {} degree sector: use a full 360 degree profile such as crosscode-smoke",
                             360 / cell.n
                         ),
-                        e => e.into(),
-                    })?;
-                    let (m, se, n) = shearcell::full_torque_stats(
-                        o.outputs.torques.as_ref().expect("torque groups"),
-                        cell.sector,
-                    );
-                    table.push((v * 1e12, c.name(), m, se, n, o.wall_s));
+                        Err(e @ wetcell_adapters::AdapterError::Unsupported { .. }) => {
+                            println!("skipped {} on `{}`: {e}", c.name(), job.name);
+                            skipped.push(format!("{} {} nl: {e}", c.name(), v * 1e12));
+                            continue;
+                        }
+                        Err(e) => return Err(e.into()),
+                    };
+                    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, v, c.name(), &o)?;
+                    table.push((
+                        v * 1e12,
+                        c.name(),
+                        s.torque_mean_nm,
+                        s.torque_se_nm,
+                        s.samples,
+                        o.wall_s,
+                    ));
                 }
             }
             println!(
@@ -386,6 +397,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 println!("{v:>10} {c:>10} {m:>14.5e} {se:>12.2e} {n:>8} {w:>10.1}");
             }
             println!("(full-cell torque of the walls on the material, eq. 8, mean over the second half; block-averaged standard error)");
+            for s in &skipped {
+                println!("skipped: {s}");
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Run {

@@ -152,6 +152,7 @@ fn spec(
                 stiffness: tangential.0,
                 damping: tangential.1,
                 friction: tangential.2,
+                coulomb_limit: Default::default(),
             },
             bridge,
         },
@@ -1147,6 +1148,8 @@ pub fn job(mc: &MicroCase) -> wetcell_adapters::Job {
         every: 1,
         trajectory: true,
         torque_groups: Vec::new(),
+        momentum_group: Vec::new(),
+        snapshot_every: 0,
     }
 }
 

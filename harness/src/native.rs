@@ -3,8 +3,10 @@
 
 use std::io::Write;
 use std::path::Path;
-use wetcell_adapters::{AdapterError, Code, Job, Outputs, TorqueTable, Trajectory};
-use wetcell_engine::{Boundary, Particles, Simulation};
+use wetcell_adapters::{
+    AdapterError, Code, Job, Outputs, SnapContact, SnapParticle, Snapshot, TorqueTable, Trajectory,
+};
+use wetcell_engine::{Boundary, Particles, Partner, Simulation};
 
 /// The native engine as a [`Code`].
 #[derive(Clone, Debug, Default)]
@@ -57,16 +59,42 @@ impl Code for Native {
         let mut f = std::io::BufWriter::new(
             std::fs::File::create(&p).map_err(|e| AdapterError::io(&p, e))?,
         );
-        let names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+        let mut names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+        if !job.momentum_group.is_empty() {
+            names.push("L_z");
+        }
         writeln!(f, "step,{}", names.join(",")).map_err(|e| AdapterError::io(&p, e))?;
         let every = job.every.max(1);
+        let snap_every = job.snapshot_every;
         let mut done = 0;
+        let mut snaps = 0;
         while done < job.steps {
-            let n = every.min(job.steps - done);
-            sim.run(n).map_err(fail)?;
-            done += n;
+            let next_out = (done / every + 1) * every;
+            let next_snap = done
+                .checked_div(snap_every)
+                .map_or(u64::MAX, |k| (k + 1) * snap_every);
+            let next = next_out.min(next_snap).min(job.steps);
+            let is_snap = next == next_snap;
+            if is_snap {
+                sim.run(next - done - 1).map_err(fail)?;
+                sim.set_recording(true);
+                sim.step().map_err(fail)?;
+            } else {
+                sim.run(next - done).map_err(fail)?;
+            }
+            done = next;
+            if is_snap {
+                snaps += 1;
+                let snap = snapshot_of(&sim, done as f64 * job.config.dt);
+                crate::output::write_snapshot(dir, snaps, &snap, None)
+                    .map_err(|e| AdapterError::io(dir, std::io::Error::other(format!("{e:#}"))))?;
+                sim.set_recording(false);
+            }
+            if !done.is_multiple_of(every) {
+                continue;
+            }
             let parts = &sim.particles;
-            let row: Vec<String> = job
+            let mut row: Vec<String> = job
                 .torque_groups
                 .iter()
                 .map(|(_, members)| {
@@ -77,6 +105,18 @@ impl Code for Native {
                     format!("{t:?}")
                 })
                 .collect();
+            if !job.momentum_group.is_empty() {
+                let l: f64 = job
+                    .momentum_group
+                    .iter()
+                    .map(|&i| {
+                        let m = parts.mass[i];
+                        m * parts.pos[i].cross(parts.vel[i]).z
+                            + 0.4 * m * parts.radius[i] * parts.radius[i] * parts.spin[i].z
+                    })
+                    .sum();
+                row.push(format!("{l:?}"));
+            }
             writeln!(f, "{done},{}", row.join(",")).map_err(|e| AdapterError::io(&p, e))?;
         }
         f.flush().map_err(|e| AdapterError::io(&p, e))?;
@@ -106,12 +146,73 @@ impl Code for Native {
                     line: k + 1,
                     message: format!("`{line}` is not a row of numbers"),
                 })?;
+            let ng = job.torque_groups.len();
+            if v.len() != ng + 1 + usize::from(!job.momentum_group.is_empty()) {
+                return Err(AdapterError::Parse {
+                    file: p.clone(),
+                    line: k + 1,
+                    message: format!("{} values, expected the step and {ng} torques", v.len()),
+                });
+            }
             t.t.push(v[0] * job.config.dt);
-            t.values.push(v[1..].to_vec());
+            t.values.push(v[1..=ng].to_vec());
+            if !job.momentum_group.is_empty() {
+                t.angular_momentum.push(v[ng + 1]);
+            }
+        }
+        let mut snapshots = Vec::new();
+        if let Some(n) = job.steps.checked_div(job.snapshot_every) {
+            for k in 1..=n {
+                snapshots.push(
+                    crate::output::read_snapshot(dir, k, job.particles.len()).map_err(|e| {
+                        AdapterError::Parse {
+                            file: dir.to_path_buf(),
+                            line: 0,
+                            message: format!("{e:#}"),
+                        }
+                    })?,
+                );
+            }
         }
         Ok(Outputs {
             trajectory: None::<Trajectory>,
             torques: (!job.torque_groups.is_empty()).then_some(t),
+            snapshots,
         })
+    }
+}
+
+/// The common snapshot of a simulation whose last step recorded its
+/// interactions: every particle, and every particle pair (wall contacts of
+/// geometric walls are left out; the external codes have none).
+pub fn snapshot_of(sim: &Simulation, t: f64) -> Snapshot {
+    let p = &sim.particles;
+    let particles = (0..p.len())
+        .map(|i| SnapParticle {
+            index: i,
+            radius: p.radius[i],
+            pos: p.pos[i],
+            vel: p.vel[i],
+            spin: p.spin[i],
+        })
+        .collect();
+    let contacts = sim
+        .contact_records()
+        .iter()
+        .filter_map(|r| match r.partner {
+            Partner::Particle { j, .. } => Some(SnapContact {
+                i: r.i as usize,
+                j: j as usize,
+                branch: r.branch,
+                force: r.force,
+                overlap: r.overlap,
+            }),
+            Partner::Wall(_) => None,
+        })
+        .collect();
+    Snapshot {
+        t,
+        particles,
+        contacts,
     }
 }

@@ -182,3 +182,155 @@ pub fn particles_vtu(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
     w.flush()
         .with_context(|| format!("cannot write {}", path.display()))
 }
+
+/// The snapshot files of the common tables in `dir/snapshots`: particles
+/// (`particles_KKKKK.csv`, the columns above) and interactions between
+/// particles (`contacts_KKKKK.csv` with `id_i,id_j,fx_N,fy_N,fz_N,bx_m,by_m,bz_m,overlap_m`,
+/// a subset of the native columns under the same names). Ids are the job's
+/// particle indices (the state file's order). Every code's snapshots are
+/// written so; values round-trip (shortest exact decimal).
+pub fn write_snapshot(
+    dir: &Path,
+    k: u64,
+    snap: &wetcell_adapters::Snapshot,
+    groups: Option<&[Group]>,
+) -> Result<()> {
+    let d = dir.join("snapshots");
+    std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+    let path = d.join(format!("particles_{k:05}.csv"));
+    let mut text = String::from(
+        "id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,t_s\n",
+    );
+    for p in &snap.particles {
+        let g = groups
+            .and_then(|g| g.get(p.index))
+            .map(|g| g.name())
+            .unwrap_or("unknown");
+        let (x, v, w) = (p.pos, p.vel, p.spin);
+        text.push_str(&format!(
+            "{},{g},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            p.index, p.radius, x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, snap.t
+        ));
+    }
+    write_atomic(&path, text.as_bytes())?;
+    let path = d.join(format!("contacts_{k:05}.csv"));
+    let mut text = String::from("id_i,id_j,fx_N,fy_N,fz_N,bx_m,by_m,bz_m,overlap_m\n");
+    for c in &snap.contacts {
+        let (f, b) = (c.force, c.branch);
+        text.push_str(&format!(
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            c.i, c.j, f.x, f.y, f.z, b.x, b.y, b.z, c.overlap
+        ));
+    }
+    write_atomic(&path, text.as_bytes())
+}
+
+/// Read back the snapshot `k` written by [`write_snapshot`] for a job of
+/// `n` particles. Errors name the file and line.
+pub fn read_snapshot(dir: &Path, k: u64, n: usize) -> Result<wetcell_adapters::Snapshot> {
+    use wetcell_adapters::{SnapContact, SnapParticle, Snapshot};
+    use wetcell_engine::DVec3;
+    let d = dir.join("snapshots");
+    let rows = |name: &str, cols: &[&str]| -> Result<Vec<Vec<f64>>> {
+        let path = d.join(name);
+        let mut r = csv::Reader::from_path(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let header = r
+            .headers()
+            .with_context(|| format!("{}:1: no header", path.display()))?
+            .clone();
+        let idx: Vec<usize> = cols
+            .iter()
+            .map(|c| {
+                header
+                    .iter()
+                    .position(|h| h == *c)
+                    .with_context(|| format!("{}:1: no column `{c}`", path.display()))
+            })
+            .collect::<Result<_>>()?;
+        let mut out = Vec::new();
+        for (line, rec) in r.records().enumerate() {
+            let rec = rec.with_context(|| format!("{}:{}", path.display(), line + 2))?;
+            let v = idx
+                .iter()
+                .map(|&i| {
+                    rec.get(i)
+                        .and_then(|s| s.parse::<f64>().ok())
+                        .with_context(|| {
+                            format!(
+                                "{}:{}: column `{}` is not a number",
+                                path.display(),
+                                line + 2,
+                                header.get(i).unwrap_or("?")
+                            )
+                        })
+                })
+                .collect::<Result<Vec<f64>>>()?;
+            out.push(v);
+        }
+        Ok(out)
+    };
+    let pr = rows(
+        &format!("particles_{k:05}.csv"),
+        &[
+            "id", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s",
+            "wy_rad_s", "wz_rad_s", "t_s",
+        ],
+    )?;
+    let cr = rows(
+        &format!("contacts_{k:05}.csv"),
+        &[
+            "id_i",
+            "id_j",
+            "fx_N",
+            "fy_N",
+            "fz_N",
+            "bx_m",
+            "by_m",
+            "bz_m",
+            "overlap_m",
+        ],
+    )?;
+    let index = |v: f64| -> Result<usize> {
+        anyhow::ensure!(
+            v >= 0.0 && v.fract() == 0.0 && (v as usize) < n,
+            "snapshot {k} in {}: particle id {v} outside 0..{n}",
+            d.display()
+        );
+        Ok(v as usize)
+    };
+    let mut s = Snapshot {
+        t: pr.first().map(|r| r[11]).unwrap_or(0.0),
+        ..Default::default()
+    };
+    for r in &pr {
+        s.particles.push(SnapParticle {
+            index: index(r[0])?,
+            radius: r[1],
+            pos: DVec3::new(r[2], r[3], r[4]),
+            vel: DVec3::new(r[5], r[6], r[7]),
+            spin: DVec3::new(r[8], r[9], r[10]),
+        });
+    }
+    for r in &cr {
+        s.contacts.push(SnapContact {
+            i: index(r[0])?,
+            j: index(r[1])?,
+            force: DVec3::new(r[2], r[3], r[4]),
+            branch: DVec3::new(r[5], r[6], r[7]),
+            overlap: r[8],
+        });
+    }
+    Ok(s)
+}
+
+/// Write `bytes` to `path` through a temporary name in the same folder and a
+/// rename, so a crash never leaves a half file under the final name.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+}

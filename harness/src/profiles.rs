@@ -11,6 +11,7 @@ pub const PROFILES: &[(&str, &str)] = &[
         "crosscode-smoke",
         include_str!("../profiles/crosscode-smoke.toml"),
     ),
+    ("crosscode", include_str!("../profiles/crosscode.toml")),
     ("bench-bed", include_str!("../profiles/bench-bed.toml")),
 ];
 

@@ -488,6 +488,12 @@ pub struct ShearOptions {
 /// Summary of a shear run.
 #[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct ShearSummary {
+    /// The code that ran it (`native`, `liggghts`, `yade`).
+    #[serde(default = "native_name")]
+    pub code: String,
+    /// That code's version line.
+    #[serde(default)]
+    pub code_version: String,
     /// Case name.
     pub case: String,
     /// Bridge volume, nl.
@@ -510,12 +516,99 @@ pub struct ShearSummary {
     pub torque_se_nm: f64,
     /// Samples in the second half.
     pub samples: usize,
-    /// Mean number of contacts over the second half.
+    /// Mean number of contacts over the second half (null: not known for
+    /// that code).
+    #[serde(deserialize_with = "nan_if_null")]
     pub contacts_mean: f64,
-    /// Mean number of formed bridges over the second half.
+    /// Mean number of formed bridges over the second half (null: not known).
+    #[serde(deserialize_with = "nan_if_null")]
     pub bridges_mean: f64,
     /// Share of wall time per engine stage.
     pub stages: Vec<(String, f64)>,
+}
+
+/// JSON has no NaN: serde_json writes it as null; read null back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn native_name() -> String {
+    "native".into()
+}
+
+/// The time-series header of cross-code runs: the native header's torque
+/// and angular momentum columns (the same names).
+pub const CROSSCODE_TIMESERIES_HEADER: &str =
+    "t_s,torque_outer_Nm,torque_inner_Nm,torque_diff_Nm,torque_full_Nm,angular_momentum_kg_m2_s";
+
+/// Write what a cross-code run produced into its directory in the common
+/// tables: `timeseries.csv` (torques of the wall groups on the material, the
+/// full-cell torque of eq. 8, the mobile angular momentum), `snapshots/`
+/// and `summary.json` (the native run's summary fields, with the code and
+/// its version). Returns the summary.
+pub fn write_crosscode_outputs(
+    dir: &Path,
+    case: &Case,
+    st: &State,
+    volume: f64,
+    code: &str,
+    outcome: &wetcell_adapters::Outcome,
+) -> Result<ShearSummary> {
+    let table = outcome
+        .outputs
+        .torques
+        .as_ref()
+        .context("the job named torque groups, the code returned none")?;
+    let cell = Cell::of(case)?;
+    let f = 2.0 * std::f64::consts::PI / cell.sector;
+    let mut text = format!("{CROSSCODE_TIMESERIES_HEADER}\n");
+    for (k, (t, row)) in table.t.iter().zip(&table.values).enumerate() {
+        let (to, ti) = (-row[0], -row[1]);
+        let l = table.angular_momentum.get(k).copied().unwrap_or(f64::NAN);
+        text.push_str(&format!(
+            "{t:?},{to:?},{ti:?},{:?},{:?},{l:?}\n",
+            to - ti,
+            f * (to - ti)
+        ));
+    }
+    output::write_atomic(&dir.join("timeseries.csv"), text.as_bytes())?;
+    for (k, s) in outcome.outputs.snapshots.iter().enumerate() {
+        output::write_snapshot(dir, k as u64 + 1, s, Some(&st.groups))?;
+    }
+    let (mean, se, n) = full_torque_stats(table, cell.sector);
+    let count = |g: Group| st.groups.iter().filter(|&&x| x == g).count();
+    let steps = table
+        .t
+        .last()
+        .map(|t| (t / case.dt).round() as u64)
+        .unwrap_or(0);
+    let summary = ShearSummary {
+        code: code.to_string(),
+        code_version: outcome.version.clone(),
+        case: case.spec.name.clone(),
+        volume_nl: volume * 1e12,
+        rupture_distance_m: laws_with_volume(case, volume)?.bridge.rupture_distance(),
+        simulated_s: table.t.last().copied().unwrap_or(0.0),
+        steps,
+        wall_s: outcome.wall_s,
+        steps_per_s: steps as f64 / outcome.wall_s.max(1e-12),
+        particles: [
+            count(Group::Mobile),
+            count(Group::Inner),
+            count(Group::Outer),
+        ],
+        torque_mean_nm: mean,
+        torque_se_nm: se,
+        samples: n,
+        contacts_mean: f64::NAN,
+        bridges_mean: f64::NAN,
+        stages: Vec::new(),
+    };
+    output::write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    Ok(summary)
 }
 
 /// The time-series header (units in the names).
@@ -784,6 +877,8 @@ impl ShearRun {
         let stages = self.sim.timings().shares_since(&t0, None);
         let count = |g: Group| self.groups.iter().filter(|&&x| x == g).count();
         Ok(ShearSummary {
+            code: native_name(),
+            code_version: format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
             case: self.case.spec.name.clone(),
             volume_nl: self.opts.volume_m3 * 1e12,
             rupture_distance_m: laws_with_volume(&self.case, self.opts.volume_m3)?
@@ -932,6 +1027,8 @@ pub fn crosscode_job(
             ("outer".into(), members(Group::Outer)),
             ("inner".into(), members(Group::Inner)),
         ],
+        momentum_group: members(Group::Mobile),
+        snapshot_every: ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1),
     })
 }
 

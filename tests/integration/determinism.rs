@@ -4,8 +4,8 @@
 //! which is stricter than "equal to rounding".
 
 use wetcell_engine::{
-    Boundary, BridgeLaw, BridgeRadius, Config, ContactLaws, DVec3, Motion, NormalLaw, ParticleInit,
-    Particles, Simulation, TangentialLaw, Wall, WillettLaw,
+    Boundary, BridgeLaw, BridgeRadius, Config, ContactLaws, CoulombLimit, DVec3, Motion, NormalLaw,
+    ParticleInit, Particles, Simulation, TangentialLaw, Wall, WillettLaw,
 };
 
 /// A wet, frictional, polydisperse system in a 30 degree sector on a floor,
@@ -70,6 +70,7 @@ pub fn wet_sector(threads: usize) -> Simulation {
                 stiffness: 34.29,
                 damping: 0.5e-3,
                 friction: 0.3,
+                limit: CoulombLimit::Total,
             },
             bridge: BridgeLaw::Willett(WillettLaw {
                 surface_tension: 0.02,

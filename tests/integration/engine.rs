@@ -3,8 +3,8 @@
 
 use crate::determinism::wet_sector;
 use wetcell_engine::{
-    Boundary, BridgeLaw, Config, ContactLaws, DVec3, EngineError, Motion, NormalLaw, ParticleInit,
-    Particles, Simulation, TangentialLaw, Transform,
+    Boundary, BridgeLaw, Config, ContactLaws, CoulombLimit, DVec3, EngineError, Motion, NormalLaw,
+    ParticleInit, Particles, Simulation, TangentialLaw, Transform,
 };
 
 #[test]
@@ -168,6 +168,7 @@ fn frictionless(
                 stiffness: 0.0,
                 damping: 0.0,
                 friction: 0.0,
+                limit: CoulombLimit::Total,
             },
             bridge: BridgeLaw::None,
         },

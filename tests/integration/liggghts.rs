@@ -147,58 +147,128 @@ fn truncated_liggghts_output_is_an_error_naming_the_file() {
     assert!(e.contains("dump.wetcell") && e.contains("truncated"), "{e}");
 }
 
-/// The tiny cell as a full 360 degree cell (`edit` changes its case text),
-/// prepared once natively; both codes run the identical job (same particles,
-/// walls, laws) for 0.2 s with bridges of `volume` (m^3). Test: the mean
-/// full-cell torques over the second half differ by less than 3 combined
-/// standard errors, sqrt(se_native^2 + se_liggghts^2) with each se from block
-/// averaging, plus 10 % of their mean for the known differences of the laws
-/// (LIGGGHTS limits friction by |F_n|, the native engine by max(F_n, 0);
-/// torque lever r against r - delta/2).
-fn compare_shear(l: &Liggghts, label: &str, edit: impl Fn(String) -> String, volume: f64) {
-    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
-        .unwrap()
-        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0");
-    let c = wetcell::case::parse(label, &edit(text)).unwrap();
-    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
-    let job = wetcell::shearcell::crosscode_job(&c, &st, volume, 0.2).unwrap();
+/// Native and LIGGGHTS on the tiny 360 degree cell, 0.2 s, from the same
+/// job: the mean full-cell torques over the second half differ by less than
+/// 3 combined standard errors. With the same laws (the Coulomb limit on the
+/// spring, as LIGGGHTS does) nothing else is allowed for.
+fn compare_shear(l: &Liggghts, label: &str, volume: f64) {
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let job = wetcell::shearcell::crosscode_job(c, st, volume, 0.2).unwrap();
     let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(l, &job, None).unwrap();
-    let sector = 2.0 * std::f64::consts::PI;
-    let (ma, sa, _) =
-        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
-    let (mb, sb, _) =
-        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
-    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
-    eprintln!("{label}: native {ma:e} +- {sa:e} N m, liggghts {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
-    assert!(ma > 0.0 && mb > 0.0);
-    assert!(
-        (ma - mb).abs() < allowed,
-        "{label}: native {ma:e} +- {sa:e}, liggghts {mb:e} +- {sb:e}"
-    );
-    assert_eq!(b.outputs.torques.unwrap().groups, ["outer", "inner"]);
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    assert_eq!(tb.groups, ["outer", "inner"]);
+    crate::crosscode::assert_torques_agree(label, ("native", "liggghts"), &ta, &tb, 3.0);
 }
 
 #[test]
 fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
     let Some(l) = liggghts() else { return };
-    compare_shear(&l, "dry", |t| t, 0.0);
+    compare_shear(&l, "dry", 0.0);
 }
 
 #[test]
 fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
-    // Equal spheres and 20 nl easo bridges: the crosscode profile's choices.
     let Some(l) = liggghts() else { return };
-    compare_shear(
-        &l,
-        "wet easo",
-        |t| {
-            t.replace("d_min = 1.5556349186104046e-3", "d_min = 2.2e-3")
-                .replace("d_max = 3.111269837220809e-3", "d_max = 2.2e-3")
-                .replace("law = \"willett\"", "law = \"easo\"")
-                .replace("radius = \"harmonic\"", "")
-        },
-        20e-12,
+    compare_shear(&l, "wet easo 20 nl", 20e-12);
+}
+
+/// The same wet job in both codes, 60 steps, torques and angular momentum
+/// written at every step and a snapshot at the end: identical laws and the
+/// same velocity Verlet scheme give the same numbers until chaos amplifies
+/// the rounding differences, far later than 60 steps.
+#[test]
+fn native_and_liggghts_shear_a_wet_cell_step_by_step_and_balance_torque() {
+    let Some(l) = liggghts() else { return };
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let mut job = wetcell::shearcell::crosscode_job(c, st, 20e-12, 60.0 * c.dt).unwrap();
+    job.every = 1;
+    job.snapshot_every = 60;
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    assert_eq!(ta.t.len(), 60);
+    assert_eq!(tb.t.len(), 60);
+    // Torques: LIGGGHTS prints 15 significant digits; 1e-9 of the largest
+    // torque leaves room for the different summation orders.
+    let scale = ta
+        .values
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..60 {
+        assert_eq!(ta.t[k], tb.t[k]);
+        for g in 0..2 {
+            let d = (ta.values[k][g] - tb.values[k][g]).abs();
+            assert!(d < 1e-9 * scale, "step {k} group {g}: {ta:?} {tb:?}");
+        }
+        let dl = (ta.angular_momentum[k] - tb.angular_momentum[k]).abs();
+        assert!(dl < 1e-9 * ta.angular_momentum[k].abs(), "step {k}: L");
+    }
+    // The torque balance in each code: rounding only (1e-9 of the torque
+    // impulse per step; %.15g output in LIGGGHTS).
+    for (name, t) in [("native", &ta), ("liggghts", &tb)] {
+        let e = crate::crosscode::verlet_balance_error(t, c.dt);
+        eprintln!("{name}: largest relative violation of the torque balance {e:e}");
+        assert!(e < 1e-9, "{name}: {e:e}");
+    }
+    // The snapshots: the same interactions, and the same forces except for
+    // the dashpots (LIGGGHTS' pair/gran/local recomputes them with the
+    // end-of-step velocities): within 1e-3 of the largest force.
+    let (sa, sb) = (&a.outputs.snapshots, &b.outputs.snapshots);
+    assert_eq!((sa.len(), sb.len()), (1, 1));
+    let key = |x: &wetcell_adapters::SnapContact| (x.i.min(x.j), x.i.max(x.j));
+    let mut ca: Vec<_> = sa[0].contacts.iter().map(|x| (key(x), x.clone())).collect();
+    let mut cb: Vec<_> = sb[0].contacts.iter().map(|x| (key(x), x.clone())).collect();
+    ca.sort_by_key(|x| x.0);
+    cb.sort_by_key(|x| x.0);
+    assert_eq!(
+        ca.iter().map(|x| x.0).collect::<Vec<_>>(),
+        cb.iter().map(|x| x.0).collect::<Vec<_>>()
+    );
+    let fmax = ca.iter().fold(0.0f64, |m, x| m.max(x.1.force.length()));
+    for ((_, x), (_, y)) in ca.iter().zip(&cb) {
+        let sign = if x.i == y.i { 1.0 } else { -1.0 };
+        assert!(
+            (x.force - sign * y.force).length() < 1e-3 * fmax,
+            "{x:?} {y:?}"
+        );
+        assert!((x.overlap - y.overlap).abs() < 1e-12, "{x:?} {y:?}");
+    }
+    assert_eq!(sa[0].particles.len(), sb[0].particles.len());
+}
+
+/// The `crosscode-smoke` profile with easo bridges of 20 nl, native and
+/// LIGGGHTS from the same state file: mean full-cell torques over the second
+/// half agree within 3 combined standard errors.
+#[test]
+fn crosscode_smoke_native_and_liggghts_agree_on_the_wet_torque() {
+    let Some(l) = liggghts() else { return };
+    let (c, st) = crate::crosscode::crosscode_smoke();
+    let job = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    crate::crosscode::assert_torques_agree(
+        "crosscode-smoke 20 nl easo",
+        ("native", "liggghts"),
+        &ta,
+        &tb,
+        3.0,
+    );
+}
+
+#[test]
+fn sector_cells_are_refused_naming_the_360_degree_profiles() {
+    let Some(l) = liggghts() else { return };
+    let c = wetcell::case::load_file(&crate::root().join("tests/data/tiny-cell.toml")).unwrap();
+    // The 90 degree case's configuration (a sector boundary) on any state.
+    let (_, st) = crate::crosscode::tiny360_easo();
+    let job = wetcell::shearcell::crosscode_job(&c, st, 0.0, 10.0 * c.dt).unwrap();
+    let e = run_job(&l, &job, None).unwrap_err().to_string();
+    assert!(
+        e.contains("angular periodic") && e.contains("crosscode-smoke"),
+        "{e}"
     );
 }
 

@@ -2,6 +2,7 @@
 
 mod case_corpus;
 mod cli;
+mod crosscode;
 mod determinism;
 mod engine;
 mod liggghts;

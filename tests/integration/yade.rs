@@ -87,31 +87,56 @@ fn truncated_yade_output_is_an_error_naming_the_file() {
 
 #[test]
 fn native_and_yade_shear_the_same_dry_cell_to_the_same_torque() {
-    // The tiny cell as a full 360 degree cell, prepared natively, dry, 0.1 s
-    // in both codes from the same job. YADE clips the normal force at zero;
-    // criterion as for LIGGGHTS: less than 3 combined block-averaged standard
-    // errors plus 10 % of the mean.
+    // The tiny cell as a full 360 degree cell, prepared natively, dry, 0.2 s
+    // in both codes from the same job, with YADE's laws in both: the normal
+    // force clipped at zero and the Coulomb limit on the spring only. Mean
+    // full-cell torques within 3 combined standard errors.
     let Some(y) = yade() else { return };
-    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
-        .unwrap()
-        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0");
-    let c = wetcell::case::parse("tiny360", &text).unwrap();
-    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
-    let mut job = wetcell::shearcell::crosscode_job(&c, &st, 0.0, 0.1).unwrap();
-    // YADE's normal force is clipped at zero: the native engine does the same.
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 0.2).unwrap();
     job.config.laws.normal.clip_at_zero = true;
     let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&y, &job, None).unwrap();
-    let sector = 2.0 * std::f64::consts::PI;
-    let (ma, sa, _) =
-        wetcell::shearcell::full_torque_stats(a.outputs.torques.as_ref().unwrap(), sector);
-    let (mb, sb, _) =
-        wetcell::shearcell::full_torque_stats(b.outputs.torques.as_ref().unwrap(), sector);
-    let allowed = 3.0 * (sa * sa + sb * sb).sqrt() + 0.1 * 0.5 * (ma + mb);
-    eprintln!("dry: native {ma:e} +- {sa:e} N m, yade {mb:e} +- {sb:e} N m, allowed difference {allowed:e}");
-    assert!(ma > 0.0 && mb > 0.0);
-    assert!(
-        (ma - mb).abs() < allowed,
-        "native {ma:e} +- {sa:e}, yade {mb:e} +- {sb:e}"
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    crate::crosscode::assert_torques_agree("dry", ("native", "yade"), &ta, &tb, 3.0);
+}
+
+#[test]
+fn yade_torque_balances_the_angular_momentum_of_the_material() {
+    // YADE's leapfrog with the PyRunner before the integrator: the recorded
+    // L(n) uses the positions of step n and the velocities half a step
+    // behind, so L(n+1) - L(n) = dt T(n) exactly, T the torque of the walls
+    // on the material (minus the torque on the wall groups). Rounding only:
+    // 1e-9 of the largest impulse per step.
+    let Some(y) = yade() else { return };
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap();
+    job.config.laws.normal.clip_at_zero = true;
+    job.every = 1;
+    job.snapshot_every = 30;
+    let b = run_job(&y, &job, None).unwrap();
+    let t = b.outputs.torques.unwrap();
+    assert_eq!(t.t.len(), 59);
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for k in 0..t.t.len() - 1 {
+        let rhs = c.dt * crate::crosscode::torque_on_mobile(&t, k);
+        let lhs = t.angular_momentum[k + 1] - t.angular_momentum[k];
+        worst = worst.max((lhs - rhs).abs());
+        scale = scale.max(rhs.abs());
+    }
+    eprintln!(
+        "yade: largest relative violation of the torque balance {:e}",
+        worst / scale
     );
+    assert!(worst < 1e-9 * scale, "{:e}", worst / scale);
+    // One snapshot at iteration 30 with every particle and some contacts.
+    assert_eq!(b.outputs.snapshots.len(), 1);
+    let s = &b.outputs.snapshots[0];
+    assert_eq!(s.particles.len(), job.particles.len());
+    assert!(
+        s.contacts.len() > job.particles.len(),
+        "{}",
+        s.contacts.len()
+    );
+    assert!((s.t - 30.0 * c.dt).abs() < 1e-15);
 }

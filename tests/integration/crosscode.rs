@@ -1,0 +1,98 @@
+//! Shared set-up of the cross-code shear tests: the tiny cell as a full 360
+//! degree cell and the `crosscode-smoke` profile, each prepared once by the
+//! native engine and shared by the LIGGGHTS and YADE tests.
+
+use std::sync::OnceLock;
+use wetcell::case::Case;
+use wetcell::state::State;
+use wetcell_adapters::TorqueTable;
+
+/// The tiny cell as a full 360 degree cell with the cross-code choices:
+/// equal 2.2 mm spheres (easo needs them), the Coulomb limit on the spring
+/// only (LIGGGHTS and YADE), `law` as the bridge law.
+pub fn tiny360_text(law: &str) -> String {
+    std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
+        .unwrap()
+        .replace("sector_angle_deg = 90.0", "sector_angle_deg = 360.0")
+        .replace("d_min = 1.5556349186104046e-3", "d_min = 2.2e-3")
+        .replace("d_max = 3.111269837220809e-3", "d_max = 2.2e-3")
+        .replace(
+            "friction = 0.01 ",
+            "coulomb_limit = \"spring\"\nfriction = 0.01 ",
+        )
+        .replace("law = \"willett\"", &format!("law = \"{law}\""))
+        .replace("radius = \"harmonic\"", "")
+}
+
+fn prepared(text: String) -> (Case, State) {
+    let c = wetcell::case::parse("tiny360", &text).unwrap();
+    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+    (c, st)
+}
+
+/// The prepared tiny 360 degree cell with easo bridges (a dry job takes
+/// volume 0 from it).
+pub fn tiny360_easo() -> &'static (Case, State) {
+    static P: OnceLock<(Case, State)> = OnceLock::new();
+    P.get_or_init(|| prepared(tiny360_text("easo")))
+}
+
+/// The prepared `crosscode-smoke` profile.
+pub fn crosscode_smoke() -> &'static (Case, State) {
+    static P: OnceLock<(Case, State)> = OnceLock::new();
+    P.get_or_init(|| {
+        let c = wetcell::profiles::load("crosscode-smoke").unwrap();
+        let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+        (c, st)
+    })
+}
+
+/// Torque of the material on itself from the walls: `-(T_outer + T_inner)`
+/// on the wall groups is the torque on the mobile particles (N m).
+pub fn torque_on_mobile(t: &TorqueTable, k: usize) -> f64 {
+    -(t.values[k][0] + t.values[k][1])
+}
+
+/// The largest violation of the discrete angular momentum balance of
+/// velocity Verlet, `L(n+1) - L(n) = dt/2 (T(n) + T(n+1))`, relative to the
+/// largest `|dt/2 (T(n) + T(n+1))|`, over a table written at every step.
+pub fn verlet_balance_error(t: &TorqueTable, dt: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    for k in 0..t.t.len() - 1 {
+        let rhs = 0.5 * dt * (torque_on_mobile(t, k) + torque_on_mobile(t, k + 1));
+        let lhs = t.angular_momentum[k + 1] - t.angular_momentum[k];
+        worst = worst.max((lhs - rhs).abs());
+        scale = scale.max(rhs.abs());
+    }
+    worst / scale
+}
+
+/// Mean full-cell torques of two runs agree within `k` combined standard
+/// errors `sqrt(se_a^2 + se_b^2)` (each from block averaging, Flyvbjerg and
+/// Petersen 1989, over the second half); prints both.
+pub fn assert_torques_agree(
+    label: &str,
+    names: (&str, &str),
+    a: &TorqueTable,
+    b: &TorqueTable,
+    k: f64,
+) {
+    let sector = 2.0 * std::f64::consts::PI;
+    let (ma, sa, _) = wetcell::shearcell::full_torque_stats(a, sector);
+    let (mb, sb, _) = wetcell::shearcell::full_torque_stats(b, sector);
+    let allowed = k * (sa * sa + sb * sb).sqrt();
+    eprintln!(
+        "{label}: {} {ma:e} +- {sa:e} N m, {} {mb:e} +- {sb:e} N m, difference {:e}, allowed {allowed:e}",
+        names.0,
+        names.1,
+        (ma - mb).abs()
+    );
+    assert!(ma > 0.0 && mb > 0.0 && sa > 0.0 && sb > 0.0);
+    assert!(
+        (ma - mb).abs() < allowed,
+        "{label}: {} {ma:e} +- {sa:e}, {} {mb:e} +- {sb:e}",
+        names.0,
+        names.1
+    );
+}
