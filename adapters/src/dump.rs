@@ -66,7 +66,16 @@ pub fn parse(file: &Path, bytes: &[u8]) -> Result<Vec<Frame>, AdapterError> {
         }
     };
     let mut frames = Vec::new();
-    while let Ok((n, head)) = next("ITEM: TIMESTEP") {
+    loop {
+        // The end of the file is allowed only between frames; any other
+        // error (bytes that are not UTF-8) stops the parse.
+        let (n, head) = match next("ITEM: TIMESTEP") {
+            Ok(x) => x,
+            Err(AdapterError::Parse { ref message, .. }) if message.starts_with("file ends") => {
+                break
+            }
+            Err(e) => return Err(e),
+        };
         if head != "ITEM: TIMESTEP" {
             return Err(err(n, format!("expected `ITEM: TIMESTEP`, found `{head}`")));
         }

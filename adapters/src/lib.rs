@@ -289,6 +289,19 @@ pub(crate) fn parse_torque_table(
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
+        let step_text = line.split_whitespace().next().unwrap_or("");
+        if step_text.parse::<u64>().is_err() {
+            return Err(err(
+                k + 1,
+                format!("step `{step_text}` is not a non-negative integer"),
+            ));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(err(
+                k + 1,
+                format!("value `{x}` is not finite (the run blew up?)"),
+            ));
+        }
         if v.len() != ng + nl + 1 {
             let what = if nl == 1 {
                 format!("the step, {ng} torques and the angular momentum")

@@ -78,6 +78,12 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
                 "LIGGGHTS has no Willett liquid bridge (its cohesion models are easo, washino, sjkr; use law = \"easo\")",
             ))
         }
+        BridgeLaw::WillettYade(y) if y.volume > 0.0 => {
+            return Err(unsupported(
+                job,
+                "LIGGGHTS has no Willett liquid bridge, YADE's variant neither (use law = \"easo\")",
+            ))
+        }
         BridgeLaw::Easo(e) if e.volume > 0.0 => {
             let r0 = job.particles.first().map(|p| p.radius).unwrap_or(0.0);
             if job.particles.iter().any(|p| p.radius != r0) {
@@ -584,15 +590,21 @@ pub fn trajectory(
         let mut vel = vec![DVec3::ZERO; n];
         let mut spin = vec![DVec3::ZERO; n];
         let mut force = vec![DVec3::ZERO; n];
+        let mut seen = vec![false; n];
         for r in &f.rows {
-            let id = r[c[0]] as usize;
-            if id == 0 || id > n {
+            let idf = r[c[0]];
+            let id = idf as usize;
+            if idf.fract() != 0.0 || id == 0 || id > n || seen[id - 1] {
                 return Err(AdapterError::Parse {
                     file: file.to_path_buf(),
                     line: 0,
-                    message: format!("frame of step {} has atom id {id} outside 1..={n}", f.step),
+                    message: format!(
+                        "frame of step {} has atom id {idf} outside 1..={n} or twice",
+                        f.step
+                    ),
                 });
             }
+            seen[id - 1] = true;
             pos[id - 1] = v3(r, 1);
             vel[id - 1] = v3(r, 4);
             spin[id - 1] = v3(r, 7);
@@ -693,10 +705,18 @@ pub fn snapshots(
             t: fp.step as f64 * job.config.dt,
             ..Default::default()
         };
+        let mut seen = vec![false; n];
         for r in &fp.rows {
             let v3 = |k: usize| DVec3::new(r[c[k]], r[c[k + 1]], r[c[k + 2]]);
+            let i = index(particles, r[c[0]])?;
+            if std::mem::replace(&mut seen[i], true) {
+                return Err(bad(
+                    particles,
+                    format!("frame of step {}: atom id {} twice", fp.step, i + 1),
+                ));
+            }
             snap.particles.push(SnapParticle {
-                index: index(particles, r[c[0]])?,
+                index: i,
                 radius: r[c[1]],
                 pos: v3(2),
                 vel: v3(5),

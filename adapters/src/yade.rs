@@ -23,7 +23,7 @@ use crate::{
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, DVec3, Motion};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
 
 /// The YADE adapter.
 #[derive(Clone, Debug)]
@@ -70,20 +70,34 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
         ));
     }
-    if c.laws.bridge.wet() {
-        return Err(unsupported(
-            job,
-            "liquid bridges are not translated yet (ViscElCapMat)",
-        ));
+    match c.laws.bridge {
+        BridgeLaw::Willett(w) if w.wet() => {
+            return Err(unsupported(
+                job,
+                "YADE's Willett_analytic differs from the paper's law (no force in contact, later rupture): use law = \"willett_yade\" for parity",
+            ))
+        }
+        BridgeLaw::Easo(e) if e.volume > 0.0 => {
+            return Err(unsupported(
+                job,
+                "YADE has no easo capillary law (use law = \"willett_yade\")",
+            ))
+        }
+        _ => {}
     }
     let mut omega: Option<f64> = None;
     for p in &job.particles {
         if let Motion::Prescribed { velocity, omega_z } = p.motion {
-            if velocity != DVec3::ZERO {
+            if velocity != DVec3::ZERO && omega_z != 0.0 {
                 return Err(unsupported(
                     job,
-                    "prescribed translations are not translated yet",
+                    "a prescribed motion that both translates and rotates is not translated",
                 ));
+            }
+            if omega_z == 0.0 {
+                // A fixed body with a velocity: NewtonIntegrator moves it by
+                // v dt and keeps v (RESEARCH.md, case 3).
+                continue;
             }
             if omega.is_some_and(|w| w != omega_z) {
                 return Err(unsupported(job, "prescribed rotations must share one rate"));
@@ -119,13 +133,17 @@ fn v3(v: DVec3) -> String {
 }
 
 /// The particle file of a job: `radius x y z vx vy vz wx wy wz kind` per
-/// line, kind 0 free, 1 fixed, 2 rotating.
+/// line, kind 0 free, 1 fixed (moving at its velocity, if any), 2 rotating.
 pub fn particle_file(job: &Job) -> String {
     let mut s = String::new();
     for p in &job.particles {
         let (v, w, kind) = match p.motion {
             Motion::Free => (p.velocity, p.spin, 0),
             Motion::Fixed => (DVec3::ZERO, DVec3::ZERO, 1),
+            Motion::Prescribed {
+                velocity,
+                omega_z: 0.0,
+            } => (velocity, DVec3::ZERO, 1),
             Motion::Prescribed { omega_z, .. } => (
                 omega_z * DVec3::Z.cross(p.position),
                 DVec3::new(0.0, 0.0, omega_z),
@@ -184,9 +202,28 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
     );
     let _ = writeln!(s, "import math, os, sys");
     // Series combination of two equal materials: per-material = 2 x pair.
+    // Bridges (RESEARCH.md, case 3): ViscElCapMat, Willett_analytic, theta in
+    // degrees, dcap 0 (no viscous part), equal on both materials.
+    let (material, ip2, law2) = match l.bridge {
+        BridgeLaw::WillettYade(y) if y.volume > 0.0 => (
+            format!(
+                "ViscElCapMat(Capillar=True, CapillarType='Willett_analytic', Vb={:e}, gamma={:e}, theta={:?}, dcap=0.0, ",
+                y.volume,
+                y.surface_tension,
+                y.contact_angle.to_degrees()
+            ),
+            "Ip2_ViscElCapMat_ViscElCapMat_ViscElCapPhys",
+            "Law2_ScGeom_ViscElCapPhys_Basic",
+        ),
+        _ => (
+            "ViscElMat(".to_string(),
+            "Ip2_ViscElMat_ViscElMat_ViscElPhys",
+            "Law2_ScGeom_ViscElPhys_Basic",
+        ),
+    };
     let _ = writeln!(
         s,
-        "mat = O.materials.append(ViscElMat(kn={:e}, cn={:e}, ks={:e}, cs={:e}, frictionAngle={:e}, density={:e}))",
+        "mat = O.materials.append({material}kn={:e}, cn={:e}, ks={:e}, cs={:e}, frictionAngle={:e}, density={:e}))",
         2.0 * l.normal.stiffness,
         2.0 * l.normal.damping,
         2.0 * l.tangential.stiffness,
@@ -236,7 +273,7 @@ def snap():
         rows.append('%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (index[I.id1], index[I.id2], f[0], f[1], f[2], b[0], b[1], b[2], I.geom.penetrationDepth))
     put('{SNAP}_contacts_%05d.txt' % k, '# iter %d: i j fx fy fz bx by bz overlap (force on i)\n' % O.iter + ''.join(r + '\n' for r in rows))
 engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], avoidSelfInteractionMask={avoid}),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()])]
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [{ip2}()], [{law2}()])]
 if groups: engines.append(PyRunner(command='torques()', iterPeriod={every}))
 if {snap_every} > 0: engines.append(PyRunner(command='snap()', iterPeriod=max({snap_every}, 1)))
 if rot: engines.append(RotationEngine(ids=rot, rotationAxis=(0, 0, 1), angularVelocity={omega:e}, rotateAroundZero=True, zeroPoint=(0, 0, 0)))
@@ -260,6 +297,8 @@ def rec():
             .join(","),
         snap_every = job.snapshot_every,
         gravity = v3(c.gravity),
+        ip2 = ip2,
+        law2 = law2,
         dt = c.dt,
     );
     s.push_str(&body);
@@ -400,6 +439,15 @@ pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajecto
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| err(k + 1, "not a row of numbers".into()))?;
+        // Rows are written at iterations 0, every, 2 every, ...
+        let want = t.t.len() as u64 * job.every.max(1);
+        let iter = line.split_whitespace().next().unwrap_or("");
+        if iter.parse::<u64>() != Ok(want) {
+            return Err(err(
+                k + 1,
+                format!("iteration `{iter}`, expected {want} (rows at 0, every, 2 every, ...)"),
+            ));
+        }
         if v.len() != 1 + 12 * n {
             return Err(err(
                 k + 1,
@@ -422,6 +470,15 @@ pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajecto
     let expected = (job.steps / job.every.max(1) + 1) as usize;
     if t.t.len() != expected {
         return Err(err(0, format!("{} rows, expected {expected}", t.t.len())));
+    }
+    // The forces of a row written after `O.step()` were computed from the
+    // positions of the step before. With a row at every step they are moved
+    // back one row, so that each row's positions and forces belong together
+    // (as in the velocity Verlet codes); the last row then has none (NaN).
+    // With rows further apart they lag by one step.
+    if job.every <= 1 && !t.force.is_empty() {
+        t.force.remove(0);
+        t.force.push(vec![DVec3::splat(f64::NAN); n]);
     }
     Ok(t)
 }
@@ -479,35 +536,45 @@ pub fn parse_snapshot(job: &Job, dir: &Path, k: u64) -> Result<Snapshot, Adapter
         Ok((iter, rows))
     };
     let n = job.particles.len();
-    let (iter, pr) = read(format!("{SNAP}_particles_{k:05}.txt"), 11)?;
-    let (_, cr) = read(format!("{SNAP}_contacts_{k:05}.txt"), 9)?;
-    let index = |v: f64| -> Result<usize, AdapterError> {
-        if v < 0.0 || v as usize >= n {
+    let pname = format!("{SNAP}_particles_{k:05}.txt");
+    let cname = format!("{SNAP}_contacts_{k:05}.txt");
+    let (iter, pr) = read(pname.clone(), 11)?;
+    let (_, cr) = read(cname.clone(), 9)?;
+    // Row r of a file is line r + 2 (after the `# iter` line).
+    let index = |name: &str, row: usize, v: f64| -> Result<usize, AdapterError> {
+        if v < 0.0 || v.fract() != 0.0 || v as usize >= n {
             return Err(AdapterError::Parse {
-                file: dir.join(format!("{SNAP}_contacts_{k:05}.txt")),
-                line: 0,
+                file: dir.join(name),
+                line: row + 2,
                 message: format!("body index {v} outside 0..{n}"),
             });
         }
         Ok(v as usize)
     };
+    if pr.len() != n {
+        return Err(AdapterError::Parse {
+            file: dir.join(&pname),
+            line: 0,
+            message: format!("{} bodies, the job has {n}", pr.len()),
+        });
+    }
     let mut s = Snapshot {
         t: iter as f64 * job.config.dt,
         ..Default::default()
     };
-    for r in &pr {
+    for (row, r) in pr.iter().enumerate() {
         s.particles.push(SnapParticle {
-            index: index(r[0])?,
+            index: index(&pname, row, r[0])?,
             radius: r[1],
             pos: DVec3::new(r[2], r[3], r[4]),
             vel: DVec3::new(r[5], r[6], r[7]),
             spin: DVec3::new(r[8], r[9], r[10]),
         });
     }
-    for r in &cr {
+    for (row, r) in cr.iter().enumerate() {
         s.contacts.push(SnapContact {
-            i: index(r[0])?,
-            j: index(r[1])?,
+            i: index(&cname, row, r[0])?,
+            j: index(&cname, row, r[1])?,
             force: DVec3::new(r[2], r[3], r[4]),
             branch: DVec3::new(r[5], r[6], r[7]),
             overlap: r[8],

@@ -325,6 +325,54 @@ impl EasoLaw {
     }
 }
 
+/// YADE 2023.02a's `Willett_analytic` capillary law of `ViscElCapMat`, for
+/// cross-code parity (adapters/yade/RESEARCH.md, case 3, checked against
+/// YADE runs to 1e-15):
+///
+/// - the bridge forms on contact (`delta >= 0`) but pulls with no force while
+///   in contact (the paper has `f_0` there);
+/// - after separation, gap `s > 0`: the paper's eq. 2 with the harmonic-mean
+///   radius `r = 2 r_i r_j / (r_i + r_j)`;
+/// - rupture once `s > (1 + theta/2) (V_b^(1/3) + 0.1 V_b^(2/3) / r)`
+///   (Willett et al. 2000, eq. 15), later than the paper's eq. 4 by
+///   `0.1 V_b^(1/3) / r` (2.5 % at 20 nl and r = 1.1 mm).
+///
+/// Units as [`WillettLaw`]; `min_radius` (m) is the smallest particle radius
+/// of the packing: the rupture distance is largest for the smallest `r`, and
+/// the neighbour list must reach it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WillettYadeLaw {
+    /// Surface tension gamma, N/m.
+    pub surface_tension: f64,
+    /// Contact angle theta, rad.
+    pub contact_angle: f64,
+    /// Bridge volume V_b, m^3.
+    pub volume: f64,
+    /// Smallest particle radius of the packing, m.
+    pub min_radius: f64,
+}
+
+impl WillettYadeLaw {
+    /// Rupture gap in m for the harmonic-mean radius `r_eff` (m).
+    #[inline(always)]
+    pub fn rupture_gap(&self, r_eff: f64) -> f64 {
+        let v3 = self.volume.cbrt();
+        (1.0 + 0.5 * self.contact_angle) * (v3 + 0.1 * v3 * v3 / r_eff)
+    }
+
+    /// Force in N of a formed bridge at gap `s` (m): zero in contact
+    /// (`s <= 0`) and beyond the rupture gap, eq. 2 between.
+    #[inline(always)]
+    pub fn force(&self, r_eff: f64, s: f64) -> f64 {
+        if s <= 0.0 || s > self.rupture_gap(r_eff) {
+            return 0.0;
+        }
+        let sn = s * (r_eff / self.volume).sqrt();
+        2.0 * std::f64::consts::PI * self.surface_tension * r_eff * self.contact_angle.cos()
+            / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+    }
+}
+
 /// Liquid bridge law of a case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BridgeLaw {
@@ -334,15 +382,29 @@ pub enum BridgeLaw {
     Willett(WillettLaw),
     /// LIGGGHTS' easo capillary law (parity with LIGGGHTS).
     Easo(EasoLaw),
+    /// YADE's Willett_analytic law (parity with YADE).
+    WillettYade(WillettYadeLaw),
 }
 
 impl BridgeLaw {
-    /// Rupture distance in m (0 when dry).
+    /// Rupture distance in m (0 when dry): the largest over all pairs, the
+    /// reach the neighbour list needs.
     pub fn rupture_distance(&self) -> f64 {
         match self {
             BridgeLaw::Willett(w) if w.wet() => w.rupture_distance(),
             BridgeLaw::Easo(e) if e.volume > 0.0 => (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt(),
+            BridgeLaw::WillettYade(y) if y.volume > 0.0 => y.rupture_gap(y.min_radius),
             _ => 0.0,
+        }
+    }
+
+    /// Rupture gap in m of a bridge between radii `ri`, `rj` (m; `rj`
+    /// infinite for a flat wall).
+    #[inline(always)]
+    pub fn rupture_gap(&self, ri: f64, rj: f64) -> f64 {
+        match self {
+            BridgeLaw::WillettYade(y) => y.rupture_gap(BridgeRadius::Harmonic.effective(ri, rj)),
+            _ => self.rupture_distance(),
         }
     }
 
@@ -352,6 +414,7 @@ impl BridgeLaw {
             BridgeLaw::None => false,
             BridgeLaw::Willett(w) => w.wet(),
             BridgeLaw::Easo(e) => e.volume > 0.0,
+            BridgeLaw::WillettYade(y) => y.volume > 0.0,
         }
     }
 
@@ -363,6 +426,7 @@ impl BridgeLaw {
             BridgeLaw::None => 0.0,
             BridgeLaw::Willett(w) => w.force(w.radius.effective(ri, rj), s),
             BridgeLaw::Easo(e) => e.force(ri, rj, s),
+            BridgeLaw::WillettYade(y) => y.force(BridgeRadius::Harmonic.effective(ri, rj), s),
         }
     }
 
@@ -372,6 +436,7 @@ impl BridgeLaw {
             BridgeLaw::None => 0.0,
             BridgeLaw::Willett(w) => w.volume,
             BridgeLaw::Easo(e) => e.volume,
+            BridgeLaw::WillettYade(y) => y.volume,
         }
     }
 }

@@ -22,7 +22,7 @@ pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
 pub use laws::{
     BridgeLaw, BridgeRadius, ContactLaws, CoulombLimit, EasoLaw, NormalLaw, TangentialLaw,
-    WillettLaw,
+    WillettLaw, WillettYadeLaw,
 };
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{

@@ -340,7 +340,7 @@ fn interact(
         *spring = DVec3::ZERO;
         let f_b = match bridge {
             Some(b) if *flags & BRIDGE != 0 => {
-                if -g.delta > b.rupture_distance() {
+                if -g.delta > b.rupture_gap(g.ri, f64::INFINITY) {
                     *flags &= !BRIDGE;
                     0.0
                 } else {
@@ -575,7 +575,7 @@ impl Lanes {
                         flags[kk] |= BRIDGE;
                         b.force(self.ri[l], self.rj[l], 0.0)
                     } else if flags[kk] & BRIDGE != 0 {
-                        if -self.delta[l] > b.rupture_distance() {
+                        if -self.delta[l] > b.rupture_gap(self.ri[l], self.rj[l]) {
                             flags[kk] &= !BRIDGE;
                             0.0
                         } else {

@@ -264,6 +264,16 @@ pub enum BridgeSpec {
         /// V_b with its unit, e.g. "20 nl".
         volume: String,
     },
+    /// YADE's Willett_analytic law (for cross-code parity; see
+    /// `wetcell_engine::WillettYadeLaw`).
+    WillettYade {
+        /// gamma, N/m.
+        surface_tension: f64,
+        /// theta, degrees, in [0, 90).
+        contact_angle_deg: f64,
+        /// V_b with its unit, e.g. "20 nl".
+        volume: String,
+    },
 }
 
 impl BridgeSpec {
@@ -278,6 +288,11 @@ impl BridgeSpec {
                 ..
             }
             | BridgeSpec::Easo {
+                surface_tension,
+                contact_angle_deg,
+                volume,
+            }
+            | BridgeSpec::WillettYade {
                 surface_tension,
                 contact_angle_deg,
                 volume,
@@ -528,7 +543,7 @@ struct EasoFields {
 impl<'de> Deserialize<'de> for BridgeSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let mut t = toml::Table::deserialize(d)?;
-        let law = take_tag(&mut t, "law", &["none", "willett", "easo"])?;
+        let law = take_tag(&mut t, "law", &["none", "willett", "easo", "willett_yade"])?;
         Ok(match law.as_str() {
             "none" => {
                 let _: Empty = variant_fields(t)?;
@@ -537,6 +552,14 @@ impl<'de> Deserialize<'de> for BridgeSpec {
             "easo" => {
                 let f: EasoFields = variant_fields(t)?;
                 BridgeSpec::Easo {
+                    surface_tension: f.surface_tension,
+                    contact_angle_deg: f.contact_angle_deg,
+                    volume: f.volume,
+                }
+            }
+            "willett_yade" => {
+                let f: EasoFields = variant_fields(t)?;
+                BridgeSpec::WillettYade {
                     surface_tension: f.surface_tension,
                     contact_angle_deg: f.contact_angle_deg,
                     volume: f.volume,
@@ -1246,6 +1269,16 @@ impl Case {
                     contact_angle: contact_angle_deg.to_radians(),
                     volume: self.bridge_volume,
                 }),
+                BridgeSpec::WillettYade {
+                    surface_tension,
+                    contact_angle_deg,
+                    ..
+                } => wetcell_engine::BridgeLaw::WillettYade(wetcell_engine::WillettYadeLaw {
+                    surface_tension: *surface_tension,
+                    contact_angle: contact_angle_deg.to_radians(),
+                    volume: self.bridge_volume,
+                    min_radius: 0.5 * self.d_min,
+                }),
             },
         }
     }
@@ -1386,12 +1419,25 @@ impl Case {
                 surface_tension,
                 contact_angle_deg,
                 ..
+            }
+            | BridgeSpec::WillettYade {
+                surface_tension,
+                contact_angle_deg,
+                ..
             } => {
-                w.kv(
-                    "law",
-                    "\"easo\"",
-                    "LIGGGHTS' easo capillary law (cross-code parity)",
-                );
+                if matches!(c.bridge, BridgeSpec::Easo { .. }) {
+                    w.kv(
+                        "law",
+                        "\"easo\"",
+                        "LIGGGHTS' easo capillary law (cross-code parity)",
+                    );
+                } else {
+                    w.kv(
+                        "law",
+                        "\"willett_yade\"",
+                        "YADE's Willett_analytic law (cross-code parity)",
+                    );
+                }
                 w.kv("surface_tension", &fmt_num(*surface_tension), "N/m, gamma");
                 w.kv(
                     "contact_angle_deg",

@@ -226,6 +226,13 @@ pub enum Measure {
         /// Gap change per step, m.
         step_gap: f64,
     },
+    /// A YADE-compatible Willett bridge (YADE's Willett_analytic) pulled
+    /// apart from contact at constant speed: the force curve against that
+    /// law, and its differences from the paper's law as measured numbers.
+    PullOffYade {
+        /// Gap change per step, m.
+        step_gap: f64,
+    },
 }
 
 /// A named two-particle case.
@@ -576,6 +583,7 @@ pub fn cases() -> Vec<MicroCase> {
     v.push(energy_case());
     v.extend(pulloff_cases());
     v.extend(easo_cases());
+    v.extend(yade_bridge_cases());
     v.extend(seam_cases());
     v
 }
@@ -630,6 +638,67 @@ fn easo_cases() -> Vec<MicroCase> {
             steps,
             case,
             measure: Measure::PullOffEaso {
+                step_gap: speed * dt,
+            },
+        });
+    }
+    out
+}
+
+/// The pull-off of two equal spheres with YADE's Willett_analytic law
+/// (`law = "willett_yade"`), 20 and 200 nl.
+fn yade_bridge_cases() -> Vec<MicroCase> {
+    let mut out = Vec::new();
+    let theta = 20f64.to_radians();
+    for vnl in [20.0, 200.0] {
+        let v = vnl * 1e-12;
+        let sc = rupture(theta, v) * (1.0 + 0.1 * v.cbrt() / (0.5 * D));
+        let dt = 1e-6;
+        let speed = 0.05; // relative, m/s
+        let overlap = 5e-6;
+        let steps = ((overlap + 1.2 * sc) / (speed * dt)).ceil() as u64;
+        let x = 0.5 * D - 0.5 * overlap;
+        let list = vec![
+            particle(
+                1,
+                D,
+                [-x, 0.0, 0.0],
+                [-0.5 * speed, 0.0, 0.0],
+                MotionSpec::Prescribed,
+            ),
+            particle(
+                2,
+                D,
+                [x, 0.0, 0.0],
+                [0.5 * speed, 0.0, 0.0],
+                MotionSpec::Prescribed,
+            ),
+        ];
+        let name = format!("pulloff-yade-{vnl}nl");
+        let mut case = spec(
+            &name,
+            "two prescribed spheres pulled apart from contact; YADE's Willett_analytic law",
+            Geometry::Free {
+                sector_angle_deg: None,
+            },
+            list,
+            (K, GAMMA),
+            (0.0, 0.0, 0.0),
+            BridgeSpec::WillettYade {
+                surface_tension: 0.020,
+                contact_angle_deg: 20.0,
+                volume: format!("{vnl} nl"),
+            },
+            dt,
+            steps as f64 * dt,
+            None,
+        );
+        // YADE clips the normal force at zero: the case does too, for parity.
+        case.spec.contact.normal.clip_at_zero = true;
+        out.push(MicroCase {
+            steps,
+            case,
+            measure: Measure::PullOffYade {
                 step_gap: speed * dt,
             },
         });
@@ -696,6 +765,99 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
             if rupt > 0.0 { rupt } else { f64::INFINITY },
             step_gap / sc,
             "S_c = (1 + theta/2) V_b^(1/3); error must be positive and within one step of gap",
+        ),
+    ]
+}
+
+/// YADE's Willett_analytic, written out independently of the engine: eq. 2
+/// with the harmonic-mean radius for s > 0, nothing in contact, rupture at
+/// `(1 + theta/2)(V^(1/3) + 0.1 V^(2/3)/r)` (Willett et al. 2000, eq. 15).
+fn yade_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
+    let name = mc.name();
+    let (gamma, theta, vol) = (0.020, 20f64.to_radians(), mc.case.bridge_volume);
+    let r = 0.5 * D;
+    let r_eff = r; // harmonic mean of two equal radii r: 2 r r / 2 r = r
+    let sc = rupture(theta, vol) * (1.0 + 0.1 * vol.cbrt() / r_eff);
+    let sc_paper = rupture(theta, vol);
+    let mut dev = 0.0f64;
+    let mut contact_force = 0.0f64;
+    let mut rupture_gap = f64::NAN;
+    for k in 1..traj.t.len() {
+        let d = traj.pos[k][1] - traj.pos[k][0];
+        let dist = d.length();
+        let n = d / dist;
+        let s = dist - 2.0 * r;
+        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
+        // The clipped spring-dashpot (YADE clips; both codes run clipped).
+        let f_n = if s < 0.0 {
+            (K * (-s) + GAMMA * ddot).max(0.0)
+        } else {
+            0.0
+        };
+        let fb = f_n - traj.force[k][1].dot(n);
+        if s <= 0.0 {
+            contact_force = contact_force.max(fb.abs());
+            continue;
+        }
+        if fb == 0.0 {
+            rupture_gap = s;
+            break;
+        }
+        let e = eq2(gamma, theta, r_eff, vol, s);
+        dev = dev.max((fb - e).abs() / e);
+    }
+    let f0 = eq2(gamma, theta, r_eff, vol, 0.0);
+    let rupt = (rupture_gap - sc) / sc;
+    vec![
+        row_err(
+            name,
+            "bridge force vs eq. 2 (s > 0)",
+            "-",
+            0.0,
+            dev,
+            dev,
+            1e-9,
+            "max |F - eq. 2| / eq. 2 over the separated steps until rupture",
+        ),
+        row_err(
+            name,
+            "bridge force in contact",
+            "N",
+            0.0,
+            contact_force,
+            contact_force / f0,
+            1e-12,
+            "none in contact (relative to the paper's f_0)",
+        ),
+        row_err(
+            name,
+            "rupture gap",
+            "m",
+            sc,
+            rupture_gap,
+            if rupt > 0.0 { rupt } else { f64::INFINITY },
+            step_gap / sc,
+            "(1 + theta/2)(V_b^(1/3) + 0.1 V_b^(2/3)/r); error positive and within one step of gap",
+        ),
+        row_err(
+            name,
+            "difference: in-contact force vs paper f_0",
+            "N",
+            f0,
+            contact_force,
+            1.0,
+            f64::INFINITY,
+            "measured, not a criterion: the paper has f_0 in contact, this law nothing",
+        ),
+        row_err(
+            name,
+            "difference: rupture gap vs paper S_c",
+            "m",
+            sc_paper,
+            rupture_gap,
+            (rupture_gap - sc_paper) / sc_paper,
+            f64::INFINITY,
+            "measured, not a criterion: later than eq. 4 by 0.1 V_b^(1/3)/r",
         ),
     ]
 }
@@ -846,6 +1008,7 @@ pub fn measure_with(mc: &MicroCase, traj: &Trajectory, clipped: bool) -> Vec<Row
         }
         Measure::PullOff { .. } => pulloff_rows(mc, traj),
         Measure::PullOffEaso { step_gap } => easo_rows(mc, traj, *step_gap),
+        Measure::PullOffYade { step_gap } => yade_rows(mc, traj, *step_gap),
         Measure::Seam { .. } => Vec::new(),
     }
 }

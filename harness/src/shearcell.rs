@@ -620,6 +620,7 @@ pub fn laws_with_volume(case: &Case, v: f64) -> Result<ContactLaws> {
     match &mut laws.bridge {
         BridgeLaw::Willett(w) => w.volume = v,
         BridgeLaw::Easo(e) => e.volume = v,
+        BridgeLaw::WillettYade(y) => y.volume = v,
         BridgeLaw::None if v > 0.0 => bail!(
             "case `{}` has contact.bridge.law = \"none\": a bridge volume needs law = \"willett\"",
             case.spec.name

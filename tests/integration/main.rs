@@ -7,6 +7,7 @@ mod determinism;
 mod engine;
 mod liggghts;
 mod micro;
+mod output_corpus;
 mod shearcell;
 mod yade;
 

@@ -46,7 +46,15 @@ fn undamped_frictionless_collision_conserves_energy() {
 #[test]
 fn capillary_pull_off_follows_willett() {
     let rows = check("pulloff");
-    assert_eq!(rows.iter().filter(|r| !r.case.contains("easo")).count(), 36);
+    let willett = |r: &&micro::Row| !r.case.contains("easo") && !r.case.contains("yade");
+    assert_eq!(rows.iter().filter(willett).count(), 36);
+}
+
+#[test]
+fn yade_compatible_pull_off_follows_yade_willett_analytic() {
+    // 5 rows per volume: the force, none in contact, the rupture gap, and
+    // the two measured differences from the paper's law.
+    assert_eq!(check("pulloff-yade").len(), 10);
 }
 
 #[test]

@@ -140,3 +140,33 @@ fn yade_torque_balances_the_angular_momentum_of_the_material() {
     );
     assert!((s.t - 30.0 * c.dt).abs() < 1e-15);
 }
+
+#[test]
+fn native_yade_compatible_bridge_and_yade_give_the_same_force_curve() {
+    // The pull-off with `law = "willett_yade"` (no force in contact, eq. 2
+    // with the harmonic radius when separated, rupture at Willett's eq. 15),
+    // both codes with the normal force clipped: each is measured against the
+    // law written out in micro.rs to 1e-9, so the two curves agree to 2e-9;
+    // both rupture at the same step.
+    let Some(y) = yade() else { return };
+    let (rows, skipped) = micro::run_all_external(&y, Some("pulloff-yade")).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(rows.len(), 10);
+    let native = micro::run_all_native(Some("pulloff-yade")).unwrap();
+    for r in &rows {
+        assert!(r.pass, "{}", micro::format_table(&rows));
+        let n = native
+            .iter()
+            .find(|x| x.case == r.case && x.quantity == r.quantity)
+            .unwrap();
+        if r.quantity == "rupture gap" || r.quantity == "bridge force in contact" {
+            assert!(
+                (r.measured - n.measured).abs() < 1e-11,
+                "{}: yade {} native {}",
+                r.quantity,
+                r.measured,
+                n.measured
+            );
+        }
+    }
+}
