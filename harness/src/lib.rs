@@ -2,9 +2,11 @@
 //! cases, benchmarks. The `wetcell` binary is a thin layer over this crate.
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod bench;
 pub mod case;
 pub mod checkpoint;
+pub mod figures;
 pub mod micro;
 pub mod native;
 pub mod output;

@@ -354,9 +354,30 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let mut table = Vec::new();
             let mut skipped = Vec::new();
             for v in vols {
-                let job = shearcell::crosscode_job(&case, &st, v, duration)?;
+                let base = shearcell::crosscode_job(&case, &st, v, duration)?;
+                // YADE runs YADE's laws (clipped normal force, its Willett
+                // law): the native engine runs them too, beside the profile's.
+                let yade_job = shearcell::yade_parity(&base);
+                let has_yade = codes.iter().any(|c| c.name() == "yade");
+                let mut plan: Vec<(&dyn wetcell_adapters::Code, &wetcell_adapters::Job, &str)> =
+                    Vec::new();
                 for c in &codes {
-                    let dir = out.join(format!("{}-vb-{}nl", c.name(), v * 1e12));
+                    if c.name() == "yade" {
+                        plan.push((c.as_ref(), &yade_job, "yade"));
+                    } else {
+                        plan.push((c.as_ref(), &base, "profile"));
+                        if c.name() == "native" && has_yade {
+                            plan.push((c.as_ref(), &yade_job, "yade"));
+                        }
+                    }
+                }
+                for (c, job, laws) in plan {
+                    let tag = if laws == "yade" && c.name() != "yade" {
+                        "-yadelaws"
+                    } else {
+                        ""
+                    };
+                    let dir = out.join(format!("{}{tag}-vb-{}nl", c.name(), v * 1e12));
                     println!(
                         "running {} on `{}` ({} particles, {} steps) in {} ...",
                         c.name(),
@@ -365,7 +386,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         job.steps,
                         dir.display()
                     );
-                    let o = match wetcell_adapters::run_job(c.as_ref(), &job, Some(&dir)) {
+                    let o = match wetcell_adapters::run_job(c, job, Some(&dir)) {
                         Ok(o) => o,
                         Err(e @ wetcell_adapters::AdapterError::Unsupported { .. }) if cell.n != 1 => anyhow::bail!(
                             "{e}; profile `{profile}` is a {} degree sector: use a full 360 degree profile such as crosscode-smoke",
@@ -382,6 +403,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     table.push((
                         v * 1e12,
                         c.name(),
+                        laws,
                         s.torque_mean_nm,
                         s.torque_se_nm,
                         s.samples,
@@ -390,12 +412,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 }
             }
             println!(
-                "\n{:>10} {:>10} {:>14} {:>12} {:>8} {:>10}",
-                "V_b [nl]", "code", "torque [N m]", "s.e. [N m]", "samples", "wall [s]"
+                "\n{:>10} {:>10} {:>8} {:>14} {:>12} {:>8} {:>10}",
+                "V_b [nl]", "code", "laws", "torque [N m]", "s.e. [N m]", "samples", "wall [s]"
             );
-            for (v, c, m, se, n, w) in &table {
-                println!("{v:>10} {c:>10} {m:>14.5e} {se:>12.2e} {n:>8} {w:>10.1}");
+            for (v, c, laws, m, se, n, w) in &table {
+                println!("{v:>10} {c:>10} {laws:>8} {m:>14.5e} {se:>12.2e} {n:>8} {w:>10.1}");
             }
+            println!("(laws: `profile` = the case's laws, as LIGGGHTS runs them; `yade` = the normal force clipped at zero and YADE's Willett_analytic bridge, as YADE runs them)");
             println!("(full-cell torque of the walls on the material, eq. 8, mean over the second half; block-averaged standard error)");
             for s in &skipped {
                 println!("skipped: {s}");
