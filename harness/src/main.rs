@@ -86,6 +86,57 @@ enum Command {
         #[command(flatten)]
         args: ShearArgs,
     },
+    /// Analyse run directories (any code) and write the report: index.html,
+    /// report.md, summary.json and figures/ in --out.
+    Report {
+        /// Run directories, or folders holding run directories.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "wetcell-out/report")]
+        out: PathBuf,
+        /// Coarse-graining width in particle diameters.
+        #[arg(long, default_value_t = 0.5)]
+        cg_width: f64,
+        /// Shear band: fraction of the row maximum of the strain rate.
+        #[arg(long, default_value_t = 0.8)]
+        band_fraction: f64,
+    },
+    /// Check a report against golden values and verdicts; exit 0 pass, 1 drift, 2 error.
+    Gate {
+        /// Report directory (holding summary.json) or the summary file.
+        report: PathBuf,
+        /// Golden file (default: reference/golden/<profile>.json when it exists).
+        #[arg(long)]
+        golden: Option<PathBuf>,
+        /// Write a JUnit XML file for CI systems.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+        /// Instead of checking, write a golden file from this report.
+        #[arg(long)]
+        write_golden: Option<PathBuf>,
+        /// Tolerance of written golden values, in standard errors.
+        #[arg(long, default_value_t = 3.0)]
+        sigmas: f64,
+    },
+    /// Prepare, shear every bridge volume (every available code on 360 degree
+    /// profiles), report and gate, in one go.
+    Reproduce {
+        /// Profile name or case file.
+        #[arg(long)]
+        profile: String,
+        /// Output directory: DIR/runs, DIR/report, DIR/gate.xml.
+        #[arg(long, default_value = "wetcell-out/reproduce")]
+        out: PathBuf,
+        /// Bridge volumes (default: the profile's sweep).
+        #[arg(long, value_delimiter = ',')]
+        vb: Vec<String>,
+        /// Codes (360 degree profiles only; missing ones are skipped).
+        #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
+        code: Vec<String>,
+        #[command(flatten)]
+        args: ShearArgs,
+    },
     /// Engine throughput on the settled bed of 10,000 spheres.
     Bench {
         /// Thread counts to time, comma separated.
@@ -168,6 +219,93 @@ fn threads(t: Option<usize>) -> usize {
 fn parse_vb(text: &str) -> Result<f64> {
     units::parse_volume(text)
         .map_err(|e| anyhow::anyhow!("--vb {text}: {e} (for example --vb 14nl)"))
+}
+
+/// The bridge volumes a profile's sweep runs by default: the paper's ten
+/// for `paper`, three for the smoke profiles (enough for a line with one
+/// degree of freedom), the case's own otherwise.
+fn default_volumes(name: &str) -> Vec<String> {
+    let v: &[&str] = match name {
+        "paper" => &[
+            "0nl", "1nl", "2nl", "4.2nl", "8nl", "14nl", "20nl", "75nl", "140nl", "200nl",
+        ],
+        "smoke" | "crosscode-smoke" | "crosscode" => &["0nl", "20nl", "200nl"],
+        _ => &[],
+    };
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// The golden file of a profile, if the repository has one.
+fn golden_path(profile: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../reference/golden")
+        .join(format!("{profile}.json"))
+}
+
+fn gate(
+    report: &std::path::Path,
+    golden: Option<PathBuf>,
+    junit: Option<&std::path::Path>,
+    write_golden: Option<&std::path::Path>,
+    sigmas: f64,
+) -> Result<ExitCode> {
+    let r = wetcell::gate::read_report(report)?;
+    let profile = r["runs"][0]["case"]
+        .as_str()
+        .unwrap_or("unknown")
+        .to_string();
+    if let Some(p) = write_golden {
+        let g = wetcell::gate::golden_from(
+            &r,
+            &profile,
+            sigmas,
+            &format!(
+                "wetcell {} report {} (commit {})",
+                env!("CARGO_PKG_VERSION"),
+                report.display(),
+                r["commit"].as_str().unwrap_or("unknown")
+            ),
+        );
+        wetcell::output::write_atomic(p, serde_json::to_string_pretty(&g)?.as_bytes())?;
+        println!("wrote {} ({} values)", p.display(), g.values.len());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let gpath = golden.or_else(|| Some(golden_path(&profile)).filter(|p| p.exists()));
+    let g = match &gpath {
+        Some(p) => Some(wetcell::gate::read_golden(p)?),
+        None => {
+            println!("no golden file for profile `{profile}` (reference/golden/{profile}.json): only the verdicts are checked");
+            None
+        }
+    };
+    let checks = wetcell::gate::checks(&r, g.as_ref());
+    let failed = checks.iter().filter(|c| c.failure.is_some()).count();
+    for c in &checks {
+        match &c.failure {
+            Some(f) => println!("FAIL {}: {f}", c.classname),
+            None => println!(
+                "ok   {}: {}",
+                c.classname,
+                c.system_out.as_deref().unwrap_or(&c.name)
+            ),
+        }
+    }
+    if let Some(j) = junit {
+        wetcell::junit::write(j, "wetcell gate", &checks)?;
+        println!("wrote {}", j.display());
+    }
+    println!(
+        "gate: {} checks, {failed} failed{}",
+        checks.len(),
+        gpath
+            .map(|p| format!(" (golden {})", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -439,7 +577,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
             };
             let t = threads(args.threads);
-            println!("native engine; LIGGGHTS and YADE: skipped (adapters not built yet)");
+            println!("native engine only; LIGGGHTS and YADE: not asked (`--code native,liggghts,yade` runs them too, on full 360 degree profiles such as crosscode-smoke)");
             let state = prepare(&profile, &out.join("prepare"), t)?;
             let mut rows = Vec::new();
             for v in vols {
@@ -472,6 +610,80 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Report {
+            runs,
+            out,
+            cg_width,
+            band_fraction,
+        } => {
+            let opts = wetcell::report::Options {
+                cg_width_d: cg_width,
+                band_fraction,
+                ..Default::default()
+            };
+            let (rep, analysed) = wetcell::report::build(&runs, &opts)?;
+            wetcell::report::write(&out, &rep, &analysed)?;
+            println!(
+                "report of {} runs: {}, {}, {}",
+                rep.runs.len(),
+                out.join("index.html").display(),
+                out.join("report.md").display(),
+                out.join("summary.json").display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Gate {
+            report,
+            golden,
+            junit,
+            write_golden,
+            sigmas,
+        } => gate(
+            &report,
+            golden,
+            junit.as_deref(),
+            write_golden.as_deref(),
+            sigmas,
+        ),
+        Command::Reproduce {
+            profile,
+            out,
+            vb,
+            code,
+            args,
+        } => {
+            let case = profiles::load(&profile)?;
+            let cell = shearcell::Cell::of(&case)?;
+            let vb = if vb.is_empty() {
+                default_volumes(&case.spec.name)
+            } else {
+                vb
+            };
+            let runs = out.join("runs");
+            let code = if cell.n == 1 {
+                code
+            } else {
+                if code.iter().any(|c| c != "native") {
+                    println!("LIGGGHTS and YADE: skipped, profile `{profile}` is a {} degree sector and they have no angular periodicity (crosscode-smoke and crosscode are 360 degree profiles)", 360 / cell.n);
+                }
+                vec!["native".to_string()]
+            };
+            run(Cli {
+                command: Command::Run {
+                    profile: profile.clone(),
+                    vb,
+                    out: runs.clone(),
+                    code,
+                    args,
+                },
+            })?;
+            let (rep, analysed) =
+                wetcell::report::build(&[runs], &wetcell::report::Options::default())?;
+            let rdir = out.join("report");
+            wetcell::report::write(&rdir, &rep, &analysed)?;
+            println!("report: {}", rdir.join("index.html").display());
+            gate(&rdir, None, Some(&out.join("gate.xml")), None, 3.0)
         }
         Command::Case { action } => match action {
             CaseAction::Show { case } => {

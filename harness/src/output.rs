@@ -2,7 +2,7 @@
 //! column names), particles as a ParaView VTU file.
 //!
 //! `particles_NNNNN.csv`:
-//! `id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s`
+//! `id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,t_s`
 //!
 //! `contacts_NNNNN.csv`, one row per interaction of the force evaluation of
 //! the snapshot step, in the frame of the first particle:
@@ -28,13 +28,13 @@ pub fn particles_csv(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
     );
     writeln!(
         w,
-        "id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s"
+        "id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,t_s"
     )?;
     for (i, group) in groups.iter().enumerate().take(p.len()) {
         let (x, v, s) = (p.pos[i], p.vel[i], p.spin[i]);
         writeln!(
             w,
-            "{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
+            "{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:?}",
             p.id[i],
             group.name(),
             p.radius[i],
@@ -46,7 +46,8 @@ pub fn particles_csv(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
             v.z,
             s.x,
             s.y,
-            s.z
+            s.z,
+            sim.time()
         )?;
     }
     w.flush()

@@ -525,6 +525,56 @@ pub struct ShearSummary {
     pub bridges_mean: f64,
     /// Share of wall time per engine stage.
     pub stages: Vec<(String, f64)>,
+    /// The cell and material, for the analysis (absent in old summaries).
+    #[serde(default)]
+    pub cell: Option<CellInfo>,
+}
+
+/// What the analysis needs to know of a run's cell and material.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct CellInfo {
+    /// R_i, m.
+    pub inner_radius_m: f64,
+    /// R_o, m.
+    pub outer_radius_m: f64,
+    /// R_s, m.
+    pub split_radius_m: f64,
+    /// Fill height H, m.
+    pub fill_height_m: f64,
+    /// Sector angle, degrees (360: the full cell).
+    pub sector_deg: f64,
+    /// Particle density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Mean particle diameter (by number), m.
+    pub d_mean_m: f64,
+    /// Contact angle of the bridge law, degrees (0 when dry).
+    pub contact_angle_deg: f64,
+    /// Seconds between snapshots.
+    pub snapshot_interval_s: f64,
+}
+
+impl CellInfo {
+    /// The cell of a case.
+    pub fn of(case: &Case) -> Result<CellInfo> {
+        let cell = Cell::of(case)?;
+        Ok(CellInfo {
+            inner_radius_m: cell.spec.inner_radius,
+            outer_radius_m: cell.spec.outer_radius,
+            split_radius_m: cell.spec.split_radius,
+            fill_height_m: cell.spec.fill_height,
+            sector_deg: cell.sector.to_degrees(),
+            density_kg_m3: case.spec.particles.density,
+            d_mean_m: case.d_mean,
+            contact_angle_deg: case
+                .spec
+                .contact
+                .bridge
+                .liquid()
+                .map(|l| l.1)
+                .unwrap_or(0.0),
+            snapshot_interval_s: case.spec.output.snapshot_interval,
+        })
+    }
 }
 
 /// JSON has no NaN: serde_json writes it as null; read null back as NaN.
@@ -603,6 +653,7 @@ pub fn write_crosscode_outputs(
         contacts_mean: f64::NAN,
         bridges_mean: f64::NAN,
         stages: Vec::new(),
+        cell: Some(CellInfo::of(case)?),
     };
     output::write_atomic(
         &dir.join("summary.json"),
@@ -835,7 +886,9 @@ impl ShearRun {
         while self.sim.step_count() < end {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
-            let next = next_out.min(end);
+            // Snapshot steps need not lie on the output grid.
+            let next_snap = ((s / snap_every) + 1) * snap_every;
+            let next = next_out.min(next_snap).min(end);
             let is_snap = self.opts.snapshots && next.is_multiple_of(snap_every);
             if is_snap {
                 self.sim.run(next - s - 1)?;
@@ -912,6 +965,7 @@ impl ShearRun {
                 idx.iter().map(|&k| ts.bridges[k]).sum::<f64>() / idx.len() as f64
             },
             stages,
+            cell: Some(CellInfo::of(&self.case)?),
         })
     }
 }

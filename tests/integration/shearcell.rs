@@ -309,3 +309,42 @@ fn shear_of_a_dry_case_with_a_volume_is_refused() {
     assert!(err.contains("willett"), "{err}");
     let _ = DVec3::ZERO;
 }
+
+#[test]
+fn snapshots_are_written_at_every_snapshot_interval_even_off_the_output_grid() {
+    // Regression: with a snapshot interval that is not a whole number of
+    // output intervals (in steps), only the snapshot at the end was written.
+    let (_, _, st) = prepared();
+    let text = std::fs::read_to_string(crate::root().join("tests/data/tiny-cell.toml"))
+        .unwrap()
+        .replace("snapshot_interval = 0.02 ", "snapshot_interval = 0.0071 ")
+        .replace("interval = 0.001 ", "interval = 0.0013 ");
+    let c = case::parse("tiny off-grid", &text).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut st2 = st.clone();
+    st2.case_toml = c.to_toml();
+    let path = dir.path().join("state.csv");
+    state::write(&path, &st2).unwrap();
+    let opts = ShearOptions {
+        volume_m3: 0.0,
+        duration_s: 0.0215,
+        threads: 1,
+        snapshots: true,
+    };
+    let run_dir = dir.path().join("run");
+    let mut run = ShearRun::start(&path, opts, &run_dir).unwrap();
+    run.run(None, &mut |_, _| {}).unwrap();
+    for k in 1..=3 {
+        for f in ["particles", "contacts"] {
+            let p = run_dir.join(format!("snapshots/{f}_{k:05}.csv"));
+            assert!(p.exists(), "{} missing", p.display());
+        }
+    }
+    // The time series stays on its own grid.
+    let ts = shearcell::read_timeseries(&run_dir.join("timeseries.csv")).unwrap();
+    let every = (0.0013 / c.dt).round();
+    for t in &ts.t {
+        let k = t / c.dt / every;
+        assert!((k - k.round()).abs() < 1e-6, "row at t = {t}");
+    }
+}

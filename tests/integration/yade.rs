@@ -170,3 +170,29 @@ fn native_yade_compatible_bridge_and_yade_give_the_same_force_curve() {
         }
     }
 }
+
+/// The `crosscode-smoke` profile with 20 nl bridges under YADE's laws
+/// (normal force clipped, YADE's Willett_analytic), native and YADE from
+/// the same state file: mean full-cell torques over the second half agree
+/// within 3 combined standard errors.
+#[test]
+fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
+    let Some(y) = yade() else { return };
+    let (c, st) = crate::crosscode::crosscode_smoke();
+    let base = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
+    let job = wetcell::shearcell::yade_parity(&base);
+    assert!(matches!(
+        job.config.laws.bridge,
+        wetcell_engine::BridgeLaw::WillettYade(_)
+    ));
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&y, &job, None).unwrap();
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    crate::crosscode::assert_torques_agree(
+        "crosscode-smoke 20 nl, YADE laws",
+        ("native", "yade"),
+        &ta,
+        &tb,
+        3.0,
+    );
+}

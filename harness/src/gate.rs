@@ -1,0 +1,258 @@
+//! The drift gate: a report's numbers against golden values and verdicts.
+//!
+//! Checks, each a JUnit test case:
+//! - every golden value of `reference/golden/<profile>.json` (a torque of a
+//!   code, laws and bridge volume, or a fitted coefficient): passes when
+//!   `|value - golden| <= tolerance`; the tolerance of each value is stored
+//!   with it, with its reason (see [`Golden`]);
+//! - every verdict against the paper (paper profile): fails on `Differs`;
+//! - every comparison of two codes on the same job: fails on `Differs`.
+//!
+//! Exit codes of `wetcell gate`: 0 all pass, 1 drift (a check failed),
+//! 2 errors (unreadable report or golden file).
+
+use crate::junit::TestCase;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One golden value.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct GoldenValue {
+    /// Key: `<code>/<laws>/<V_b>nl/torque_nm` or `<code>/<laws>/<coef>`.
+    pub key: String,
+    /// Value (SI, unit in `unit`).
+    pub value: f64,
+    /// Allowed absolute deviation.
+    pub tolerance: f64,
+    /// Unit.
+    pub unit: String,
+}
+
+/// A golden file: the numbers of a trusted run of a profile.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Golden {
+    /// Profile (case) name.
+    pub profile: String,
+    /// Where the numbers come from (command, commit, date).
+    pub source: String,
+    /// How the tolerances were set.
+    pub tolerance_rule: String,
+    /// The values.
+    pub values: Vec<GoldenValue>,
+}
+
+/// The values a report provides under golden keys: (key, value, standard
+/// error, unit).
+pub fn report_values(report: &serde_json::Value) -> Vec<(String, f64, f64, String)> {
+    let mut out = Vec::new();
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    for r in report["runs"].as_array().into_iter().flatten() {
+        let base = format!(
+            "{}/{}/{}nl",
+            r["code"].as_str().unwrap_or("?"),
+            r["laws"].as_str().unwrap_or("?"),
+            num(&r["volume_nl"])
+        );
+        out.push((
+            format!("{base}/torque_nm"),
+            num(&r["torque"]["mean_nm"]),
+            num(&r["torque"]["se_nm"]),
+            "N m".into(),
+        ));
+    }
+    for l in report["laws"].as_array().into_iter().flatten() {
+        let base = format!(
+            "{}/{}",
+            l["code"].as_str().unwrap_or("?"),
+            l["laws"].as_str().unwrap_or("?")
+        );
+        for (fit, i, s, iu, su) in [
+            ("t_vs_vb", "T0", "b", "N m", "N"),
+            ("c_vs_vb", "c0", "a", "Pa", "Pa/m"),
+        ] {
+            let f = &l[fit];
+            if f.is_object() {
+                out.push((
+                    format!("{base}/{i}"),
+                    num(&f["intercept"]),
+                    num(&f["se_intercept"]),
+                    iu.into(),
+                ));
+                out.push((
+                    format!("{base}/{s}"),
+                    num(&f["slope"]),
+                    num(&f["se_slope"]),
+                    su.into(),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// A golden file from a report: every value with the tolerance `k` times
+/// its standard error (at least `floor` relative).
+pub fn golden_from(report: &serde_json::Value, profile: &str, k: f64, source: &str) -> Golden {
+    Golden {
+        profile: profile.into(),
+        source: source.into(),
+        tolerance_rule: format!(
+            "{k} standard errors of the golden run (block-averaged for torques, from the fit for coefficients): \
+             a deterministic engine repeats bit for bit on the same machine and thread count, so the spread that \
+             matters is that of an equivalent run (another summation order, compiler or code), which is \
+             statistical; replicas with other seeds were not measured"
+        ),
+        values: report_values(report)
+            .into_iter()
+            .filter(|v| v.1.is_finite() && v.2.is_finite())
+            .map(|(key, value, se, unit)| GoldenValue {
+                key,
+                value,
+                tolerance: k * se,
+                unit,
+            })
+            .collect(),
+    }
+}
+
+/// Read a golden file (errors name it).
+pub fn read_golden(path: &Path) -> Result<Golden> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read golden file {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a golden file", path.display()))
+}
+
+/// Run every check of the gate.
+pub fn checks(report: &serde_json::Value, golden: Option<&Golden>) -> Vec<TestCase> {
+    let mut out = Vec::new();
+    let have = report_values(report);
+    if let Some(g) = golden {
+        for gv in &g.values {
+            let mut tc = TestCase {
+                name: gv.key.clone(),
+                classname: format!("golden.{}", g.profile),
+                time_s: 0.0,
+                failure: None,
+                error: None,
+                system_out: None,
+            };
+            match have.iter().find(|h| h.0 == gv.key) {
+                Some((_, v, se, unit)) => {
+                    let d = (v - gv.value).abs();
+                    let msg = format!(
+                        "{}: {v:e} {unit} (s.e. {se:e}), golden {:e} {unit}, difference {d:e}, tolerance {:e}",
+                        gv.key, gv.value, gv.tolerance
+                    );
+                    if d.is_nan() || d > gv.tolerance {
+                        tc.failure = Some(format!("drift: {msg}"));
+                    } else {
+                        tc.system_out = Some(msg);
+                    }
+                }
+                None => {
+                    tc.failure = Some(format!(
+                        "{}: the report has no such value (golden {:e} {})",
+                        gv.key, gv.value, gv.unit
+                    ))
+                }
+            }
+            out.push(tc);
+        }
+    }
+    for (section, class) in [
+        ("paper_comparisons", "paper"),
+        ("code_comparisons", "codes"),
+    ] {
+        for v in report[section].as_array().into_iter().flatten() {
+            let what = v["what"].as_str().unwrap_or("?").to_string();
+            let verdict = v["verdict"].as_str().unwrap_or("?");
+            let msg = format!(
+                "{what}: {verdict}, ratio {:.4} with 90 % CI [{:.4}, {:.4}], margin {}",
+                v["ratio"].as_f64().unwrap_or(f64::NAN),
+                v["ci90"][0].as_f64().unwrap_or(f64::NAN),
+                v["ci90"][1].as_f64().unwrap_or(f64::NAN),
+                v["margin"]
+            );
+            out.push(TestCase {
+                name: what,
+                classname: format!("verdict.{class}"),
+                time_s: 0.0,
+                failure: (verdict == "Differs").then(|| format!("differs: {msg}")),
+                error: None,
+                system_out: Some(msg),
+            });
+        }
+    }
+    out
+}
+
+/// Read a report's `summary.json`.
+pub fn read_report(dir: &Path) -> Result<serde_json::Value> {
+    let p = if dir.is_dir() {
+        dir.join("summary.json")
+    } else {
+        dir.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&p)
+        .with_context(|| format!("cannot read report {}", p.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", p.display()))?;
+    anyhow::ensure!(
+        v["runs"].is_array(),
+        "{}: not a wetcell report summary (no `runs`)",
+        p.display()
+    );
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report() -> serde_json::Value {
+        serde_json::json!({
+            "runs": [{"code": "native", "laws": "profile", "volume_nl": 20.0,
+                      "torque": {"mean_nm": 1.0e-3, "se_nm": 1.0e-5}}],
+            "laws": [],
+            "paper_comparisons": [{"what": "T0 vs paper", "verdict": "Agrees", "ratio": 1.0,
+                                   "ci90": [0.95, 1.05], "margin": 0.15}],
+            "code_comparisons": [{"what": "T(20 nl): liggghts vs native", "verdict": "Differs",
+                                  "ratio": 0.3, "ci90": [0.25, 0.35], "margin": 0.15}]
+        })
+    }
+
+    #[test]
+    fn golden_from_its_own_report_passes_and_a_perturbed_one_fails() {
+        let r = report();
+        let g = golden_from(&r, "smoke", 3.0, "test");
+        assert_eq!(g.values.len(), 1);
+        assert!((g.values[0].tolerance - 3e-5).abs() < 1e-18);
+        let c = checks(&r, Some(&g));
+        assert!(c[0].failure.is_none(), "{:?}", c[0]);
+        let mut bad = g.clone();
+        bad.values[0].value *= 1.1;
+        let c = checks(&r, Some(&bad));
+        let f = c[0].failure.as_deref().unwrap();
+        assert!(
+            f.contains("native/profile/20nl/torque_nm") && f.contains("tolerance"),
+            "{f}"
+        );
+    }
+
+    #[test]
+    fn differing_codes_fail_agreeing_paper_verdicts_pass() {
+        let c = checks(&report(), None);
+        assert_eq!(c.len(), 2);
+        assert!(c[0].failure.is_none());
+        assert!(c[1].failure.as_deref().unwrap().contains("differs"));
+    }
+
+    #[test]
+    fn a_missing_value_fails_naming_it() {
+        let mut g = golden_from(&report(), "smoke", 3.0, "test");
+        g.values[0].key = "yade/yade/20nl/torque_nm".into();
+        let c = checks(&report(), Some(&g));
+        assert!(c[0].failure.as_deref().unwrap().contains("no such value"));
+    }
+}

@@ -1,0 +1,1222 @@
+//! From run directories to results: every run (any code) is read from the
+//! common tables it left (`summary.json`, `timeseries.csv`,
+//! `snapshots/particles_K.csv` and `contacts_K.csv`), analysed the same way
+//! (steady window and block-averaged torque, coarse-grained fields over the
+//! snapshots of the window, the shear band and its `tau = mu P + c` fit),
+//! then the runs of one code and case are fitted to the paper's laws
+//! (eqs. 6, 7, 9, 10) and compared with the paper and with each other.
+//! [`write`] turns that into `summary.json`, `report.md`, `index.html` and
+//! SVG figures.
+//!
+//! The tables are read with polars (lazy CSV scans, only the needed columns).
+
+use crate::analysis::{band, cg, fit, steady, verdict};
+use crate::figures;
+use crate::shearcell::{CellInfo, ShearSummary};
+use anyhow::{bail, Context, Result};
+use polars::prelude::*;
+use serde::Serialize;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// Options of the analysis.
+#[derive(Clone, Debug, Serialize)]
+pub struct Options {
+    /// Coarse-graining width in particle diameters (default 0.5).
+    pub cg_width_d: f64,
+    /// Band threshold: fraction of the row maximum of the strain rate.
+    pub band_fraction: f64,
+    /// Smallest pressure of a band point, Pa (default: the paper's 100 Pa
+    /// scaled by the fill height, 100 Pa x H / 0.039 m, so that a smaller
+    /// cell leaves out the same top part of its depth).
+    pub p_min: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            cg_width_d: 0.5,
+            band_fraction: 0.8,
+            p_min: None,
+        }
+    }
+}
+
+/// The torque of one run over its steady window.
+#[derive(Clone, Debug, Serialize)]
+pub struct TorqueResult {
+    /// Mean full-cell torque (eq. 8), N m.
+    pub mean_nm: f64,
+    /// Block-averaged standard error, N m.
+    pub se_nm: f64,
+    /// Start of the steady window (MSER-5), s.
+    pub window_start_s: f64,
+    /// End of the window, s.
+    pub window_end_s: f64,
+    /// Samples in the window.
+    pub samples: usize,
+    /// Effective number of independent samples.
+    pub n_eff: f64,
+    /// A warning of the steady-state detection, if any.
+    pub warning: Option<String>,
+}
+
+/// The shear band of one run and its `tau = mu P + c` fit.
+#[derive(Clone, Debug, Serialize)]
+pub struct BandResult {
+    /// Friction coefficient mu.
+    pub mu: f64,
+    /// Its standard error (from the fit residuals; neighbouring nodes are
+    /// correlated through the kernel, so this understates the uncertainty).
+    pub se_mu: f64,
+    /// Bulk cohesion c, Pa.
+    pub c_pa: f64,
+    /// Its standard error, Pa.
+    pub se_c_pa: f64,
+    /// Mean pressure over the band points, Pa.
+    pub p_avg_pa: f64,
+    /// Band points in the fit.
+    pub points: usize,
+    /// Snapshots averaged.
+    pub snapshots: usize,
+}
+
+/// One analysed run.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunResult {
+    /// Run directory.
+    pub dir: PathBuf,
+    /// Code.
+    pub code: String,
+    /// Code version line.
+    pub code_version: String,
+    /// The laws the code ran (`profile`, or `yade` for YADE's laws).
+    pub laws: String,
+    /// Case.
+    pub case: String,
+    /// Bridge volume, nl.
+    pub volume_nl: f64,
+    /// Rupture distance S_c (eq. 4), m.
+    pub rupture_distance_m: f64,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Torque.
+    pub torque: TorqueResult,
+    /// Band fit (None when there are no snapshots in the window or no band).
+    pub band: Option<BandResult>,
+    /// Why there is no band fit.
+    pub band_error: Option<String>,
+}
+
+/// A fitted straight line with its 90 % confidence intervals.
+#[derive(Clone, Debug, Serialize)]
+pub struct Line {
+    /// Intercept.
+    pub intercept: f64,
+    /// Its standard error.
+    pub se_intercept: f64,
+    /// Slope.
+    pub slope: f64,
+    /// Its standard error.
+    pub se_slope: f64,
+    /// 90 % CI of the intercept.
+    pub ci90_intercept: [f64; 2],
+    /// 90 % CI of the slope.
+    pub ci90_slope: [f64; 2],
+    /// chi^2 per degree of freedom.
+    pub chi2_per_dof: f64,
+    /// Degrees of freedom.
+    pub dof: usize,
+}
+
+impl Line {
+    fn of(f: &fit::LineFit) -> Line {
+        Line {
+            intercept: f.a,
+            se_intercept: f.se_a,
+            slope: f.b,
+            se_slope: f.se_b,
+            ci90_intercept: f.ci90_a,
+            ci90_slope: f.ci90_b,
+            chi2_per_dof: f.chi2_per_dof,
+            dof: f.dof,
+        }
+    }
+}
+
+/// The paper's laws fitted to the runs of one code, case and law set.
+#[derive(Clone, Debug, Serialize)]
+pub struct LawFit {
+    /// Code.
+    pub code: String,
+    /// Laws.
+    pub laws: String,
+    /// Case.
+    pub case: String,
+    /// Volumes, nl.
+    pub volumes_nl: Vec<f64>,
+    /// c = c0 + a V_b^(1/3) (eq. 6), Pa and Pa/m.
+    pub c_vs_vb: Option<Line>,
+    /// c = c0 + a' S_c (eq. 7).
+    pub c_vs_sc: Option<Line>,
+    /// T = T0 + b V_b^(1/3) (eq. 9), N m and N.
+    pub t_vs_vb: Option<Line>,
+    /// T = T0 + b' S_c (eq. 10).
+    pub t_vs_sc: Option<Line>,
+    /// b / b' against 1 + theta/2 (eq. 4): (ratio, expected).
+    pub b_ratio: Option<(f64, f64)>,
+    /// Why a fit is missing.
+    pub notes: Vec<String>,
+}
+
+/// A verdict row.
+#[derive(Clone, Debug, Serialize)]
+pub struct VerdictRow {
+    /// What is compared (`liggghts T(20 nl) vs native`, `T0 vs paper`).
+    pub what: String,
+    /// Estimate (or relative difference for two codes).
+    pub estimate: f64,
+    /// Reference.
+    pub reference: f64,
+    /// Ratio or relative difference.
+    pub ratio: f64,
+    /// 90 % CI of the ratio or difference.
+    pub ci90: [f64; 2],
+    /// Margin used.
+    pub margin: f64,
+    /// Verdict.
+    pub verdict: String,
+    /// Sample growth needed to decide (inconclusive only).
+    pub grow_factor: Option<f64>,
+}
+
+/// Everything the report shows.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// wetcell version.
+    pub wetcell_version: String,
+    /// Git commit of the working tree, if known.
+    pub commit: Option<String>,
+    /// Machine (hostname, cores).
+    pub machine: String,
+    /// Options.
+    pub options: Options,
+    /// Runs.
+    pub runs: Vec<RunResult>,
+    /// Law fits.
+    pub laws: Vec<LawFit>,
+    /// Verdicts: each code against each other on the same case and volume.
+    pub code_comparisons: Vec<VerdictRow>,
+    /// Verdicts against the paper (the paper profile only).
+    pub paper_comparisons: Vec<VerdictRow>,
+    /// Notes (what was skipped and why).
+    pub notes: Vec<String>,
+}
+
+fn f64_column(df: &DataFrame, name: &str, file: &Path) -> Result<Vec<f64>> {
+    let c = df
+        .column(name)
+        .with_context(|| format!("{}: no column `{name}`", file.display()))?
+        .cast(&DataType::Float64)
+        .with_context(|| format!("{}: column `{name}` is not numeric", file.display()))?;
+    let ca = c.f64().expect("cast to f64");
+    ca.into_iter()
+        .enumerate()
+        .map(|(k, v)| {
+            v.with_context(|| {
+                format!(
+                    "{}:{}: column `{name}` is empty or not a number",
+                    file.display(),
+                    k + 2
+                )
+            })
+        })
+        .collect()
+}
+
+fn read_csv(path: &Path, cols: &[&str]) -> Result<DataFrame> {
+    let lf = LazyCsvReader::new(path)
+        .with_has_header(true)
+        .finish()
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    lf.select(cols.iter().map(|c| col(*c)).collect::<Vec<_>>())
+        .collect()
+        .with_context(|| {
+            format!(
+                "{}: expected the columns {}",
+                path.display(),
+                cols.join(", ")
+            )
+        })
+}
+
+/// The torque time series of a run: times (s) and full-cell torques (N m).
+pub fn read_torque(dir: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
+    let p = dir.join("timeseries.csv");
+    let df = read_csv(&p, &["t_s", "torque_full_Nm"])?;
+    Ok((
+        f64_column(&df, "t_s", &p)?,
+        f64_column(&df, "torque_full_Nm", &p)?,
+    ))
+}
+
+/// Read snapshot `k` of a run into the coarse-graining input, keeping the
+/// mobile particles and every contact that touches one.
+pub fn read_snapshot(dir: &Path, k: usize, cell: &CellInfo) -> Result<cg::Snapshot> {
+    let pp = dir.join(format!("snapshots/particles_{k:05}.csv"));
+    let pc = dir.join(format!("snapshots/contacts_{k:05}.csv"));
+    let df = read_csv(
+        &pp,
+        &[
+            "id", "group", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "t_s",
+        ],
+    )?;
+    let groups: Vec<String> = df
+        .column("group")?
+        .cast(&DataType::String)?
+        .str()?
+        .into_iter()
+        .map(|g| g.unwrap_or("").to_string())
+        .collect();
+    let cols: Vec<Vec<f64>> = [
+        "id", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "t_s",
+    ]
+    .iter()
+    .map(|c| f64_column(&df, c, &pp))
+    .collect::<Result<_>>()?;
+    let mut pos: HashMap<i64, ([f64; 3], bool)> = HashMap::new();
+    let mut particles = Vec::new();
+    for k in 0..groups.len() {
+        let id = cols[0][k] as i64;
+        let x = [cols[2][k], cols[3][k], cols[4][k]];
+        let mobile = groups[k] == "mobile";
+        pos.insert(id, (x, mobile));
+        if mobile {
+            let r = cols[1][k];
+            particles.push(cg::Particle {
+                id,
+                radius: r,
+                mass: cell.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r,
+                pos: x,
+                vel: [cols[5][k], cols[6][k], cols[7][k]],
+            });
+        }
+    }
+    let t = cols[8].first().copied().unwrap_or(f64::NAN);
+    let dc = read_csv(
+        &pc,
+        &[
+            "id_i", "id_j", "fx_N", "fy_N", "fz_N", "bx_m", "by_m", "bz_m",
+        ],
+    )?;
+    let c: Vec<Vec<f64>> = [
+        "id_i", "id_j", "fx_N", "fy_N", "fz_N", "bx_m", "by_m", "bz_m",
+    ]
+    .iter()
+    .map(|n| f64_column(&dc, n, &pc))
+    .collect::<Result<_>>()?;
+    let mut contacts = Vec::new();
+    #[allow(clippy::needless_range_loop)] // eight parallel columns
+    for k in 0..c[0].len() {
+        let (i, j) = (c[0][k] as i64, c[1][k] as i64);
+        let Some(&(xi, mi)) = pos.get(&i) else {
+            bail!(
+                "{}:{}: particle id {i} is not in {}",
+                pc.display(),
+                k + 2,
+                pp.display()
+            );
+        };
+        let mj = if j < 0 {
+            false
+        } else {
+            pos.get(&j)
+                .with_context(|| {
+                    format!(
+                        "{}:{}: particle id {j} is not in {}",
+                        pc.display(),
+                        k + 2,
+                        pp.display()
+                    )
+                })?
+                .1
+        };
+        if !(mi || mj) {
+            continue;
+        }
+        let b = [c[5][k], c[6][k], c[7][k]];
+        contacts.push(cg::Contact {
+            id_i: i,
+            id_j: (j >= 0).then_some(j),
+            point: [xi[0] + 0.5 * b[0], xi[1] + 0.5 * b[1], xi[2] + 0.5 * b[2]],
+            branch: b,
+            force: [c[2][k], c[3][k], c[4][k]],
+            centre_i: xi,
+        });
+    }
+    Ok(cg::Snapshot {
+        t,
+        particles,
+        contacts,
+    })
+}
+
+/// The (r, z) grid of a cell: cells of half a diameter from the axis to
+/// R_o and from the bottom to 1.5 H.
+pub fn grid(cell: &CellInfo) -> cg::Grid {
+    let h = 0.5 * cell.d_mean_m;
+    let nr = (cell.outer_radius_m / h).ceil() as usize;
+    let nz = (1.5 * cell.fill_height_m / h).ceil() as usize;
+    cg::Grid {
+        r_min: 0.5 * h,
+        r_max: (nr as f64 - 0.5) * h,
+        nr,
+        z_min: 0.5 * h,
+        z_max: (nz as f64 - 0.5) * h,
+        nz,
+    }
+}
+
+/// The analysed run, and its coarse-grained fields (for the maps).
+pub struct Analysed {
+    /// Results.
+    pub result: RunResult,
+    /// Fields over the window's snapshots.
+    pub fields: Option<cg::CgFields>,
+    /// The band points (r, z), m.
+    pub band_points: Vec<(f64, f64)>,
+}
+
+/// Analyse one run directory.
+pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
+    let sp = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&sp).with_context(|| format!("cannot read {}", sp.display()))?;
+    let s: ShearSummary = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a run summary", sp.display()))?;
+    let cell = s.cell.clone().with_context(|| {
+        format!(
+            "{}: no `cell` section (a summary written before the analysis existed: rerun it)",
+            sp.display()
+        )
+    })?;
+    let (t, x) = read_torque(dir)?;
+    let st = steady::steady_state(
+        &t,
+        &x,
+        steady::Truncation::default(),
+        steady::PlateauRule::default(),
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", dir.join("timeseries.csv").display()))?;
+    let torque = TorqueResult {
+        mean_nm: st.mean,
+        se_nm: st.se,
+        window_start_s: st.start_time,
+        window_end_s: st.end_time,
+        samples: st.n_samples,
+        n_eff: st.n_eff,
+        warning: st.warning.clone(),
+    };
+    // Snapshots inside the steady window.
+    let mut snaps = Vec::new();
+    for k in 1.. {
+        let p = dir.join(format!("snapshots/particles_{k:05}.csv"));
+        if !p.exists() {
+            break;
+        }
+        let tk = k as f64 * cell.snapshot_interval_s;
+        if tk + 1e-9 >= st.start_time {
+            snaps.push(read_snapshot(dir, k, &cell)?);
+        }
+    }
+    let (mut band_res, mut band_error, mut fields, mut band_points) =
+        (None, None, None, Vec::new());
+    if snaps.is_empty() {
+        band_error = Some(format!(
+            "no snapshot in the steady window ({:.3} to {:.3} s)",
+            st.start_time, st.end_time
+        ));
+    } else {
+        let mut o = cg::CgOptions::for_diameter(cell.d_mean_m);
+        o.width = opts.cg_width_d * cell.d_mean_m;
+        o.sector_images = (360.0 / cell.sector_deg).round().max(1.0) as usize;
+        let g = grid(&cell);
+        match cg::coarse_grain(&snaps, &g, &o) {
+            Ok(f) => {
+                let bo = band::BandOptions {
+                    fraction: opts.band_fraction,
+                    p_min: opts.p_min.unwrap_or(100.0 * cell.fill_height_m / 0.039),
+                    r_range: Some([
+                        cell.inner_radius_m + 2.0 * cell.d_mean_m,
+                        cell.outer_radius_m - 2.0 * cell.d_mean_m,
+                    ]),
+                };
+                match band::shear_band_fit(&f, &bo) {
+                    Ok(b) => {
+                        band_points = b.points.iter().map(|p| (p.r, p.z)).collect();
+                        band_res = Some(BandResult {
+                            mu: b.mu,
+                            se_mu: b.se_mu,
+                            c_pa: b.c,
+                            se_c_pa: b.se_c,
+                            p_avg_pa: b.p_avg,
+                            points: b.n_points,
+                            snapshots: snaps.len(),
+                        });
+                    }
+                    Err(e) => band_error = Some(format!("band fit: {e}")),
+                }
+                fields = Some(f);
+            }
+            Err(e) => band_error = Some(format!("coarse graining: {e}")),
+        }
+    }
+    let laws = if s.code == "yade" || dir.to_string_lossy().contains("-yadelaws-") {
+        "yade"
+    } else {
+        "profile"
+    };
+    Ok(Analysed {
+        result: RunResult {
+            dir: dir.to_path_buf(),
+            code: s.code.clone(),
+            code_version: s.code_version.clone(),
+            laws: laws.into(),
+            case: s.case.clone(),
+            volume_nl: s.volume_nl,
+            rupture_distance_m: s.rupture_distance_m,
+            simulated_s: s.simulated_s,
+            wall_s: s.wall_s,
+            torque,
+            band: band_res,
+            band_error,
+        },
+        fields,
+        band_points,
+    })
+}
+
+/// The run directories under `roots`: each root that holds a
+/// `summary.json`, and each of its sub-directories that does, sorted.
+pub fn find_runs(roots: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for r in roots {
+        if r.join("summary.json").exists() && r.join("timeseries.csv").exists() {
+            out.push(r.clone());
+            continue;
+        }
+        let mut sub: Vec<PathBuf> = std::fs::read_dir(r)
+            .with_context(|| format!("cannot list {}", r.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join("summary.json").exists() && p.join("timeseries.csv").exists())
+            .collect();
+        if sub.is_empty() {
+            bail!(
+                "{}: no run directories (folders with summary.json and timeseries.csv) here",
+                r.display()
+            );
+        }
+        sub.sort();
+        out.extend(sub);
+    }
+    Ok(out)
+}
+
+fn line_fit(x: &[f64], y: &[f64], se: &[f64]) -> Result<Line, String> {
+    let sigma: Vec<f64> = se.iter().map(|s| s.max(1e-300)).collect();
+    fit::wls_line(x, y, &sigma, fit::SeScaling::Auto).map(|f| Line::of(&f))
+}
+
+/// Fit the paper's laws to the runs of each (code, laws, case).
+pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
+    let mut groups: BTreeMap<(String, String, String), Vec<&RunResult>> = BTreeMap::new();
+    for r in runs {
+        groups
+            .entry((r.code.clone(), r.laws.clone(), r.case.clone()))
+            .or_default()
+            .push(r);
+    }
+    let mut out = Vec::new();
+    for ((code, laws, case), mut rs) in groups {
+        rs.sort_by(|a, b| a.volume_nl.total_cmp(&b.volume_nl));
+        let mut lf = LawFit {
+            code,
+            laws,
+            case,
+            volumes_nl: rs.iter().map(|r| r.volume_nl).collect(),
+            c_vs_vb: None,
+            c_vs_sc: None,
+            t_vs_vb: None,
+            t_vs_sc: None,
+            b_ratio: None,
+            notes: Vec::new(),
+        };
+        let vb: Vec<f64> = rs.iter().map(|r| (r.volume_nl * 1e-12).cbrt()).collect();
+        let sc: Vec<f64> = rs.iter().map(|r| r.rupture_distance_m).collect();
+        let t: Vec<f64> = rs.iter().map(|r| r.torque.mean_nm).collect();
+        let ts: Vec<f64> = rs.iter().map(|r| r.torque.se_nm).collect();
+        match (line_fit(&vb, &t, &ts), line_fit(&sc, &t, &ts)) {
+            (Ok(a), Ok(b)) => {
+                lf.b_ratio = Some((a.slope / b.slope, f64::NAN));
+                lf.t_vs_vb = Some(a);
+                lf.t_vs_sc = Some(b);
+            }
+            (Err(e), _) | (_, Err(e)) => lf.notes.push(format!("torque laws: {e}")),
+        }
+        let with_band: Vec<&&RunResult> = rs.iter().filter(|r| r.band.is_some()).collect();
+        let bx: Vec<f64> = with_band
+            .iter()
+            .map(|r| (r.volume_nl * 1e-12).cbrt())
+            .collect();
+        let bs: Vec<f64> = with_band.iter().map(|r| r.rupture_distance_m).collect();
+        let c: Vec<f64> = with_band
+            .iter()
+            .map(|r| r.band.as_ref().unwrap().c_pa)
+            .collect();
+        let cs: Vec<f64> = with_band
+            .iter()
+            .map(|r| r.band.as_ref().unwrap().se_c_pa)
+            .collect();
+        match (line_fit(&bx, &c, &cs), line_fit(&bs, &c, &cs)) {
+            (Ok(a), Ok(b)) => {
+                lf.c_vs_vb = Some(a);
+                lf.c_vs_sc = Some(b);
+            }
+            (Err(e), _) | (_, Err(e)) => lf.notes.push(format!(
+                "cohesion laws ({} runs with a band fit): {e}",
+                with_band.len()
+            )),
+        }
+        out.push(lf);
+    }
+    out
+}
+
+/// Compare the torques of every pair of codes on the same case, volume and
+/// laws (TOST on the relative difference, margin `margin`).
+pub fn compare_codes(runs: &[RunResult], margin: f64) -> Vec<VerdictRow> {
+    let mut out = Vec::new();
+    for (k, a) in runs.iter().enumerate() {
+        for b in &runs[k + 1..] {
+            if a.case != b.case
+                || a.volume_nl != b.volume_nl
+                || a.laws != b.laws
+                || a.code == b.code
+            {
+                continue;
+            }
+            let dof = |r: &RunResult| (r.torque.n_eff - 1.0).max(1.0);
+            if let Ok(v) = verdict::compare_two(
+                b.torque.mean_nm,
+                b.torque.se_nm,
+                dof(b),
+                a.torque.mean_nm,
+                a.torque.se_nm,
+                dof(a),
+                margin,
+            ) {
+                out.push(VerdictRow {
+                    what: format!(
+                        "T({} nl, {} laws): {} vs {}",
+                        a.volume_nl, a.laws, b.code, a.code
+                    ),
+                    estimate: b.torque.mean_nm,
+                    reference: a.torque.mean_nm,
+                    ratio: v.rel_diff,
+                    ci90: [v.ci90_low, v.ci90_high],
+                    margin,
+                    verdict: format!("{:?}", v.verdict),
+                    grow_factor: v.grow_factor,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Compare each fitted coefficient of the paper profile's runs with the
+/// published value (TOST with the margins of `reference/paper.toml`).
+pub fn compare_paper(laws: &[LawFit], paper: &crate::reference::PaperReference) -> Vec<VerdictRow> {
+    let mut out = Vec::new();
+    for lf in laws.iter().filter(|l| l.case == "paper") {
+        type Estimate = Option<(f64, f64, usize)>;
+        let items: [(&str, Estimate); 6] = [
+            (
+                "c0",
+                lf.c_vs_vb
+                    .as_ref()
+                    .map(|l| (l.intercept, l.se_intercept, l.dof)),
+            ),
+            (
+                "a",
+                lf.c_vs_vb.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
+            ),
+            (
+                "a_prime",
+                lf.c_vs_sc.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
+            ),
+            (
+                "T0",
+                lf.t_vs_vb
+                    .as_ref()
+                    .map(|l| (l.intercept, l.se_intercept, l.dof)),
+            ),
+            (
+                "b",
+                lf.t_vs_vb.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
+            ),
+            (
+                "b_prime",
+                lf.t_vs_sc.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
+            ),
+        ];
+        for (name, est) in items {
+            let (Some((e, se, dof)), Ok(p)) = (est, paper.coefficient(name)) else {
+                continue;
+            };
+            let m = paper.margins.get(name).map(|m| m.relative).unwrap_or(0.25);
+            if let Ok(v) = verdict::compare_to_published(e, se, dof as f64, p.value, m) {
+                out.push(VerdictRow {
+                    what: format!("{name} ({} {} laws) vs paper", lf.code, lf.laws),
+                    estimate: e,
+                    reference: p.value,
+                    ratio: v.ratio,
+                    ci90: [v.ci90_low, v.ci90_high],
+                    margin: m,
+                    verdict: format!("{:?}", v.verdict),
+                    grow_factor: v.grow_factor,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Analyse every run under `roots` and fit and compare them.
+pub fn build(roots: &[PathBuf], opts: &Options) -> Result<(Report, Vec<Analysed>)> {
+    let dirs = find_runs(roots)?;
+    let mut analysed = Vec::new();
+    let mut notes = Vec::new();
+    for d in &dirs {
+        eprintln!("analysing {} ...", d.display());
+        let a = analyse_run(d, opts)?;
+        if let Some(e) = &a.result.band_error {
+            notes.push(format!("{}: no band fit: {e}", d.display()));
+        }
+        analysed.push(a);
+    }
+    analysed.sort_by(|a, b| {
+        (&a.result.case, &a.result.code, &a.result.laws)
+            .cmp(&(&b.result.case, &b.result.code, &b.result.laws))
+            .then(a.result.volume_nl.total_cmp(&b.result.volume_nl))
+    });
+    let runs: Vec<RunResult> = analysed.iter().map(|a| a.result.clone()).collect();
+    let laws = fit_laws(&runs);
+    let paper = crate::reference::paper()?;
+    let margin = paper.margins.get("T0").map(|m| m.relative).unwrap_or(0.15);
+    let report = Report {
+        wetcell_version: env!("CARGO_PKG_VERSION").into(),
+        commit: git_commit(),
+        machine: machine(),
+        options: opts.clone(),
+        code_comparisons: compare_codes(&runs, margin),
+        paper_comparisons: compare_paper(&laws, &paper),
+        laws,
+        runs,
+        notes,
+    };
+    Ok((report, analysed))
+}
+
+fn git_commit() -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+fn machine() -> String {
+    let host = std::fs::read_to_string("/etc/hostname")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "unknown host".into());
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    format!("{host}, {cores} cores, {}", std::env::consts::ARCH)
+}
+
+trait Legend {
+    fn with_legend(self, l: figures::LegendPosition) -> Self;
+}
+
+impl Legend for figures::XyFigure {
+    fn with_legend(mut self, l: figures::LegendPosition) -> Self {
+        self.legend = l;
+        self
+    }
+}
+
+fn xy(title: &str, x: &str, y: &str, series: Vec<figures::Series>) -> figures::XyFigure {
+    figures::XyFigure {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        series,
+        ..Default::default()
+    }
+}
+
+/// The paper's figures redrawn with every code's points: (file name, SVG).
+pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
+    let paper = crate::reference::paper()?;
+    let p = |n: &str| paper.coefficient(n).map(|c| c.value).unwrap_or(f64::NAN);
+    let mut out = Vec::new();
+    // Fig. 1: the bridge force laws against the gap (20 nl, r = 1.1 mm).
+    {
+        let (gamma, theta, v, r) = (0.020, 20f64.to_radians(), 20e-12, 1.1e-3);
+        let w = wetcell_engine::WillettLaw {
+            surface_tension: gamma,
+            contact_angle: theta,
+            volume: v,
+            radius: wetcell_engine::BridgeRadius::Harmonic,
+        };
+        let e = wetcell_engine::EasoLaw {
+            surface_tension: gamma,
+            contact_angle: theta,
+            volume: v,
+        };
+        let yl = wetcell_engine::WillettYadeLaw {
+            surface_tension: gamma,
+            contact_angle: theta,
+            volume: v,
+            min_radius: r,
+        };
+        let s_max = 1.1 * yl.rupture_gap(r);
+        let gaps: Vec<f64> = (0..=200)
+            .map(|k| -0.2 * s_max + 1.2 * s_max * k as f64 / 200.0)
+            .collect();
+        let curve = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+            gaps.iter().map(|&s| (s * 1e3, f(s) * 1e6)).collect()
+        };
+        out.push((
+            "fig1_bridge_force.svg".into(),
+            figures::xy_figure(
+                &xy(
+                    "Fig. 1: liquid bridge force, 20 nl, r = 1.1 mm (overlap < 0, gap > 0)",
+                    "gap s (mm)",
+                    "bridge force (uN)",
+                    vec![
+                        figures::Series::line(
+                            "paper eq. 2 (Willett; f0 in contact)",
+                            0,
+                            &curve(&|s| w.force(r, s)),
+                        ),
+                        figures::Series::dashed_line(
+                            "LIGGGHTS easo (native and LIGGGHTS)",
+                            1,
+                            &curve(&|s| e.force(r, r, s)),
+                        ),
+                        figures::Series::dashed_line(
+                            "YADE Willett_analytic (native and YADE)",
+                            2,
+                            &curve(&|s| yl.force(r, s)),
+                        ),
+                    ],
+                )
+                .with_legend(figures::LegendPosition::UpperRight),
+            )?,
+        ));
+    }
+    // Figs. 2 and 4 (and 5): every code's points with error bars, the paper's lines.
+    let mut by_code: BTreeMap<String, Vec<&RunResult>> = BTreeMap::new();
+    for r in &report.runs {
+        by_code
+            .entry(format!("{} ({} laws, {})", r.code, r.laws, r.case))
+            .or_default()
+            .push(r);
+    }
+    let theta_factor = 1.0 + 0.5 * 20f64.to_radians();
+    let xmax_vb = report
+        .runs
+        .iter()
+        .map(|r| (r.volume_nl * 1e-12).cbrt())
+        .fold(6e-4, f64::max);
+    let panels: [(&str, &str, bool, bool); 4] = [
+        (
+            "fig2a_c_vs_vb.svg",
+            "Fig. 2a: bulk cohesion c against V_b^(1/3)",
+            false,
+            false,
+        ),
+        (
+            "fig2b_c_vs_sc.svg",
+            "Fig. 2b: bulk cohesion c against S_c",
+            true,
+            false,
+        ),
+        (
+            "fig4a_t_vs_vb.svg",
+            "Fig. 4a: torque T against V_b^(1/3)",
+            false,
+            true,
+        ),
+        (
+            "fig4b_t_vs_sc.svg",
+            "Fig. 4b: torque T against S_c",
+            true,
+            true,
+        ),
+    ];
+    for (file, title, vs_sc, torque) in panels {
+        let mut series = Vec::new();
+        let (i0, s) = match (torque, vs_sc) {
+            (false, false) => (p("c0"), p("a")),
+            (false, true) => (p("c0"), p("a_prime")),
+            (true, false) => (p("T0"), p("b")),
+            (true, true) => (p("T0"), p("b_prime")),
+        };
+        let xmax = if vs_sc {
+            xmax_vb * theta_factor
+        } else {
+            xmax_vb
+        };
+        series.push(figures::Series::dashed_line(
+            "paper fit (paper's cell)",
+            0,
+            &[(0.0, i0), (xmax * 1e3, i0 + s * xmax)],
+        ));
+        for (k, (name, rs)) in by_code.iter().enumerate() {
+            let pts: Vec<figures::Point> = rs
+                .iter()
+                .filter_map(|r| {
+                    let x = if vs_sc {
+                        r.rupture_distance_m
+                    } else {
+                        (r.volume_nl * 1e-12).cbrt()
+                    } * 1e3;
+                    if torque {
+                        Some((x, r.torque.mean_nm, Some(r.torque.se_nm)))
+                    } else {
+                        r.band.as_ref().map(|b| (x, b.c_pa, Some(b.se_c_pa)))
+                    }
+                })
+                .collect();
+            series.push(figures::Series::points(name.clone(), k + 1, pts));
+        }
+        let xl = if vs_sc { "S_c (mm)" } else { "V_b^(1/3) (mm)" };
+        let yl = if torque { "T (N m)" } else { "c (Pa)" };
+        out.push((file.into(), figures::xy_figure(&xy(title, xl, yl, series))?));
+    }
+    // Fig. 5: T and T_macro = c' M (mu P_avg + c) (eq. 12) against S_c.
+    let mut series = Vec::new();
+    for (k, (name, rs)) in by_code.iter().enumerate() {
+        let t: Vec<figures::Point> = rs
+            .iter()
+            .map(|r| {
+                (
+                    r.rupture_distance_m * 1e3,
+                    r.torque.mean_nm,
+                    Some(r.torque.se_nm),
+                )
+            })
+            .collect();
+        series.push(figures::Series::points(format!("T, {name}"), k + 1, t));
+    }
+    series.push(figures::Series::dashed_line(
+        "paper T = T0 + b' S_c",
+        0,
+        &[
+            (0.0, p("T0")),
+            (
+                xmax_vb * theta_factor * 1e3,
+                p("T0") + p("b_prime") * xmax_vb * theta_factor,
+            ),
+        ],
+    ));
+    out.push((
+        "fig5_t_and_tmacro.svg".into(),
+        figures::xy_figure(&xy(
+            "Fig. 5: torque T (eq. 8) against S_c",
+            "S_c (mm)",
+            "T (N m)",
+            series,
+        ))?,
+    ));
+    Ok(out)
+}
+
+/// The (r, z) maps of one analysed run: strain rate and pressure, with the
+/// band points marked.
+pub fn maps(a: &Analysed, name: &str) -> Result<Vec<(String, String)>> {
+    let Some(f) = &a.fields else {
+        return Ok(Vec::new());
+    };
+    let g = &f.grid;
+    let edges = |lo: f64, d: f64, n: usize| -> Vec<f64> {
+        (0..=n).map(|k| lo - 0.5 * d + k as f64 * d).collect()
+    };
+    let (re, ze) = (edges(g.r_min, g.dr(), g.nr), edges(g.z_min, g.dz(), g.nz));
+    let field = |v: &[f64]| -> Vec<Vec<f64>> {
+        (0..g.nz)
+            .map(|iz| (0..g.nr).map(|ir| v[g.index(ir, iz)]).collect())
+            .collect()
+    };
+    let dense: Vec<bool> = f.packing_fraction.iter().map(|&p| p > 0.3).collect();
+    let masked = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .zip(&dense)
+            .map(|(&x, &d)| if d && x.is_finite() { x } else { f64::NAN })
+            .collect()
+    };
+    let overlay = vec![figures::Overlay {
+        name: "shear band (80 % of the row maximum)".into(),
+        points: a.band_points.clone(),
+    }];
+    let sr = masked(&f.strain_rate);
+    let pr = masked(&f.pressure);
+    let mut out = Vec::new();
+    for (file, title, label, unit, v, log) in [
+        (
+            format!("map_strain_rate_{name}.svg"),
+            format!("strain rate, {name}"),
+            "strain rate",
+            "1/s",
+            sr,
+            true,
+        ),
+        (
+            format!("map_pressure_{name}.svg"),
+            format!("pressure P, {name}"),
+            "P",
+            "Pa",
+            pr,
+            false,
+        ),
+    ] {
+        let positive = v.iter().any(|x| x.is_finite() && *x > 0.0);
+        let m = figures::RzMap {
+            title,
+            r_edges: re.clone(),
+            z_edges: ze.clone(),
+            values: field(&v),
+            colour_label: label.into(),
+            colour_unit: unit.into(),
+            log_colour: log && positive,
+            overlays: overlay.clone(),
+            ..Default::default()
+        };
+        out.push((file, figures::rz_map(&m)?));
+    }
+    Ok(out)
+}
+
+fn fmt(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4e}")
+    } else {
+        "-".into()
+    }
+}
+
+fn line_md(l: &Option<Line>) -> String {
+    match l {
+        Some(l) => format!(
+            "{} +- {} | {} +- {} | [{}, {}] | {:.2}",
+            fmt(l.intercept),
+            fmt(l.se_intercept),
+            fmt(l.slope),
+            fmt(l.se_slope),
+            fmt(l.ci90_slope[0]),
+            fmt(l.ci90_slope[1]),
+            l.chi2_per_dof
+        ),
+        None => "- | - | - | -".into(),
+    }
+}
+
+/// The report as Markdown (figures linked from `figures/`).
+pub fn markdown(r: &Report, figure_files: &[String]) -> String {
+    let mut s = String::new();
+    s.push_str("# wetcell report\n\n");
+    s.push_str(&format!(
+        "wetcell {} (commit {}), {}.\n\n",
+        r.wetcell_version,
+        r.commit.as_deref().unwrap_or("unknown"),
+        r.machine
+    ));
+    s.push_str("## Runs\n\n| code | laws | case | V_b (nl) | S_c (m) | T (N m) | s.e. (N m) | window (s) | mu | c (Pa) | simulated (s) | wall (s) | version |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for x in &r.runs {
+        let (mu, c) = match &x.band {
+            Some(b) => (
+                format!("{:.3} +- {:.3}", b.mu, b.se_mu),
+                format!("{:.3} +- {:.3}", b.c_pa, b.se_c_pa),
+            ),
+            None => ("-".into(), "-".into()),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3}-{:.3} | {mu} | {c} | {:.3} | {:.1} | {} |\n",
+            x.code,
+            x.laws,
+            x.case,
+            x.volume_nl,
+            fmt(x.rupture_distance_m),
+            fmt(x.torque.mean_nm),
+            fmt(x.torque.se_nm),
+            x.torque.window_start_s,
+            x.torque.window_end_s,
+            x.simulated_s,
+            x.wall_s,
+            x.code_version
+        ));
+    }
+    s.push_str("\nTorque: full-cell torque of the walls on the material (eq. 8), mean over the steady window (MSER-5, White 1997) with the block-averaged standard error (Flyvbjerg and Petersen 1989). c and mu: fit of tau = mu P + c over the shear band (strain rate above 80 % of its row maximum, P >= 100 Pa scaled by the fill height / 39 mm) of the coarse-grained fields (Gaussian kernel, width 0.5 d) averaged over the window's snapshots; their errors come from the fit residuals and understate the uncertainty.\n\n");
+    s.push_str("## Laws (weighted least squares; 90 % CI from Student t)\n\n| code | laws | case | law | intercept | slope | slope 90 % CI | chi2/dof |\n|---|---|---|---|---|---|---|---|\n");
+    for l in &r.laws {
+        for (name, fit) in [
+            ("c = c0 + a V_b^(1/3) (eq. 6)", &l.c_vs_vb),
+            ("c = c0 + a' S_c (eq. 7)", &l.c_vs_sc),
+            ("T = T0 + b V_b^(1/3) (eq. 9)", &l.t_vs_vb),
+            ("T = T0 + b' S_c (eq. 10)", &l.t_vs_sc),
+        ] {
+            s.push_str(&format!(
+                "| {} | {} | {} | {name} | {} |\n",
+                l.code,
+                l.laws,
+                l.case,
+                line_md(fit)
+            ));
+        }
+        for n in &l.notes {
+            s.push_str(&format!("\n- {} {}: {n}\n", l.code, l.case));
+        }
+    }
+    for (title, rows) in [
+        (
+            "Codes against each other (TOST on the relative torque difference)",
+            &r.code_comparisons,
+        ),
+        (
+            "Against the paper (TOST on the ratio; paper profile only)",
+            &r.paper_comparisons,
+        ),
+    ] {
+        s.push_str(&format!("\n## {title}\n\n"));
+        if rows.is_empty() {
+            s.push_str("none (no pair of runs of the same case, volume and laws; or not the paper profile)\n");
+            continue;
+        }
+        s.push_str("| what | estimate | reference | ratio / rel. diff. | 90 % CI | margin | verdict | grow by |\n|---|---|---|---|---|---|---|---|\n");
+        for v in rows.iter() {
+            s.push_str(&format!(
+                "| {} | {} | {} | {:.4} | [{:.4}, {:.4}] | {} | {} | {} |\n",
+                v.what,
+                fmt(v.estimate),
+                fmt(v.reference),
+                v.ratio,
+                v.ci90[0],
+                v.ci90[1],
+                v.margin,
+                v.verdict,
+                v.grow_factor
+                    .map(|g| format!("{g:.1}"))
+                    .unwrap_or_else(|| "-".into())
+            ));
+        }
+    }
+    if !r.notes.is_empty() {
+        s.push_str("\n## Notes\n\n");
+        for n in &r.notes {
+            s.push_str(&format!("- {n}\n"));
+        }
+    }
+    s.push_str("\n## Figures\n\n");
+    for f in figure_files {
+        s.push_str(&format!("![{f}](figures/{f})\n\n"));
+    }
+    s
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Write `summary.json`, `report.md`, `index.html` (self-contained: the
+/// figures inline) and `figures/*.svg` into `out`.
+pub fn write(out: &Path, report: &Report, analysed: &[Analysed]) -> Result<()> {
+    let fd = out.join("figures");
+    std::fs::create_dir_all(&fd).with_context(|| format!("cannot create {}", fd.display()))?;
+    let mut figs = law_figures(report)?;
+    for (k, a) in analysed.iter().enumerate() {
+        let name = format!(
+            "{}-{}-{}nl-{k}",
+            a.result.code, a.result.laws, a.result.volume_nl
+        );
+        figs.extend(maps(a, &name)?);
+    }
+    let mut names = Vec::new();
+    for (name, svg) in &figs {
+        crate::output::write_atomic(&fd.join(name), svg.as_bytes())?;
+        names.push(name.clone());
+    }
+    let md = markdown(report, &names);
+    crate::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
+    crate::output::write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(report)?.as_bytes(),
+    )?;
+    let mut html = String::from("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>wetcell report</title><style>body{font-family:sans-serif;max-width:1200px;margin:auto} table{border-collapse:collapse;font-size:13px} td,th{border:1px solid #aaa;padding:2px 5px} .fig{margin:1em 0}</style></head><body>\n");
+    // The Markdown tables as HTML, minimal: one <pre> per section would lose
+    // the tables, so convert the table lines.
+    let mut in_table = false;
+    for line in md.lines() {
+        if line.starts_with("![") {
+            continue;
+        }
+        if line.starts_with('|') {
+            if line.starts_with("|---") {
+                continue;
+            }
+            if !in_table {
+                html.push_str("<table>\n");
+                in_table = true;
+            }
+            let cells: Vec<&str> = line.trim_matches('|').split('|').collect();
+            html.push_str("<tr>");
+            for c in cells {
+                html.push_str(&format!("<td>{}</td>", html_escape(c.trim())));
+            }
+            html.push_str("</tr>\n");
+            continue;
+        }
+        if in_table {
+            html.push_str("</table>\n");
+            in_table = false;
+        }
+        if let Some(h) = line.strip_prefix("## ") {
+            html.push_str(&format!("<h2>{}</h2>\n", html_escape(h)));
+        } else if let Some(h) = line.strip_prefix("# ") {
+            html.push_str(&format!("<h1>{}</h1>\n", html_escape(h)));
+        } else if !line.trim().is_empty() {
+            html.push_str(&format!("<p>{}</p>\n", html_escape(line)));
+        }
+    }
+    if in_table {
+        html.push_str("</table>\n");
+    }
+    for (name, svg) in &figs {
+        let body = svg.find("<svg").map(|k| &svg[k..]).unwrap_or(svg);
+        html.push_str(&format!(
+            "<div class=\"fig\" id=\"{}\">{body}</div>\n",
+            html_escape(name)
+        ));
+    }
+    html.push_str("</body></html>\n");
+    crate::output::write_atomic(&out.join("index.html"), html.as_bytes())
+}
