@@ -589,7 +589,33 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 };
                 let dir = out.join(format!("vb-{}nl", v * 1e12));
                 if dir.join("checkpoint.bin").exists() {
-                    anyhow::bail!("{} already holds a run: remove it, or continue it with `wetcell shear --resume {}`", dir.display(), dir.display());
+                    // A finished run of the same state and options is kept,
+                    // not redone; anything else is the user's to decide.
+                    let same_state = std::fs::read(dir.join("state.csv")).ok()
+                        == std::fs::read(&state).ok();
+                    let same_opts = std::fs::read_to_string(dir.join("run.json"))
+                        .ok()
+                        .and_then(|t| serde_json::from_str::<ShearOptions>(&t).ok())
+                        .is_some_and(|o| {
+                            o.volume_m3 == opts.volume_m3
+                                && o.duration_s == opts.duration_s
+                                && o.snapshots == opts.snapshots
+                        });
+                    let finished = std::fs::read_to_string(dir.join("summary.json"))
+                        .ok()
+                        .and_then(|t| serde_json::from_str::<ShearSummary>(&t).ok())
+                        .filter(|s| (s.simulated_s - opts.duration_s).abs() < case.dt);
+                    match finished {
+                        Some(s) if same_state && same_opts => {
+                            println!(
+                                "{}: finished run of the same state and options, kept",
+                                dir.display()
+                            );
+                            rows.push(s);
+                            continue;
+                        }
+                        _ => anyhow::bail!("{} already holds another or an unfinished run: remove it, or continue it with `wetcell shear --resume {}`", dir.display(), dir.display()),
+                    }
                 }
                 let run = ShearRun::start(&state, opts, &dir)?;
                 rows.push(shear_run(run, &format!("shear {} nl", v * 1e12))?);
