@@ -591,8 +591,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 if dir.join("checkpoint.bin").exists() {
                     // A finished run of the same state and options is kept,
                     // not redone; anything else is the user's to decide.
-                    let same_state = std::fs::read(dir.join("state.csv")).ok()
-                        == std::fs::read(&state).ok();
+                    let same_state =
+                        std::fs::read(dir.join("state.csv")).ok() == std::fs::read(&state).ok();
                     let same_opts = std::fs::read_to_string(dir.join("run.json"))
                         .ok()
                         .and_then(|t| serde_json::from_str::<ShearOptions>(&t).ok())

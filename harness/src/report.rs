@@ -5,7 +5,7 @@
 //! snapshots of the window, the shear band and its `tau = mu P + c` fit),
 //! then the runs of one code and case are fitted to the paper's laws
 //! (eqs. 6, 7, 9, 10) and compared with the paper and with each other.
-//! [`write`] turns that into `summary.json`, `report.md`, `index.html` and
+//! [`write()`] turns that into `summary.json`, `report.md`, `index.html` and
 //! SVG figures.
 //!
 //! The tables are read with polars (lazy CSV scans, only the needed columns).
@@ -98,6 +98,11 @@ pub struct RunResult {
     pub volume_nl: f64,
     /// Rupture distance S_c (eq. 4), m.
     pub rupture_distance_m: f64,
+    /// Contact angle of the bridge law, degrees.
+    pub contact_angle_deg: f64,
+    /// The lever of eq. 12, M = 2 pi H (R_o^2 - R_i^2) + 2/3 pi (R_o^3 +
+    /// R_i^3 - 2 R_s^3), m^3, from the run's cell.
+    pub lever_m3: f64,
     /// Simulated time, s.
     pub simulated_s: f64,
     /// Wall time, s.
@@ -165,8 +170,18 @@ pub struct LawFit {
     pub t_vs_vb: Option<Line>,
     /// T = T0 + b' S_c (eq. 10).
     pub t_vs_sc: Option<Line>,
-    /// b / b' against 1 + theta/2 (eq. 4): (ratio, expected).
+    /// b / b' against 1 + theta/2 (eq. 4): (ratio, expected); equal by
+    /// construction when S_c = (1 + theta/2) V_b^(1/3) for every run.
     pub b_ratio: Option<(f64, f64)>,
+    /// a / a' against 1 + theta/2: (ratio, expected).
+    pub a_ratio: Option<(f64, f64)>,
+    /// Eq. 12: c' fitted through the origin of T against M (mu P_avg + c),
+    /// with its standard error; M in m^3.
+    pub c_prime: Option<(f64, f64)>,
+    /// M of eq. 12, m^3.
+    pub lever_m3: f64,
+    /// T_macro = c' M (mu P_avg + c) per volume (nl, N m), for fig. 5.
+    pub t_macro: Vec<(f64, f64)>,
     /// Why a fit is missing.
     pub notes: Vec<String>,
 }
@@ -487,6 +502,13 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             case: s.case.clone(),
             volume_nl: s.volume_nl,
             rupture_distance_m: s.rupture_distance_m,
+            contact_angle_deg: cell.contact_angle_deg,
+            lever_m3: fit::macro_lever_m(
+                cell.fill_height_m,
+                cell.outer_radius_m,
+                cell.inner_radius_m,
+                cell.split_radius_m,
+            ),
             simulated_s: s.simulated_s,
             wall_s: s.wall_s,
             torque,
@@ -551,15 +573,25 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
             t_vs_vb: None,
             t_vs_sc: None,
             b_ratio: None,
+            a_ratio: None,
+            c_prime: None,
+            lever_m3: rs.first().map(|r| r.lever_m3).unwrap_or(f64::NAN),
+            t_macro: Vec::new(),
             notes: Vec::new(),
         };
+        let expected = fit::rupture_factor(
+            rs.first()
+                .map(|r| r.contact_angle_deg)
+                .unwrap_or(0.0)
+                .to_radians(),
+        );
         let vb: Vec<f64> = rs.iter().map(|r| (r.volume_nl * 1e-12).cbrt()).collect();
         let sc: Vec<f64> = rs.iter().map(|r| r.rupture_distance_m).collect();
         let t: Vec<f64> = rs.iter().map(|r| r.torque.mean_nm).collect();
         let ts: Vec<f64> = rs.iter().map(|r| r.torque.se_nm).collect();
         match (line_fit(&vb, &t, &ts), line_fit(&sc, &t, &ts)) {
             (Ok(a), Ok(b)) => {
-                lf.b_ratio = Some((a.slope / b.slope, f64::NAN));
+                lf.b_ratio = Some((a.slope / b.slope, expected));
                 lf.t_vs_vb = Some(a);
                 lf.t_vs_sc = Some(b);
             }
@@ -581,6 +613,7 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
             .collect();
         match (line_fit(&bx, &c, &cs), line_fit(&bs, &c, &cs)) {
             (Ok(a), Ok(b)) => {
+                lf.a_ratio = Some((a.slope / b.slope, expected));
                 lf.c_vs_vb = Some(a);
                 lf.c_vs_sc = Some(b);
             }
@@ -588,6 +621,31 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
                 "cohesion laws ({} runs with a band fit): {e}",
                 with_band.len()
             )),
+        }
+        // Eq. 12 over the runs with a band fit.
+        let tr: Vec<fit::TorqueRun> = with_band
+            .iter()
+            .map(|r| {
+                let b = r.band.as_ref().unwrap();
+                fit::TorqueRun {
+                    torque: r.torque.mean_nm,
+                    torque_se: Some(r.torque.se_nm.max(1e-300)),
+                    mu: b.mu,
+                    p_avg: b.p_avg_pa,
+                    c: b.c_pa,
+                }
+            })
+            .collect();
+        match fit::fit_c_prime(&tr, lf.lever_m3, fit::SeScaling::Auto) {
+            Ok(f) => {
+                lf.c_prime = Some((f.fit.k, f.fit.se));
+                lf.t_macro = with_band
+                    .iter()
+                    .zip(&f.predicted)
+                    .map(|(r, p)| (r.volume_nl, *p))
+                    .collect();
+            }
+            Err(e) => lf.notes.push(format!("eq. 12 (c'): {e}")),
         }
         out.push(lf);
     }
@@ -927,6 +985,30 @@ pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
             .collect();
         series.push(figures::Series::points(format!("T, {name}"), k + 1, t));
     }
+    for (k, l) in report.laws.iter().enumerate() {
+        let sc_of = |v: f64| {
+            report
+                .runs
+                .iter()
+                .find(|r| {
+                    r.code == l.code && r.laws == l.laws && r.case == l.case && r.volume_nl == v
+                })
+                .map(|r| r.rupture_distance_m * 1e3)
+                .unwrap_or(f64::NAN)
+        };
+        let pts: Vec<figures::Point> = l
+            .t_macro
+            .iter()
+            .map(|&(v, t)| (sc_of(v), t, None))
+            .collect();
+        if !pts.is_empty() {
+            series.push(figures::Series::points(
+                format!("T_macro (eq. 12), {} ({} laws, {})", l.code, l.laws, l.case),
+                k + 4,
+                pts,
+            ));
+        }
+    }
     series.push(figures::Series::dashed_line(
         "paper T = T0 + b' S_c",
         0,
@@ -941,7 +1023,7 @@ pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
     out.push((
         "fig5_t_and_tmacro.svg".into(),
         figures::xy_figure(&xy(
-            "Fig. 5: torque T (eq. 8) against S_c",
+            "Fig. 5: torque T (eq. 8) and T_macro = c' M (mu P_avg + c) (eq. 12) against S_c",
             "S_c (mm)",
             "T (N m)",
             series,
@@ -1089,6 +1171,24 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
                 l.laws,
                 l.case,
                 line_md(fit)
+            ));
+        }
+        if let Some((r, e)) = l.b_ratio {
+            s.push_str(&format!(
+                "| {} | {} | {} | b/b' (must be 1 + theta/2 = {e:.4}) | - | {r:.4} | - | - |\n",
+                l.code, l.laws, l.case
+            ));
+        }
+        if let Some((r, e)) = l.a_ratio {
+            s.push_str(&format!(
+                "| {} | {} | {} | a/a' (must be 1 + theta/2 = {e:.4}) | - | {r:.4} | - | - |\n",
+                l.code, l.laws, l.case
+            ));
+        }
+        if let Some((c, se)) = l.c_prime {
+            s.push_str(&format!(
+                "| {} | {} | {} | eq. 12: T = c' M (mu P_avg + c), M = {:.4e} m^3 | - | c' = {c:.4} +- {se:.4} | - | - |\n",
+                l.code, l.laws, l.case, l.lever_m3
             ));
         }
         for n in &l.notes {
