@@ -23,7 +23,7 @@ use crate::{
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion, Wall};
 
 /// The LIGGGHTS adapter.
 #[derive(Clone, Debug)]
@@ -59,11 +59,14 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 /// Check that LIGGGHTS can express the job.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
+    planes(job)?;
     if !c.walls.is_empty() {
-        return Err(unsupported(
-            job,
-            "geometric walls are not translated yet (LIGGGHTS needs fix wall/gran meshes)",
-        ));
+        if c.laws.bridge.wet() {
+            return Err(unsupported(
+                job,
+                "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
+            ));
+        }
     }
     if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
@@ -135,6 +138,68 @@ fn g(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// A plane wall as a LIGGGHTS primitive: the axis (0, 1, 2 for x, y, z) and
+/// the position of the plane on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimitivePlane {
+    /// Axis of the normal: 0 x, 1 y, 2 z.
+    pub axis: usize,
+    /// Position of the plane on that axis, m.
+    pub position: f64,
+}
+
+impl PrimitivePlane {
+    /// The wall style of `fix wall/gran ... primitive type 1 <style> <pos>`.
+    pub fn style(&self) -> &'static str {
+        ["xplane", "yplane", "zplane"][self.axis]
+    }
+}
+
+/// The job's walls as primitive planes (RESEARCH.md, case 4): planes whose
+/// normal is a coordinate axis, with every free particle's centre on the
+/// inside. A primitive plane pushes particles away from both of its sides;
+/// the native plane bounds a half space, so the two agree while centres stay
+/// inside. Anything else is refused with the reason.
+pub fn planes(job: &Job) -> Result<Vec<PrimitivePlane>, AdapterError> {
+    let mut out = Vec::new();
+    for (w, wall) in job.config.walls.iter().enumerate() {
+        let (point, normal) = match *wall {
+            Wall::Plane { point, normal } => (point, normal),
+            Wall::Cylinder { .. } => {
+                return Err(unsupported(
+                    job,
+                    format!("wall {w}: cylinder walls are not translated yet (LIGGGHTS' zcylinder primitive acts on both sides of the cylinder; untested)"),
+                ))
+            }
+        };
+        let n = normal.to_array();
+        let Some(axis) =
+            (0..3).find(|&k| n[k].abs() == 1.0 && (0..3).all(|j| j == k || n[j] == 0.0))
+        else {
+            return Err(unsupported(
+                job,
+                format!(
+                    "wall {w}: a plane with normal ({}, {}, {}): LIGGGHTS' primitive planes (xplane, yplane, zplane) have a coordinate axis as normal; other planes need an STL mesh, which is not translated",
+                    n[0], n[1], n[2]
+                ),
+            ));
+        };
+        for (k, p) in job.particles.iter().enumerate() {
+            if p.motion.is_free() && (p.position - point).dot(normal) <= 0.0 {
+                return Err(unsupported(
+                    job,
+                    format!("wall {w}: particle {k} starts with its centre behind the plane; LIGGGHTS' primitive plane acts on both sides, the native plane on its inside only"),
+                ));
+            }
+        }
+        out.push(PrimitivePlane {
+            axis,
+            position: point.to_array()[axis],
+        });
+    }
+    Ok(out)
+}
+
 /// The deck and data file of a job.
 pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     check(job)?;
@@ -148,6 +213,16 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         rmax = rmax.max(p.radius);
     }
     let margin = 20.0 * rmax.max(1e-6);
+    let walls = planes(job)?;
+    for w in &walls {
+        // Keep every plane inside the box.
+        let mut a = lo.to_array();
+        let mut b = hi.to_array();
+        a[w.axis] = a[w.axis].min(w.position);
+        b[w.axis] = b[w.axis].max(w.position);
+        lo = DVec3::from_array(a);
+        hi = DVec3::from_array(b);
+    }
     let (lo, hi) = match c.bounds {
         Some(b) => b,
         None => (lo - DVec3::splat(margin), hi + DVec3::splat(margin)),
@@ -324,6 +399,16 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     if !free.is_empty() {
         group(&mut d, "mobile", &free);
         let _ = writeln!(d, "fix integr mobile nve/sphere");
+        // Geometric walls act on free particles only, with the pair laws: the
+        // wall is of atom type 1, the particles' material (RESEARCH.md, case 4).
+        for (k, w) in walls.iter().enumerate() {
+            let _ = writeln!(
+                d,
+                "fix wall{k} mobile wall/gran model hooke/stiffness tangential history primitive type 1 {} {} absolute_damping on",
+                w.style(),
+                g(w.position)
+            );
+        }
     }
     if !fixed.is_empty() {
         group(&mut d, "walls", &fixed);

@@ -725,6 +725,7 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let sc = rupture(theta, vol);
     let mut dev = 0.0f64;
     let mut rupture_gap = f64::NAN;
+    let mut curve: Vec<(f64, f64)> = Vec::new();
     for k in 1..traj.t.len() {
         let d = traj.pos[k][1] - traj.pos[k][0];
         let dist = d.length();
@@ -743,9 +744,33 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
         }
         let e = easo_formula(gamma, theta, r, r, vol, s);
         dev = dev.max((fb - e).abs() / e);
+        curve.push((s, fb));
     }
     let rupt = (rupture_gap - sc) / sc;
-    vec![
+    // The measured curve against the paper's law (eq. 2, harmonic radius r
+    // for equal spheres): differences, not criteria.
+    let f0 = eq2(gamma, theta, r, vol, 0.0);
+    let pick = |want: f64| -> (f64, f64) {
+        curve
+            .iter()
+            .copied()
+            .filter(|p| p.0 > 0.0)
+            .min_by(|a, b| (a.0 - want).abs().total_cmp(&(b.0 - want).abs()))
+            .unwrap_or((f64::NAN, f64::NAN))
+    };
+    let contact = curve
+        .iter()
+        .find(|p| p.0 < 0.0)
+        .map(|p| p.1)
+        .unwrap_or(f64::NAN);
+    let (s_mid, f_mid) = pick(0.5 * sc);
+    let (s_end, f_end) = curve
+        .iter()
+        .copied()
+        .filter(|p| p.0 > 0.0)
+        .last()
+        .unwrap_or((f64::NAN, f64::NAN));
+    let mut rows = vec![
         row_err(
             name,
             "bridge force vs easo formula",
@@ -766,7 +791,39 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
             step_gap / sc,
             "S_c = (1 + theta/2) V_b^(1/3); error must be positive and within one step of gap",
         ),
-    ]
+    ];
+    for (q, paper, easo, note) in [
+        (
+            "difference: in-contact force vs paper f_0",
+            f0,
+            contact,
+            "measured, not a criterion: the measured contact force against 2 pi gamma r cos(theta)",
+        ),
+        (
+            "difference: force near S_c/2 vs paper eq. 2",
+            eq2(gamma, theta, r, vol, s_mid),
+            f_mid,
+            "measured, not a criterion: the step closest to S_c/2",
+        ),
+        (
+            "difference: last force before rupture vs paper eq. 2",
+            eq2(gamma, theta, r, vol, s_end),
+            f_end,
+            "measured, not a criterion",
+        ),
+    ] {
+        rows.push(row_err(
+            name,
+            q,
+            "N",
+            paper,
+            easo,
+            (easo - paper) / paper,
+            f64::INFINITY,
+            note,
+        ));
+    }
+    rows
 }
 
 /// YADE's Willett_analytic, written out independently of the engine: eq. 2
@@ -1410,7 +1467,7 @@ pub fn format_by_code(rows: &[Row], codes: &[&str]) -> String {
                     " {:>14.7e} {:>4} {:>4}",
                     r.measured,
                     format!("{:.0e}", r.rel_error).replace("e-0", "e-"),
-                    if r.pass { "ok" } else { "FAIL" }
+                    verdict(r, "ok")
                 )),
                 None => s.push_str(&format!(" {:>24}", "-")),
             }
@@ -1418,6 +1475,18 @@ pub fn format_by_code(rows: &[Row], codes: &[&str]) -> String {
         s.push('\n');
     }
     s
+}
+
+/// `info` for a measured difference without a criterion (infinite
+/// tolerance), else `ok_word` or `FAIL`.
+fn verdict(r: &Row, ok_word: &'static str) -> &'static str {
+    if r.tolerance.is_infinite() {
+        "info"
+    } else if r.pass {
+        ok_word
+    } else {
+        "FAIL"
+    }
 }
 
 /// The table as aligned text.
@@ -1437,7 +1506,7 @@ pub fn format_table(rows: &[Row]) -> String {
             r.measured,
             r.rel_error,
             r.tolerance,
-            if r.pass { "pass" } else { "FAIL" }
+            verdict(r, "pass")
         ));
     }
     let failed = rows.iter().filter(|r| !r.pass).count();

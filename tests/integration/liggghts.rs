@@ -280,7 +280,7 @@ fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
     let Some(l) = liggghts() else { return };
     let (rows, skipped) = micro::run_all_external(&l, Some("pulloff-easo")).unwrap();
     assert!(skipped.is_empty(), "{skipped:?}");
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 10);
     let native = micro::run_all_native(Some("pulloff-easo")).unwrap();
     for r in &rows {
         assert!(r.pass, "{}", micro::format_table(&rows));

@@ -59,7 +59,8 @@ fn yade_compatible_pull_off_follows_yade_willett_analytic() {
 
 #[test]
 fn easo_pull_off_follows_the_easo_formula() {
-    assert_eq!(check("pulloff-easo").len(), 4);
+    // 2 criteria and 3 measured differences from the paper, per volume.
+    assert_eq!(check("pulloff-easo").len(), 10);
 }
 
 #[test]

@@ -196,3 +196,35 @@ fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
         3.0,
     );
 }
+
+#[test]
+fn native_with_the_normal_force_clipped_and_yade_give_the_same_impacts() {
+    // The impacts with YADE's normal law in both codes (the native case with
+    // clip_at_zero = true): contact time and restitution agree to 1e-6.
+    let Some(y) = yade() else { return };
+    let (rows, _) = micro::run_all_external(&y, Some("impact")).unwrap();
+    let mut worst = 0.0f64;
+    for mut mc in micro::cases()
+        .into_iter()
+        .filter(|c| c.name().contains("impact"))
+    {
+        mc.case.spec.contact.normal.clip_at_zero = true;
+        let traj = micro::run_native(&mc).unwrap();
+        for n in micro::measure_with(&mc, &traj, true) {
+            let r = rows
+                .iter()
+                .find(|r| r.case == n.case && r.quantity == n.quantity)
+                .unwrap();
+            let d = ((r.measured - n.measured) / n.measured).abs();
+            worst = worst.max(d);
+            assert!(
+                d < 1e-6,
+                "{}: yade {} native {}",
+                n.quantity,
+                r.measured,
+                n.measured
+            );
+        }
+    }
+    eprintln!("largest relative difference native-clipped vs YADE: {worst:e}");
+}
