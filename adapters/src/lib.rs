@@ -8,11 +8,13 @@
 //! same particles, packing and laws; a code that cannot express part of a
 //! job refuses it with [`AdapterError::Unsupported`], naming what and why.
 //!
-//! Implemented: LIGGGHTS 3.8.0 for jobs of free, fixed and rotating particles
-//! in free space with the linear spring-dashpot law ([`liggghts`]): the
-//! micro impacts and dry shear cells with particle walls. YADE 2023.02a for
-//! the micro jobs of free and fixed spheres ([`yade`]). Research notes and
-//! tested decks: `adapters/liggghts/RESEARCH.md`.
+//! Implemented: LIGGGHTS 3.8.0 ([`liggghts`]) and YADE 2023.02a ([`yade`])
+//! for jobs of free, fixed, moving and rotating particles with the linear
+//! laws, planes normal to an axis (LIGGGHTS) or of any normal (YADE), and
+//! each code's own liquid bridge (easo; Willett_analytic); the micro cases
+//! and shear cells with particle walls, with torques, angular momentum and
+//! snapshots. Research notes and tested decks and scripts:
+//! `adapters/liggghts/RESEARCH.md`, `adapters/yade/RESEARCH.md`.
 #![warn(missing_docs)]
 
 pub mod dump;

@@ -11,10 +11,14 @@
 //! `dump custom` with `%.17g` gives round-trip doubles, frames at step 0 and
 //! every N steps, positions and velocities at the end of the step.
 //!
-//! Supported jobs so far: free and fixed particles in free space, the linear
-//! normal and tangential laws, gravity, pairs of fixed particles excluded.
-//! Refused with the reason: geometric walls, periodic boundaries, liquid
-//! bridges, a normal force clipped at zero, prescribed translations.
+//! Supported jobs so far: free and fixed particles in free space or against
+//! plane walls whose normal is a coordinate axis (`fix wall/gran model
+//! hooke/stiffness tangential history primitive type 1 zplane <z>
+//! absolute_damping on`, the laws and contact geometry of the native plane,
+//! see [`planes`]), the linear normal and tangential laws, gravity, pairs of
+//! fixed particles excluded. Refused with the reason: tilted planes and
+//! cylinder walls, bridges to walls, periodic boundaries, Willett bridges, a
+//! normal force clipped at zero, motions that translate and rotate at once.
 
 use crate::dump;
 use crate::{
@@ -60,13 +64,11 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
     planes(job)?;
-    if !c.walls.is_empty() {
-        if c.laws.bridge.wet() {
-            return Err(unsupported(
-                job,
-                "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
-            ));
-        }
+    if !c.walls.is_empty() && c.laws.bridge.wet() {
+        return Err(unsupported(
+            job,
+            "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
+        ));
     }
     if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
@@ -387,13 +389,10 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     let _ = writeln!(d, "timestep {}", g(c.dt));
     let group = |d: &mut String, name: &str, ids: &[String]| {
         // Long id lists in chunks (LIGGGHTS lines are limited in length).
-        for (k, chunk) in ids.chunks(500).enumerate() {
-            if k == 0 {
-                let _ = writeln!(d, "group {name} id {}", chunk.join(" "));
-            } else {
-                let _ = writeln!(d, "group {name}_{k} id {}", chunk.join(" "));
-                let _ = writeln!(d, "group {name} union {name} {name}_{k}");
-            }
+        // Repeating `group NAME id ...` adds to the group: no helper groups,
+        // which would run into LIGGGHTS' limit of 32 groups on large cells.
+        for chunk in ids.chunks(500) {
+            let _ = writeln!(d, "group {name} id {}", chunk.join(" "));
         }
     };
     if !free.is_empty() {

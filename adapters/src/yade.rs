@@ -12,10 +12,14 @@
 //! The script writes its results to a temporary name and renames it, so a
 //! crash never leaves a file that looks whole.
 //!
-//! Supported jobs so far: free and fixed spheres in free space with the
-//! linear laws (its normal force is always clipped at zero). Refused with the
-//! reason: walls, periodic boundaries, bridges, prescribed motions, torque
-//! groups.
+//! Supported jobs so far: free, fixed and rotating spheres in free space or
+//! against plane walls of any normal (a facet of the spheres' own ViscElMat
+//! with `Ig2_Facet_Sphere_ScGeom`, the native plane's contact geometry, see
+//! [`wall_facets`]) with the linear laws (its normal force is always clipped
+//! at zero), and YADE's Willett_analytic bridges between spheres. Refused
+//! with the reason: cylinder walls, bridges to walls, periodic boundaries,
+//! the paper's Willett and the easo bridges, motions that translate and
+//! rotate at once, several densities.
 
 use crate::{
     AdapterError, Code, Job, Outputs, SnapContact, SnapParticle, Snapshot, TorqueTable, Trajectory,
@@ -23,7 +27,7 @@ use crate::{
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion, Wall};
 
 /// The YADE adapter.
 #[derive(Clone, Debug)]
@@ -47,7 +51,7 @@ const PARTICLES: &str = "particles.txt";
 const TORQUE: &str = "torque.txt";
 const SNAP: &str = "snap";
 
-fn unsupported(job: &Job, what: &str) -> AdapterError {
+fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
     AdapterError::Unsupported {
         code: "yade".into(),
         job: job.name.clone(),
@@ -58,10 +62,11 @@ fn unsupported(job: &Job, what: &str) -> AdapterError {
 /// Check that the job can be written for YADE.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    if !c.walls.is_empty() {
+    wall_facets(job)?;
+    if !c.walls.is_empty() && c.laws.bridge.wet() {
         return Err(unsupported(
             job,
-            "geometric walls are not translated yet (YADE facets)",
+            "liquid bridges to geometric walls are not translated (ViscElCapMat against a facet is untested)",
         ));
     }
     if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
@@ -132,6 +137,77 @@ fn v3(v: DVec3) -> String {
     format!("({:e}, {:e}, {:e})", v.x, v.y, v.z)
 }
 
+/// The facet that stands for a plane wall: an equilateral triangle in the
+/// plane, centred on the projection of the free particles' mean position,
+/// large enough that every contact stays on its face (RESEARCH.md, case 4).
+/// `Ig2_Facet_Sphere_ScGeom` puts the contact point halfway through the
+/// overlap, as the native plane does (`Ig2_Wall_Sphere_ScGeom` puts it on
+/// the wall, a lever arm of r - delta instead of r - delta/2).
+///
+/// Planes of any normal; the facet acts on both of its sides, so every free
+/// particle must start with its centre on the plane's inside. Cylinders are
+/// refused.
+pub fn wall_facets(job: &Job) -> Result<Vec<[DVec3; 3]>, AdapterError> {
+    let free: Vec<&wetcell_engine::ParticleInit> = job
+        .particles
+        .iter()
+        .filter(|p| p.motion.is_free())
+        .collect();
+    let mut out = Vec::new();
+    for (w, wall) in job.config.walls.iter().enumerate() {
+        let (point, normal) = match *wall {
+            Wall::Plane { point, normal } => (point, normal.normalize()),
+            Wall::Cylinder { .. } => {
+                return Err(unsupported(
+                    job,
+                    format!("wall {w}: cylinder walls are not translated yet (YADE would need a facet cylinder, which is not exact)"),
+                ))
+            }
+        };
+        if !normal.is_finite() {
+            return Err(unsupported(
+                job,
+                format!("wall {w}: the plane has no normal"),
+            ));
+        }
+        for (k, p) in job.particles.iter().enumerate() {
+            if p.motion.is_free() && (p.position - point).dot(normal) <= 0.0 {
+                return Err(unsupported(
+                    job,
+                    format!("wall {w}: particle {k} starts with its centre behind the plane; a YADE facet acts on both sides, the native plane on its inside only"),
+                ));
+            }
+        }
+        if free.is_empty() {
+            continue;
+        }
+        let mean = free.iter().map(|p| p.position).sum::<DVec3>() / free.len() as f64;
+        let centre = mean - (mean - point).dot(normal) * normal;
+        let onto = |x: DVec3| {
+            let q = x - centre;
+            (q - q.dot(normal) * normal).length()
+        };
+        let spread = free.iter().map(|p| onto(p.position)).fold(0.0, f64::max);
+        let rmax = free.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let vmax = free
+            .iter()
+            .map(|p| p.velocity.length() + p.radius * p.spin.length())
+            .fold(0.0, f64::max);
+        let duration = job.steps as f64 * job.config.dt;
+        // Inscribed radius: the spread, ten times the free flight at the
+        // largest initial speed, and ten radii.
+        let r_in = spread + 10.0 * vmax * duration + 10.0 * rmax;
+        let t1 = normal.any_orthonormal_vector();
+        let t2 = normal.cross(t1);
+        let corner = |deg: f64| {
+            let a = deg.to_radians();
+            centre + 2.0 * r_in * (a.cos() * t1 + a.sin() * t2)
+        };
+        out.push([corner(90.0), corner(210.0), corner(330.0)]);
+    }
+    Ok(out)
+}
+
 /// The particle file of a job: `radius x y z vx vy vz wx wy wz kind` per
 /// line, kind 0 free, 1 fixed (moving at its velocity, if any), 2 rotating.
 pub fn particle_file(job: &Job) -> String {
@@ -176,11 +252,19 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
         .unwrap_or(0.0);
     // Masks (RESEARCH.md, case 2): mobile 3, walls 6, and
     // avoidSelfInteractionMask 4 keeps walls from touching walls.
-    let (mm, mw, avoid) = if c.exclude_non_free_pairs {
+    let (mut mm, mw, mut avoid) = if c.exclude_non_free_pairs {
         (3, 6, 4)
     } else {
         (1, 1, 0)
     };
+    // Wall facets (RESEARCH.md, case 4): mask 48 meets the free spheres'
+    // bit 16 only (the native walls act on free particles only), and bit 32
+    // in avoidSelfInteractionMask keeps facets from pairing with facets.
+    let facets = wall_facets(job)?;
+    if !facets.is_empty() {
+        mm |= 16;
+        avoid |= 32;
+    }
     let groups: Vec<String> = job
         .torque_groups
         .iter()
@@ -267,13 +351,13 @@ def snap():
     put('{SNAP}_particles_%05d.txt' % k, '# iter %d: index radius x y z vx vy vz wx wy wz\n' % O.iter + '\n'.join(rows) + '\n')
     rows = []
     for I in O.interactions:
-        if not I.isReal: continue
+        if not I.isReal or I.id1 not in index or I.id2 not in index: continue
         f = -(I.phys.normalForce + I.phys.shearForce)
         b = O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos
         rows.append('%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (index[I.id1], index[I.id2], f[0], f[1], f[2], b[0], b[1], b[2], I.geom.penetrationDepth))
     put('{SNAP}_contacts_%05d.txt' % k, '# iter %d: i j fx fy fz bx by bz overlap (force on i)\n' % O.iter + ''.join(r + '\n' for r in rows))
-engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()], avoidSelfInteractionMask={avoid}),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [{ip2}()], [{law2}()])]
+{facet_lines}engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(){bo1_facet}], avoidSelfInteractionMask={avoid}),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(){ig2_facet}], [{ip2}()], [{law2}()])]
 if groups: engines.append(PyRunner(command='torques()', iterPeriod={every}))
 if {snap_every} > 0: engines.append(PyRunner(command='snap()', iterPeriod=max({snap_every}, 1)))
 if rot: engines.append(RotationEngine(ids=rot, rotationAxis=(0, 0, 1), angularVelocity={omega:e}, rotateAroundZero=True, zeroPoint=(0, 0, 0)))
@@ -296,6 +380,25 @@ def rec():
             .collect::<Vec<_>>()
             .join(","),
         snap_every = job.snapshot_every,
+        facet_lines = facets
+            .iter()
+            .map(|f| format!(
+                "O.bodies.append(facet([{}, {}, {}], material=mat, fixed=True, mask=48))\n",
+                v3(f[0]),
+                v3(f[1]),
+                v3(f[2])
+            ))
+            .collect::<String>(),
+        bo1_facet = if facets.is_empty() {
+            ""
+        } else {
+            ", Bo1_Facet_Aabb()"
+        },
+        ig2_facet = if facets.is_empty() {
+            ""
+        } else {
+            ", Ig2_Facet_Sphere_ScGeom()"
+        },
         gravity = v3(c.gravity),
         ip2 = ip2,
         law2 = law2,

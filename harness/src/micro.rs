@@ -588,122 +588,94 @@ pub fn cases() -> Vec<MicroCase> {
     v
 }
 
-fn easo_cases() -> Vec<MicroCase> {
+/// Two equal prescribed spheres pulled apart from an overlap of 5 um at
+/// 0.05 m/s (relative), dt = 1e-6 s, 20 and 200 nl, for a parity bridge law:
+/// `law` builds the bridge spec from the volume text, `sc` gives the
+/// rupture gap for a volume (m^3) so the run goes 20 % beyond it.
+fn law_pulloff_cases(
+    label: &str,
+    what: &str,
+    law: impl Fn(String) -> BridgeSpec,
+    sc: impl Fn(f64) -> f64,
+    clip: bool,
+    measure: impl Fn(f64) -> Measure,
+) -> Vec<MicroCase> {
     let mut out = Vec::new();
-    let theta = 20f64.to_radians();
     for vnl in [20.0, 200.0] {
-        let v = vnl * 1e-12;
-        let sc = rupture(theta, v);
         let dt = 1e-6;
         let speed = 0.05; // relative, m/s
         let overlap = 5e-6;
-        let steps = ((overlap + 1.2 * sc) / (speed * dt)).ceil() as u64;
+        let steps = ((overlap + 1.2 * sc(vnl * 1e-12)) / (speed * dt)).ceil() as u64;
         let x = 0.5 * D - 0.5 * overlap;
-        let list = vec![
-            particle(
-                1,
-                D,
-                [-x, 0.0, 0.0],
-                [-0.5 * speed, 0.0, 0.0],
-                MotionSpec::Prescribed,
-            ),
-            particle(
-                2,
-                D,
-                [x, 0.0, 0.0],
-                [0.5 * speed, 0.0, 0.0],
-                MotionSpec::Prescribed,
-            ),
-        ];
-        let name = format!("pulloff-easo-{vnl}nl");
-        let case = spec(
+        let list = [(-x, -0.5 * speed), (x, 0.5 * speed)]
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, v))| {
+                particle(
+                    k as u64 + 1,
+                    D,
+                    [x, 0.0, 0.0],
+                    [v, 0.0, 0.0],
+                    MotionSpec::Prescribed,
+                )
+            })
+            .collect();
+        let name = format!("pulloff-{label}-{vnl}nl");
+        let mut case = spec(
             &name,
-            "two prescribed spheres pulled apart from contact; LIGGGHTS' easo capillary law",
+            &format!("two prescribed spheres pulled apart from contact; {what}"),
             Geometry::Free {
                 sector_angle_deg: None,
             },
             list,
             (K, GAMMA),
             (0.0, 0.0, 0.0),
-            BridgeSpec::Easo {
-                surface_tension: 0.020,
-                contact_angle_deg: 20.0,
-                volume: format!("{vnl} nl"),
-            },
+            law(format!("{vnl} nl")),
             dt,
             steps as f64 * dt,
             None,
         );
+        case.spec.contact.normal.clip_at_zero = clip;
         out.push(MicroCase {
             steps,
             case,
-            measure: Measure::PullOffEaso {
-                step_gap: speed * dt,
-            },
+            measure: measure(speed * dt),
         });
     }
     out
 }
 
+fn easo_cases() -> Vec<MicroCase> {
+    law_pulloff_cases(
+        "easo",
+        "LIGGGHTS' easo capillary law",
+        |volume| BridgeSpec::Easo {
+            surface_tension: 0.020,
+            contact_angle_deg: 20.0,
+            volume,
+        },
+        |v| rupture(20f64.to_radians(), v),
+        false,
+        |step_gap| Measure::PullOffEaso { step_gap },
+    )
+}
+
 /// The pull-off of two equal spheres with YADE's Willett_analytic law
-/// (`law = "willett_yade"`), 20 and 200 nl.
+/// (`law = "willett_yade"`), 20 and 200 nl; YADE clips the normal force at
+/// zero, so the case does too, for parity.
 fn yade_bridge_cases() -> Vec<MicroCase> {
-    let mut out = Vec::new();
-    let theta = 20f64.to_radians();
-    for vnl in [20.0, 200.0] {
-        let v = vnl * 1e-12;
-        let sc = rupture(theta, v) * (1.0 + 0.1 * v.cbrt() / (0.5 * D));
-        let dt = 1e-6;
-        let speed = 0.05; // relative, m/s
-        let overlap = 5e-6;
-        let steps = ((overlap + 1.2 * sc) / (speed * dt)).ceil() as u64;
-        let x = 0.5 * D - 0.5 * overlap;
-        let list = vec![
-            particle(
-                1,
-                D,
-                [-x, 0.0, 0.0],
-                [-0.5 * speed, 0.0, 0.0],
-                MotionSpec::Prescribed,
-            ),
-            particle(
-                2,
-                D,
-                [x, 0.0, 0.0],
-                [0.5 * speed, 0.0, 0.0],
-                MotionSpec::Prescribed,
-            ),
-        ];
-        let name = format!("pulloff-yade-{vnl}nl");
-        let mut case = spec(
-            &name,
-            "two prescribed spheres pulled apart from contact; YADE's Willett_analytic law",
-            Geometry::Free {
-                sector_angle_deg: None,
-            },
-            list,
-            (K, GAMMA),
-            (0.0, 0.0, 0.0),
-            BridgeSpec::WillettYade {
-                surface_tension: 0.020,
-                contact_angle_deg: 20.0,
-                volume: format!("{vnl} nl"),
-            },
-            dt,
-            steps as f64 * dt,
-            None,
-        );
-        // YADE clips the normal force at zero: the case does too, for parity.
-        case.spec.contact.normal.clip_at_zero = true;
-        out.push(MicroCase {
-            steps,
-            case,
-            measure: Measure::PullOffYade {
-                step_gap: speed * dt,
-            },
-        });
-    }
-    out
+    law_pulloff_cases(
+        "yade",
+        "YADE's Willett_analytic law",
+        |volume| BridgeSpec::WillettYade {
+            surface_tension: 0.020,
+            contact_angle_deg: 20.0,
+            volume,
+        },
+        |v| rupture(20f64.to_radians(), v) * (1.0 + 0.1 * v.cbrt() / (0.5 * D)),
+        true,
+        |step_gap| Measure::PullOffYade { step_gap },
+    )
 }
 
 /// The easo capillary force (LIGGGHTS' `easo/capillary/viscous`, capillary
@@ -767,8 +739,7 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let (s_end, f_end) = curve
         .iter()
         .copied()
-        .filter(|p| p.0 > 0.0)
-        .last()
+        .rfind(|p| p.0 > 0.0)
         .unwrap_or((f64::NAN, f64::NAN));
     let mut rows = vec![
         row_err(

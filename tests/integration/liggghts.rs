@@ -64,9 +64,12 @@ fn liggghts_conserves_energy_of_an_elastic_impact() {
 #[test]
 fn cases_liggghts_cannot_express_are_skipped_with_the_reason() {
     let Some(l) = liggghts() else { return };
-    let (_, skipped) = micro::run_all_external(&l, Some("oblique-t4-70")).unwrap();
-    assert_eq!(skipped.len(), 1);
-    assert!(skipped[0].reason.contains("walls"), "{skipped:?}");
+    let (_, skipped) = micro::run_all_external(&l, Some("pulloff-yade")).unwrap();
+    assert_eq!(skipped.len(), 2);
+    assert!(
+        skipped.iter().all(|s| s.reason.contains("Willett")),
+        "{skipped:?}"
+    );
     let (_, skipped) = micro::run_all_external(&l, Some("seam")).unwrap();
     assert!(
         skipped.iter().all(|s| s.reason.contains("periodic")),
@@ -299,4 +302,167 @@ fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
             );
         }
     }
+}
+
+#[test]
+fn liggghts_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
+    // Chung and Ooi tests 4 to 6 against `fix wall/gran ... primitive type 1
+    // zplane 0`: the same laws and contact geometry as the native plane
+    // (lever arm r - delta/2, the particle's own mass) and the same velocity
+    // Verlet scheme, so the two codes differ by rounding only. Measured: 7e-16
+    // at most (RESEARCH.md, case 4); 1e-12 leaves room for another compiler
+    // or libm and is still 1e8 below what a different contact geometry gives
+    // (a lever arm of r instead of r - delta/2 moves the spin by ~1e-4).
+    let Some(l) = liggghts() else { return };
+    let (rows, skipped) = micro::run_all_external(&l, Some("oblique")).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(rows.len(), 24);
+    let native = micro::run_all_native(Some("oblique")).unwrap();
+    let mut worst = 0.0f64;
+    for r in &rows {
+        assert!(r.pass, "{}", micro::format_table(&rows));
+        let n = native
+            .iter()
+            .find(|x| x.case == r.case && x.quantity == r.quantity)
+            .unwrap();
+        let d = ((r.measured - n.measured) / n.measured).abs();
+        worst = worst.max(d);
+        assert!(d < 1e-12, "{r:?} vs {n:?}");
+    }
+    eprintln!("largest relative difference native vs LIGGGHTS: {worst:e}");
+}
+
+/// An oblique micro case turned by the proper rotation `rot` and shifted by
+/// `shift`: its particles (positions, velocities, spins) and its plane. The
+/// particle then starts half a step of flight further from the plane: the
+/// micro cases start exactly 400 steps of flight from contact, so whether
+/// step 400 is a contact step is decided by rounding (-1.1e-17 m in the
+/// z-plane frame, +1.5e-17 m when turned), and a flipped first step moves
+/// the sticking results by up to 1e-6 (RESEARCH.md, case 4).
+pub(crate) fn turned_oblique_case(
+    name: &str,
+    rot: &dyn Fn(wetcell_engine::DVec3) -> wetcell_engine::DVec3,
+    shift: wetcell_engine::DVec3,
+) -> micro::MicroCase {
+    use wetcell_engine::DVec3;
+    let mut mc = micro::cases()
+        .into_iter()
+        .find(|c| c.name() == name)
+        .unwrap();
+    let turn = |a: &mut [f64; 3], s: DVec3| *a = (rot(DVec3::from_array(*a)) + s).to_array();
+    for p in &mut mc.case.spec.particles.list {
+        turn(&mut p.position, shift);
+        turn(&mut p.velocity, DVec3::ZERO);
+        turn(&mut p.spin, DVec3::ZERO);
+    }
+    let n = match &mut mc.case.spec.geometry {
+        wetcell::case::Geometry::Plane { point, normal } => {
+            turn(point, shift);
+            turn(normal, DVec3::ZERO);
+            DVec3::from_array(*normal).normalize()
+        }
+        other => panic!("{name}: not a plane case: {other:?}"),
+    };
+    let half_step = 0.5 * mc.case.dt;
+    for p in &mut mc.case.spec.particles.list {
+        let v_n = DVec3::from_array(p.velocity).dot(n).abs();
+        p.position = (DVec3::from_array(p.position) + v_n * half_step * n).to_array();
+    }
+    mc
+}
+
+/// Largest difference between two trajectories of the same job: positions
+/// relative to `x_scale`, velocities and spins to their largest value in `a`.
+pub(crate) fn trajectory_difference(
+    a: &wetcell_adapters::Trajectory,
+    b: &wetcell_adapters::Trajectory,
+    x_scale: f64,
+) -> (f64, f64, f64) {
+    assert_eq!(a.t.len(), b.t.len());
+    let big = |s: &Vec<Vec<wetcell_engine::DVec3>>| {
+        s.iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.length()))
+            .max(1e-300)
+    };
+    let (vs, ws) = (big(&a.vel), big(&a.spin));
+    let mut d = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..a.t.len() {
+        for i in 0..a.pos[k].len() {
+            d.0 = d.0.max((a.pos[k][i] - b.pos[k][i]).length() / x_scale);
+            d.1 = d.1.max((a.vel[k][i] - b.vel[k][i]).length() / vs);
+            d.2 = d.2.max((a.spin[k][i] - b.spin[k][i]).length() / ws);
+        }
+    }
+    d
+}
+
+#[test]
+fn liggghts_planes_facing_down_or_along_x_match_native_and_others_are_refused() {
+    use wetcell_engine::{DVec3, Wall};
+    let Some(l) = liggghts() else { return };
+    // A plane z = 3 mm facing down (turned 180 degrees about x), and a plane
+    // x = -2 mm facing +x (turned 90 degrees about y): xplane and zplane
+    // primitives on either side, whole trajectories equal to rounding.
+    let down = |v: DVec3| DVec3::new(v.x, -v.y, -v.z);
+    let along_x = |v: DVec3| DVec3::new(v.z, v.y, -v.x);
+    for (label, rot, shift) in [
+        (
+            "down",
+            &down as &dyn Fn(DVec3) -> DVec3,
+            DVec3::new(0.0, 0.0, 3e-3),
+        ),
+        ("along x", &along_x, DVec3::new(-2e-3, 0.0, 0.0)),
+    ] {
+        let mc = turned_oblique_case("oblique-t6-spin8-stick", rot, shift);
+        let job = micro::job(&mc);
+        let deck = wetcell_adapters::liggghts::deck(&job).unwrap().0;
+        assert!(
+            deck.contains("primitive type 1 zplane 3e-3")
+                || deck.contains("primitive type 1 xplane -2e-3"),
+            "{deck}"
+        );
+        let a = micro::run_native(&mc).unwrap();
+        let b = run_job(&l, &job, None).unwrap().outputs.trajectory.unwrap();
+        let d = trajectory_difference(&a, &b, 1.1e-3);
+        eprintln!(
+            "{label}: native vs LIGGGHTS position {:.1e}, velocity {:.1e}, spin {:.1e}",
+            d.0, d.1, d.2
+        );
+        assert!(d.0 < 1e-12 && d.1 < 1e-12 && d.2 < 1e-12, "{label}: {d:?}");
+    }
+    // A tilted plane, a cylinder, and a particle behind the plane.
+    let tilted = |v: DVec3| DVec3::new(v.x * 0.8 + v.z * 0.6, v.y, -v.x * 0.6 + v.z * 0.8);
+    let job = micro::job(&turned_oblique_case(
+        "oblique-t6-spin8-stick",
+        &tilted,
+        DVec3::ZERO,
+    ));
+    let e = wetcell_adapters::liggghts::check(&job)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("normal") && e.contains("mesh"), "{e}");
+    let mut job = micro::job(&turned_oblique_case(
+        "oblique-t6-spin8-stick",
+        &|v| v,
+        DVec3::ZERO,
+    ));
+    job.config.walls = vec![Wall::Cylinder {
+        radius: 0.01,
+        inside: true,
+    }];
+    let e = wetcell_adapters::liggghts::check(&job)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cylinder"), "{e}");
+    let mut job = micro::job(&turned_oblique_case(
+        "oblique-t6-spin8-stick",
+        &|v| v,
+        DVec3::ZERO,
+    ));
+    job.particles[0].position.z = -job.particles[0].position.z;
+    let e = wetcell_adapters::liggghts::check(&job)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("behind the plane"), "{e}");
 }

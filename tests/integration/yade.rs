@@ -228,3 +228,74 @@ fn native_with_the_normal_force_clipped_and_yade_give_the_same_impacts() {
     }
     eprintln!("largest relative difference native-clipped vs YADE: {worst:e}");
 }
+
+#[test]
+fn yade_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
+    // Chung and Ooi tests 4 to 6 with the plane as a facet of the spheres'
+    // own ViscElMat (twice the pair values in series with twice the pair
+    // values: the pair values) and Ig2_Facet_Sphere_ScGeom (contact point
+    // halfway through the overlap, as native). The normal law is elastic, so
+    // YADE's clipping never acts, and leapfrog gives the same positions as
+    // velocity Verlet; the rows are read after the contact, where the
+    // half-step lag of YADE's velocities does not matter. Measured: 1.5e-14
+    // at most (RESEARCH.md, case 4); 1e-12 leaves room for rounding and is
+    // far below what another contact geometry gives (Ig2_Wall_Sphere_ScGeom's
+    // lever arm r - delta moves the spin by ~1e-4).
+    let Some(y) = yade() else { return };
+    let (rows, skipped) = micro::run_all_external(&y, Some("oblique")).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(rows.len(), 24);
+    let native = micro::run_all_native(Some("oblique")).unwrap();
+    let mut worst = 0.0f64;
+    for r in &rows {
+        assert!(r.pass, "{}", micro::format_table(&rows));
+        let n = native
+            .iter()
+            .find(|x| x.case == r.case && x.quantity == r.quantity)
+            .unwrap();
+        let d = ((r.measured - n.measured) / n.measured).abs();
+        worst = worst.max(d);
+        assert!(d < 1e-12, "{r:?} vs {n:?}");
+    }
+    eprintln!("largest relative difference native vs YADE: {worst:e}");
+}
+
+#[test]
+fn yade_tilted_plane_matches_native_and_cylinders_are_refused() {
+    use wetcell_engine::{DVec3, Wall};
+    // The sticking spin case turned so that the plane's normal is (0.6, 0,
+    // 0.8), through (1, 2, 3) mm. Positions are compared at every step,
+    // velocities and spins after the contact (YADE's lag half a step
+    // behind). Measured: positions 1.2e-15 of r, velocity 1.4e-12, spin
+    // 6e-16. The facet's corners lie ~0.02 m from the contact and are
+    // rounded there, which puts the plane ~1e-18 m off: 1e-12 of the 6e-7 m
+    // overlap, hence 1e-10 for velocities and spins.
+    let Some(y) = yade() else { return };
+    let tilted = |v: DVec3| DVec3::new(v.x * 0.8 + v.z * 0.6, v.y, -v.x * 0.6 + v.z * 0.8);
+    let mc = crate::liggghts::turned_oblique_case(
+        "oblique-t6-spin8-stick",
+        &tilted,
+        DVec3::new(1e-3, 2e-3, 3e-3),
+    );
+    let job = micro::job(&mc);
+    let a = micro::run_native(&mc).unwrap();
+    let b = run_job(&y, &job, None).unwrap().outputs.trajectory.unwrap();
+    let (dx, _, _) = crate::liggghts::trajectory_difference(&a, &b, 1.1e-3);
+    let k = a.t.len() - 1;
+    let dv = (a.vel[k][0] - b.vel[k][0]).length() / a.vel[0][0].length();
+    let dw = (a.spin[k][0] - b.spin[k][0]).length() / a.spin[0][0].length();
+    eprintln!("tilted plane: native vs YADE position {dx:.1e}, velocity {dv:.1e}, spin {dw:.1e}");
+    assert!(
+        dx < 1e-12 && dv < 1e-10 && dw < 1e-10,
+        "{dx:e} {dv:e} {dw:e}"
+    );
+    // The contact did happen: the spin changed sign.
+    assert!(a.spin[k][0].dot(a.spin[0][0]) < 0.0);
+    let mut job = job;
+    job.config.walls = vec![Wall::Cylinder {
+        radius: 0.01,
+        inside: true,
+    }];
+    let e = wetcell_adapters::yade::check(&job).unwrap_err().to_string();
+    assert!(e.contains("cylinder"), "{e}");
+}
