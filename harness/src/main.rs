@@ -578,7 +578,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             };
             let t = threads(args.threads);
             println!("native engine only; LIGGGHTS and YADE: not asked (`--code native,liggghts,yade` runs them too, on full 360 degree profiles such as crosscode-smoke)");
-            let state = prepare(&profile, &out.join("prepare"), t)?;
+            let state = match &args.state {
+                Some(p) => p.clone(),
+                None => prepare(&profile, &out.join("prepare"), t)?,
+            };
             let mut rows = Vec::new();
             for v in vols {
                 let opts = ShearOptions {

@@ -466,3 +466,43 @@ fn liggghts_planes_facing_down_or_along_x_match_native_and_others_are_refused() 
         .to_string();
     assert!(e.contains("behind the plane"), "{e}");
 }
+
+#[test]
+fn large_cells_stay_within_the_liggghts_group_limit() {
+    // Regression: the `crosscode` profile (12,576 particles) stopped with
+    // `ERROR: Too many groups`: every chunk of 500 ids was a group of its
+    // own. LIGGGHTS allows 32 groups (`all` included).
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let mut job = wetcell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
+    // Twenty copies of the packing side by side: far more than 500 ids per
+    // group (the deck is only written, not run).
+    let n = job.particles.len();
+    let mut parts = Vec::new();
+    for k in 0..20 {
+        for p in &job.particles {
+            let mut q = p.clone();
+            q.position.x += k as f64 * 0.1;
+            parts.push(q);
+        }
+    }
+    job.particles = parts;
+    for g in &mut job.torque_groups {
+        g.1 = (0..20)
+            .flat_map(|k| g.1.iter().map(move |i| i + k * n))
+            .collect();
+    }
+    job.momentum_group = (0..20)
+        .flat_map(|k| job.momentum_group.iter().map(move |i| i + k * n))
+        .collect();
+    job.config.bounds = None;
+    let (deck, _) = wetcell_adapters::liggghts::deck(&job).unwrap();
+    let mut names: Vec<&str> = deck
+        .lines()
+        .filter_map(|l| l.strip_prefix("group "))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    names.sort();
+    names.dedup();
+    assert!(job.particles.len() > 10_000);
+    assert!(names.len() < 32, "{names:?}");
+}
