@@ -1375,7 +1375,7 @@ pub fn run_all_external(
         if matches!(mc.measure, Measure::PullOff { .. } | Measure::Seam { .. }) {
             skipped.push(skip(match mc.measure {
                 Measure::PullOff { .. } => {
-                    "the Willett bridge is not in this code (easo parity: adapter issue)".into()
+                    "the paper's Willett law is not in this code (LIGGGHTS runs pulloff-easo, YADE pulloff-yade: the parity laws)".into()
                 }
                 _ => "no angular periodic boundary in this code".into(),
             }));
