@@ -96,3 +96,35 @@ pub fn assert_torques_agree(
         names.1
     );
 }
+
+/// Run the micro cases whose name contains `filter` in `code`: each of the
+/// `rows` rows must pass, and each measured value must equal the native
+/// engine's to `tol` relative. Returns the largest relative difference.
+pub fn assert_micro_matches_native(
+    code: &dyn wetcell_adapters::Code,
+    filter: &str,
+    rows: usize,
+    tol: f64,
+) -> f64 {
+    use wetcell::micro;
+    let (got, skipped) = micro::run_all_external(code, Some(filter)).unwrap();
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(got.len(), rows);
+    let native = micro::run_all_native(Some(filter)).unwrap();
+    let mut worst = 0.0f64;
+    for r in &got {
+        assert!(r.pass, "{}", micro::format_table(&got));
+        let n = native
+            .iter()
+            .find(|x| x.case == r.case && x.quantity == r.quantity)
+            .unwrap();
+        let d = ((r.measured - n.measured) / n.measured).abs();
+        worst = worst.max(d);
+        assert!(d < tol, "{r:?} vs {n:?}");
+    }
+    eprintln!(
+        "{filter}: largest relative difference native vs {}: {worst:e}",
+        code.name()
+    );
+    worst
+}

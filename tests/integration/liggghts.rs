@@ -33,24 +33,10 @@ fn liggghts_is_installed_for_ci() {
 
 #[test]
 fn liggghts_impacts_match_the_analytic_values_as_tightly_as_native() {
+    // Same scheme (velocity Verlet, half-step velocities in the damping):
+    // the two codes agree far below the tolerance.
     let Some(l) = liggghts() else { return };
-    let (rows, skipped) = micro::run_all_external(&l, Some("impact")).unwrap();
-    assert!(skipped.is_empty(), "{skipped:?}");
-    assert_eq!(rows.len(), 12);
-    let native = micro::run_all_native(Some("impact")).unwrap();
-    for r in &rows {
-        assert!(r.pass, "{}", micro::format_table(&rows));
-        // Same scheme (velocity Verlet, half-step velocities in the damping):
-        // the two codes agree far below the tolerance.
-        let n = native
-            .iter()
-            .find(|x| x.case == r.case && x.quantity == r.quantity)
-            .unwrap();
-        assert!(
-            ((r.measured - n.measured) / n.measured).abs() < 1e-9,
-            "{r:?} vs {n:?}"
-        );
-    }
+    crate::crosscode::assert_micro_matches_native(&l, "impact", 12, 1e-9);
 }
 
 #[test]
@@ -314,22 +300,7 @@ fn liggghts_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // or libm and is still 1e8 below what a different contact geometry gives
     // (a lever arm of r instead of r - delta/2 moves the spin by ~1e-4).
     let Some(l) = liggghts() else { return };
-    let (rows, skipped) = micro::run_all_external(&l, Some("oblique")).unwrap();
-    assert!(skipped.is_empty(), "{skipped:?}");
-    assert_eq!(rows.len(), 24);
-    let native = micro::run_all_native(Some("oblique")).unwrap();
-    let mut worst = 0.0f64;
-    for r in &rows {
-        assert!(r.pass, "{}", micro::format_table(&rows));
-        let n = native
-            .iter()
-            .find(|x| x.case == r.case && x.quantity == r.quantity)
-            .unwrap();
-        let d = ((r.measured - n.measured) / n.measured).abs();
-        worst = worst.max(d);
-        assert!(d < 1e-12, "{r:?} vs {n:?}");
-    }
-    eprintln!("largest relative difference native vs LIGGGHTS: {worst:e}");
+    crate::crosscode::assert_micro_matches_native(&l, "oblique", 24, 1e-12);
 }
 
 /// An oblique micro case turned by the proper rotation `rot` and shifted by

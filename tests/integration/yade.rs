@@ -242,22 +242,7 @@ fn yade_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // far below what another contact geometry gives (Ig2_Wall_Sphere_ScGeom's
     // lever arm r - delta moves the spin by ~1e-4).
     let Some(y) = yade() else { return };
-    let (rows, skipped) = micro::run_all_external(&y, Some("oblique")).unwrap();
-    assert!(skipped.is_empty(), "{skipped:?}");
-    assert_eq!(rows.len(), 24);
-    let native = micro::run_all_native(Some("oblique")).unwrap();
-    let mut worst = 0.0f64;
-    for r in &rows {
-        assert!(r.pass, "{}", micro::format_table(&rows));
-        let n = native
-            .iter()
-            .find(|x| x.case == r.case && x.quantity == r.quantity)
-            .unwrap();
-        let d = ((r.measured - n.measured) / n.measured).abs();
-        worst = worst.max(d);
-        assert!(d < 1e-12, "{r:?} vs {n:?}");
-    }
-    eprintln!("largest relative difference native vs YADE: {worst:e}");
+    crate::crosscode::assert_micro_matches_native(&y, "oblique", 24, 1e-12);
 }
 
 #[test]
