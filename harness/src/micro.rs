@@ -690,6 +690,29 @@ fn easo_formula(gamma: f64, theta: f64, ri: f64, rj: f64, v: f64, s: f64) -> f64
     PI * gamma * (ri * rj).sqrt() * ((a * s.max(0.0) / r2 + b).exp() + c)
 }
 
+/// Gap `s` (m) of the two equal spheres of a pull-off trajectory at output
+/// `k`, and the bridge force (N, attractive positive) implied by the force
+/// on particle 2 along the axis once the spring-dashpot `k delta + gamma_0
+/// d(delta)/dt` (clipped at zero when `clip`) is taken out.
+fn bridge_force_at(traj: &Trajectory, k: usize, r: f64, clip: bool) -> (f64, f64) {
+    let d = traj.pos[k][1] - traj.pos[k][0];
+    let dist = d.length();
+    let n = d / dist;
+    let s = dist - 2.0 * r;
+    let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
+    let f_n = if s < 0.0 {
+        let f = K * (-s) + GAMMA * ddot;
+        if clip {
+            f.max(0.0)
+        } else {
+            f
+        }
+    } else {
+        0.0
+    };
+    (s, f_n - traj.force[k][1].dot(n))
+}
+
 fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let name = mc.name();
     let (gamma, theta, vol) = (0.020, 20f64.to_radians(), mc.case.bridge_volume);
@@ -699,17 +722,7 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let mut rupture_gap = f64::NAN;
     let mut curve: Vec<(f64, f64)> = Vec::new();
     for k in 1..traj.t.len() {
-        let d = traj.pos[k][1] - traj.pos[k][0];
-        let dist = d.length();
-        let n = d / dist;
-        let s = dist - 2.0 * r;
-        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
-        let f_n = if s < 0.0 {
-            K * (-s) + GAMMA * ddot
-        } else {
-            0.0
-        };
-        let fb = f_n - traj.force[k][1].dot(n);
+        let (s, fb) = bridge_force_at(traj, k, r, false);
         if s > 0.0 && fb == 0.0 {
             rupture_gap = s;
             break;
@@ -811,18 +824,8 @@ fn yade_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let mut contact_force = 0.0f64;
     let mut rupture_gap = f64::NAN;
     for k in 1..traj.t.len() {
-        let d = traj.pos[k][1] - traj.pos[k][0];
-        let dist = d.length();
-        let n = d / dist;
-        let s = dist - 2.0 * r;
-        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
         // The clipped spring-dashpot (YADE clips; both codes run clipped).
-        let f_n = if s < 0.0 {
-            (K * (-s) + GAMMA * ddot).max(0.0)
-        } else {
-            0.0
-        };
-        let fb = f_n - traj.force[k][1].dot(n);
+        let (s, fb) = bridge_force_at(traj, k, r, true);
         if s <= 0.0 {
             contact_force = contact_force.max(fb.abs());
             continue;
@@ -1113,18 +1116,7 @@ fn pulloff_rows(mc: &MicroCase, traj: &Trajectory) -> Vec<Row> {
     let mut phase = 0; // 0 approach, 1 in contact / bridged, 2 ruptured, 3 contact again
     let mut last_gap = f64::NAN;
     for k in 1..traj.t.len() {
-        let (p0, p1) = (traj.pos[k][0], traj.pos[k][1]);
-        let d = p1 - p0;
-        let dist = d.length();
-        let n = d / dist;
-        let s = dist - 2.0 * r;
-        let ddot = -(traj.vel[k][1] - traj.vel[k][0]).dot(n);
-        let f_n = if s < 0.0 {
-            K * (-s) + GAMMA * ddot
-        } else {
-            0.0
-        };
-        let fb = f_n - traj.force[k][1].dot(n);
+        let (s, fb) = bridge_force_at(traj, k, r, false);
         match phase {
             0 if s >= 0.0 => approach_max = approach_max.max(fb.abs() / f0),
             0 | 1 if s < 0.0 => {

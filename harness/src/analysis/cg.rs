@@ -939,23 +939,7 @@ pub fn coarse_grain(
 mod tests {
     use super::*;
 
-    /// splitmix64 (Steele, Lea, Flood 2014).
-    struct Rng(u64);
-    impl Rng {
-        fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        }
-        fn uniform(&mut self) -> f64 {
-            ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        }
-        fn range(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * self.uniform()
-        }
-    }
+    use crate::analysis::testing::Rng;
 
     fn rel(a: f64, b: f64) -> f64 {
         ((a - b) / b).abs()

@@ -10,3 +10,36 @@ pub mod cg;
 pub mod fit;
 pub mod steady;
 pub mod verdict;
+
+/// A small deterministic random number generator for the tests:
+/// splitmix64 (Steele, Lea and Flood 2014) with Box-Muller normals.
+#[cfg(test)]
+pub(crate) mod testing {
+    pub(crate) struct Rng(pub u64);
+
+    impl Rng {
+        pub(crate) fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+
+        /// Uniform in (0, 1).
+        pub(crate) fn uniform(&mut self) -> f64 {
+            ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+
+        /// Uniform in (a, b).
+        pub(crate) fn range(&mut self, a: f64, b: f64) -> f64 {
+            a + (b - a) * self.uniform()
+        }
+
+        /// Standard normal.
+        pub(crate) fn normal(&mut self) -> f64 {
+            let (u1, u2) = (self.uniform(), self.uniform());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        }
+    }
+}
