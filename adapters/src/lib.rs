@@ -218,6 +218,20 @@ pub trait Code {
     }
 }
 
+/// Why a code that bounds only the tangential spring by the Coulomb limit
+/// (LIGGGHTS' `tangential history`, YADE's `ViscElPhys`; the dashpot is
+/// added unbounded while sticking) cannot run `job` exactly, if it cannot:
+/// the job bounds spring plus dashpot and has a dashpot.
+pub(crate) fn spring_limit_mismatch(job: &Job, code: &str) -> Option<String> {
+    let t = &job.config.laws.tangential;
+    (t.limit == wetcell_engine::CoulombLimit::Total && t.damping > 0.0 && t.friction.is_finite())
+        .then(|| {
+            format!(
+                "{code} bounds only the tangential spring by the Coulomb limit and adds the dashpot unbounded while sticking; with gamma_t > 0 that differs from `coulomb_limit = \"total\"`: set `coulomb_limit = \"spring\"` in [contact.tangential] for parity"
+            )
+        })
+}
+
 /// The program named by the environment variable `var`, else `name` on PATH.
 pub(crate) fn program(var: &str, name: &str) -> PathBuf {
     std::env::var_os(var)

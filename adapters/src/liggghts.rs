@@ -123,12 +123,8 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
     if omegas.iter().any(|&w| w != omegas[0]) {
         return Err(unsupported(job, "prescribed rotations must share one rate"));
     }
-    let t = &c.laws.tangential;
-    if t.limit == wetcell_engine::CoulombLimit::Total && t.damping > 0.0 && t.friction.is_finite() {
-        return Err(unsupported(
-            job,
-            "LIGGGHTS bounds only the tangential spring by the Coulomb limit and adds the dashpot unbounded while sticking; with gamma_t > 0 that differs from `coulomb_limit = \"total\"`: set `coulomb_limit = \"spring\"` in [contact.tangential] for parity",
-        ));
+    if let Some(what) = crate::spring_limit_mismatch(job, "LIGGGHTS") {
+        return Err(unsupported(job, what));
     }
     if job.particles.is_empty() {
         return Err(unsupported(job, "no particles"));

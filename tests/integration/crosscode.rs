@@ -128,3 +128,26 @@ pub fn assert_micro_matches_native(
     );
     worst
 }
+
+#[test]
+fn codes_that_bound_only_the_spring_refuse_a_total_coulomb_limit_naming_the_setting() {
+    // LIGGGHTS and YADE bound only the tangential spring: a job that bounds
+    // spring plus dashpot (and has a dashpot) is refused with the setting
+    // to use; the deck and script are written once the job says "spring".
+    let (c, st) = tiny360_easo();
+    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
+    job.config.laws.tangential.limit = wetcell_engine::CoulombLimit::Total;
+    let l = wetcell_adapters::liggghts::deck(&job)
+        .unwrap_err()
+        .to_string();
+    let y = wetcell_adapters::yade::script(&job)
+        .unwrap_err()
+        .to_string();
+    for e in [&l, &y] {
+        assert!(e.contains("coulomb_limit = \"spring\""), "{e}");
+    }
+    job.config.laws.tangential.limit = wetcell_engine::CoulombLimit::Spring;
+    assert!(wetcell_adapters::liggghts::deck(&job).is_ok());
+    job.config.laws.normal.clip_at_zero = true;
+    assert!(wetcell_adapters::yade::script(&job).is_ok());
+}
