@@ -320,31 +320,24 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     let _ = writeln!(d, "read_data     {DATA}");
     let _ = writeln!(d, "neighbor      {} bin", g(c.skin.max(1e-9)));
     let _ = writeln!(d, "neigh_modify  delay 0");
-    let _ = writeln!(
-        d,
-        "fix m1 all property/global kn peratomtypepair 1 {}",
-        g(l.normal.stiffness)
-    );
-    let _ = writeln!(
-        d,
-        "fix m2 all property/global kt peratomtypepair 1 {}",
-        g(l.tangential.stiffness)
-    );
-    let _ = writeln!(
-        d,
-        "fix m3 all property/global gamman_abs peratomtypepair 1 {}",
-        g(l.normal.damping)
-    );
-    let _ = writeln!(
-        d,
-        "fix m4 all property/global gammat_abs peratomtypepair 1 {}",
-        g(l.tangential.damping)
-    );
-    let _ = writeln!(
-        d,
-        "fix m5 all property/global coefficientFriction peratomtypepair 1 {}",
-        g(l.tangential.friction)
-    );
+    // The linear laws, one 1x1 peratomtypepair matrix each (absolute damping).
+    for (k, (name, value)) in [
+        ("kn", l.normal.stiffness),
+        ("kt", l.tangential.stiffness),
+        ("gamman_abs", l.normal.damping),
+        ("gammat_abs", l.tangential.damping),
+        ("coefficientFriction", l.tangential.friction),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let _ = writeln!(
+            d,
+            "fix m{} all property/global {name} peratomtypepair 1 {}",
+            k + 1,
+            g(value)
+        );
+    }
     let easo = match l.bridge {
         BridgeLaw::Easo(e) if e.volume > 0.0 => Some(e),
         _ => None,

@@ -713,6 +713,22 @@ fn bridge_force_at(traj: &Trajectory, k: usize, r: f64, clip: bool) -> (f64, f64
     (s, f_n - traj.force[k][1].dot(n))
 }
 
+/// The row of a measured rupture gap against the expected `sc` (m): the
+/// bridge must break after `sc`, within one step of gap `step_gap` (m).
+fn rupture_row(name: &str, sc: f64, gap: f64, step_gap: f64, note: &str) -> Row {
+    let rel = (gap - sc) / sc;
+    row_err(
+        name,
+        "rupture gap",
+        "m",
+        sc,
+        gap,
+        if rel > 0.0 { rel } else { f64::INFINITY },
+        step_gap / sc,
+        note,
+    )
+}
+
 fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
     let name = mc.name();
     let (gamma, theta, vol) = (0.020, 20f64.to_radians(), mc.case.bridge_volume);
@@ -731,7 +747,6 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
         dev = dev.max((fb - e).abs() / e);
         curve.push((s, fb));
     }
-    let rupt = (rupture_gap - sc) / sc;
     // The measured curve against the paper's law (eq. 2, harmonic radius r
     // for equal spheres): differences, not criteria.
     let f0 = eq2(gamma, theta, r, vol, 0.0);
@@ -765,14 +780,11 @@ fn easo_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
             1e-6,
             "max |F - easo| / easo until rupture (in contact and stretched)",
         ),
-        row_err(
+        rupture_row(
             name,
-            "rupture gap",
-            "m",
             sc,
             rupture_gap,
-            if rupt > 0.0 { rupt } else { f64::INFINITY },
-            step_gap / sc,
+            step_gap,
             "S_c = (1 + theta/2) V_b^(1/3); error must be positive and within one step of gap",
         ),
     ];
@@ -838,7 +850,6 @@ fn yade_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
         dev = dev.max((fb - e).abs() / e);
     }
     let f0 = eq2(gamma, theta, r_eff, vol, 0.0);
-    let rupt = (rupture_gap - sc) / sc;
     vec![
         row_err(
             name,
@@ -860,14 +871,11 @@ fn yade_rows(mc: &MicroCase, traj: &Trajectory, step_gap: f64) -> Vec<Row> {
             1e-12,
             "none in contact (relative to the paper's f_0)",
         ),
-        row_err(
+        rupture_row(
             name,
-            "rupture gap",
-            "m",
             sc,
             rupture_gap,
-            if rupt > 0.0 { rupt } else { f64::INFINITY },
-            step_gap / sc,
+            step_gap,
             "(1 + theta/2)(V_b^(1/3) + 0.1 V_b^(2/3)/r); error positive and within one step of gap",
         ),
         row_err(
