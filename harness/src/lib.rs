@@ -2,6 +2,9 @@
 //! cases, benchmarks. The `wetcell` binary is a thin layer over this crate.
 #![warn(missing_docs)]
 
+/// The git commit this build came from (`unknown` outside git).
+pub const COMMIT: &str = env!("WETCELL_COMMIT");
+
 pub mod analysis;
 pub mod bench;
 pub mod case;
@@ -17,6 +20,9 @@ pub mod reference;
 pub mod report;
 pub mod setup;
 pub mod shearcell;
+pub mod slurm;
 pub mod state;
 pub mod stats;
+pub mod store;
+pub mod sweep;
 pub mod units;

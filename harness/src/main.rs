@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
-use wetcell::{bench, micro, profiles, state, units};
+use wetcell::{bench, micro, profiles, state, sweep, units};
 
 #[derive(Parser)]
 #[command(
@@ -137,6 +137,18 @@ enum Command {
         #[command(flatten)]
         args: ShearArgs,
     },
+    /// Plan and run every run of a profile (codes x volumes x replicas) in a
+    /// run store; finished runs are kept, interrupted ones continued, failed
+    /// ones retried; ends with the report and gate of the store's results.
+    Sweep {
+        #[command(flatten)]
+        sweep: SweepArgs,
+    },
+    /// The run store: list runs, run one (what Slurm array tasks call).
+    Store {
+        #[command(subcommand)]
+        action: StoreAction,
+    },
     /// Engine throughput on the settled bed of 10,000 spheres.
     Bench {
         /// Thread counts to time, comma separated.
@@ -171,6 +183,85 @@ struct ShearArgs {
     /// `run` only: use this prepared state instead of preparing one.
     #[arg(long)]
     state: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Clone)]
+struct SweepArgs {
+    /// Profile name or case file.
+    #[arg(long)]
+    profile: String,
+    /// Codes, comma separated (missing ones are skipped, and said so).
+    #[arg(long, default_value = "native", value_delimiter = ',')]
+    codes: Vec<String>,
+    /// Bridge volumes with units, comma separated (default: the profile's sweep).
+    #[arg(long, value_delimiter = ',')]
+    vb: Vec<String>,
+    /// Replicas per code and volume (replica k > 0 starts from the prepared
+    /// state with velocities perturbed by 1e-6 m/s, seeded by k).
+    #[arg(long, default_value_t = 1)]
+    replicas: u32,
+    /// The run store directory.
+    #[arg(long)]
+    store: PathBuf,
+    /// Cores the workers share (default: all of this machine's); with
+    /// --executor slurm, the cores of each native array task.
+    #[arg(long)]
+    cores: Option<usize>,
+    /// Threads of each native run (default: cores shared out among the runs).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Simulated shear time in s (default: the case's time.duration).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Do not write particle and contact snapshots.
+    #[arg(long)]
+    no_snapshots: bool,
+    /// Where runs run: `local` workers, or `slurm` job arrays (sbatch).
+    #[arg(long, default_value = "local")]
+    executor: String,
+    /// With --executor slurm: write the batch scripts, submit nothing.
+    #[arg(long)]
+    dry_run: bool,
+    /// Seconds between progress lines.
+    #[arg(long, default_value_t = 10.0)]
+    progress_every: f64,
+}
+
+#[derive(Subcommand)]
+enum StoreAction {
+    /// List the runs with their state (pending, running, done, failed with the reason).
+    Ls {
+        /// The run store directory.
+        #[arg(long)]
+        store: PathBuf,
+    },
+    /// Run one run of the store to its end (Slurm array tasks call this).
+    Exec {
+        /// The run store directory.
+        #[arg(long)]
+        store: PathBuf,
+        /// The run's key (see `wetcell store ls`).
+        #[arg(long)]
+        key: String,
+        /// Worker threads of a native run.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Who runs it, recorded in the run's status.
+        #[arg(long, default_value = "local")]
+        executor: String,
+    },
+    /// Prepare a profile's state in the store (a Slurm job calls this).
+    Prepare {
+        /// The run store directory.
+        #[arg(long)]
+        store: PathBuf,
+        /// Profile name or case file.
+        #[arg(long)]
+        profile: String,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -306,6 +397,119 @@ fn gate(
     } else {
         ExitCode::from(1)
     })
+}
+
+fn sweep_cmd(a: &SweepArgs) -> Result<ExitCode> {
+    use wetcell::store::Store;
+    let store = Store::open(&a.store)?;
+    let lock = store.lock(&format!("wetcell sweep --profile {}", a.profile))?;
+    if let Some(m) = &lock.replaced_stale {
+        println!("{m}");
+    }
+    let case = profiles::load(&a.profile)?;
+    let vb = if a.vb.is_empty() {
+        default_volumes(&case.spec.name)
+    } else {
+        a.vb.clone()
+    };
+    let volumes_m3: Vec<f64> = if vb.is_empty() {
+        vec![case.bridge_volume]
+    } else {
+        vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+    };
+    let cores = threads(a.cores);
+    let opts = sweep::SweepOptions {
+        profile: a.profile.clone(),
+        codes: a.codes.clone(),
+        volumes_m3,
+        replicas: a.replicas,
+        duration_s: a.duration,
+        snapshots: !a.no_snapshots,
+        cores,
+        threads_per_run: a.threads,
+    };
+    let say = |s: String| {
+        use std::io::Write;
+        println!("{s}");
+        std::io::stdout().flush().ok();
+    };
+    let slurm = match a.executor.as_str() {
+        "local" => false,
+        "slurm" => true,
+        other => anyhow::bail!("--executor {other}: expected local or slurm"),
+    };
+    if slurm && !a.dry_run {
+        wetcell::slurm::check_available()?;
+    }
+    let plan = if slurm {
+        let case = profiles::load(&a.profile)?;
+        if !store.state_dir(&case).join("state.csv").exists() {
+            wetcell::slurm::prepare(&store, &a.profile, cores, a.dry_run, &say)?;
+        }
+        if a.dry_run && !store.state_dir(&case).join("state.csv").exists() {
+            return Ok(ExitCode::SUCCESS);
+        }
+        sweep::plan(&store, &opts, cores, &mut |s| say(s))?
+    } else {
+        sweep::plan(&store, &opts, cores, &mut |s| say(s))?
+    };
+    for s in &plan.skipped {
+        say(format!("skipped {s}"));
+    }
+    let todo = sweep::todo(&store, &plan, &mut |s| say(s))?;
+    let nt = sweep::native_threads(a.threads, cores, todo.len());
+    say(format!(
+        "sweep `{}` in {}: {} runs planned, {} done before, {} to do; {} cores, {} threads per native run, executor {}",
+        plan.case.spec.name,
+        store.root.display(),
+        plan.runs.len(),
+        plan.runs.len() - todo.len(),
+        todo.len(),
+        cores,
+        nt,
+        a.executor
+    ));
+    let failures = if slurm {
+        let f = wetcell::slurm::run(&store, &todo, &plan.case, nt, a.dry_run, &say)?;
+        if a.dry_run {
+            return Ok(ExitCode::SUCCESS);
+        }
+        f
+    } else {
+        sweep::run_local(
+            &store,
+            &todo,
+            &plan.case,
+            cores,
+            nt,
+            std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
+            &say,
+        )?
+    };
+    print!("{}", store.table()?);
+    let dirs = sweep::done_dirs(&store, &plan)?;
+    let mut code = ExitCode::SUCCESS;
+    if dirs.is_empty() {
+        say("no finished runs: no report".into());
+    } else {
+        let rdir = store.root.join("report");
+        sweep::report(&dirs, &rdir)?;
+        say(format!("report: {}", rdir.join("index.html").display()));
+        code = gate(&rdir, None, Some(&store.root.join("gate.xml")), None, 3.0)?;
+    }
+    if !failures.is_empty() {
+        for f in &failures {
+            say(format!("failed: {} [{}]: {}", f.run, f.key, f.reason));
+        }
+        say(format!(
+            "{} of {} runs failed; every finished run is kept: start the same sweep again to retry only the failed ones",
+            failures.len(),
+            plan.runs.len()
+        ));
+        return Ok(ExitCode::from(2));
+    }
+    drop(lock);
+    Ok(code)
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -714,6 +918,50 @@ fn run(cli: Cli) -> Result<ExitCode> {
             println!("report: {}", rdir.join("index.html").display());
             gate(&rdir, None, Some(&out.join("gate.xml")), None, 3.0)
         }
+        Command::Sweep { sweep } => sweep_cmd(&sweep),
+        Command::Store { action } => match action {
+            StoreAction::Ls { store } => {
+                let st = wetcell::store::Store::open(&store)?;
+                print!("{}", st.table()?);
+                Ok(ExitCode::SUCCESS)
+            }
+            StoreAction::Exec {
+                store,
+                key,
+                threads,
+                executor,
+            } => {
+                let st = wetcell::store::Store::open(&store)?;
+                let spec = st.spec(&key)?;
+                println!(
+                    "running {} [{key}] with {threads} threads ({executor})",
+                    spec.describe()
+                );
+                let mut log = LogTicker::new();
+                let s = wetcell::store::execute(&st, &key, threads, &executor, &mut |d, t| {
+                    log.line(|| format!("{key}: step {d}/{t}"));
+                })?;
+                println!(
+                    "done {} [{key}]: torque {:.5e} +- {:.1e} N m, {:.1} s wall",
+                    spec.describe(),
+                    s.torque_mean_nm,
+                    s.torque_se_nm,
+                    s.wall_s
+                );
+                Ok(ExitCode::SUCCESS)
+            }
+            StoreAction::Prepare {
+                store,
+                profile,
+                threads: t,
+            } => {
+                let st = wetcell::store::Store::open(&store)?;
+                let case = profiles::load(&profile)?;
+                let p = sweep::prepared_state(&st, &case, threads(t), &mut |l| println!("{l}"))?;
+                println!("state: {}", p.display());
+                Ok(ExitCode::SUCCESS)
+            }
+        },
         Command::Case { action } => match action {
             CaseAction::Show { case } => {
                 let c = profiles::load(&case)?;

@@ -23,9 +23,7 @@ use wetcell_engine::{Partner, Simulation};
 /// Write the particle snapshot CSV.
 pub fn particles_csv(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<()> {
     let p = &sim.particles;
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
-    );
+    let mut w = AtomicFile::create(path)?;
     writeln!(
         w,
         "id,group,radius_m,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,t_s"
@@ -50,16 +48,13 @@ pub fn particles_csv(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
             sim.time()
         )?;
     }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
+    w.commit()
 }
 
 /// Write the contact snapshot CSV from the simulation's contact records.
 pub fn contacts_csv(path: &Path, sim: &Simulation) -> Result<()> {
     let p = &sim.particles;
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
-    );
+    let mut w = AtomicFile::create(path)?;
     writeln!(
         w,
         "id_i,id_j,cx_m,cy_m,cz_m,nx,ny,nz,fn_N,fb_N,ftx_N,fty_N,ftz_N,fx_N,fy_N,fz_N,bx_m,by_m,bz_m,overlap_m,bridge"
@@ -95,8 +90,7 @@ pub fn contacts_csv(path: &Path, sim: &Simulation) -> Result<()> {
             r.bridge as u8
         )?;
     }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
+    w.commit()
 }
 
 /// Write the particles as a VTK unstructured grid of vertices (ASCII VTU),
@@ -106,9 +100,7 @@ pub fn contacts_csv(path: &Path, sim: &Simulation) -> Result<()> {
 pub fn particles_vtu(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<()> {
     let p = &sim.particles;
     let n = p.len();
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
-    );
+    let mut w = AtomicFile::create(path)?;
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
     writeln!(
         w,
@@ -180,8 +172,7 @@ pub fn particles_vtu(path: &Path, sim: &Simulation, groups: &[Group]) -> Result<
         w,
         "</DataArray></Cells></Piece></UnstructuredGrid></VTKFile>"
     )?;
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
+    w.commit()
 }
 
 /// The snapshot files of the common tables in `dir/snapshots`: particles
@@ -323,6 +314,58 @@ pub fn read_snapshot(dir: &Path, k: u64, n: usize) -> Result<wetcell_adapters::S
         });
     }
     Ok(s)
+}
+
+/// A file written under a temporary name (`<path>.tmp`) and renamed to its
+/// final name by [`AtomicFile::commit`]; dropped without a commit, only the
+/// temporary file is left.
+pub struct AtomicFile {
+    w: std::io::BufWriter<std::fs::File>,
+    tmp: std::path::PathBuf,
+    path: std::path::PathBuf,
+}
+
+impl AtomicFile {
+    /// Create `<path>.tmp` for writing.
+    pub fn create(path: &Path) -> Result<AtomicFile> {
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp = std::path::PathBuf::from(tmp);
+        let f = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicFile {
+            w: std::io::BufWriter::new(f),
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Flush, sync and rename the file to its final name.
+    pub fn commit(self) -> Result<()> {
+        let f = self
+            .w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        f.sync_all()
+            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        std::fs::rename(&self.tmp, &self.path).with_context(|| {
+            format!(
+                "cannot rename {} to {}",
+                self.tmp.display(),
+                self.path.display()
+            )
+        })
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.w.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
 }
 
 /// Write `bytes` to `path` through a temporary name in the same folder and a

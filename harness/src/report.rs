@@ -788,17 +788,13 @@ pub fn build(roots: &[PathBuf], opts: &Options) -> Result<(Report, Vec<Analysed>
     Ok((report, analysed))
 }
 
+/// The commit the binary was built from (recorded by `build.rs`).
 fn git_commit() -> Option<String> {
-    let out = std::process::Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .output()
-        .ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    Some(crate::COMMIT.to_string()).filter(|c| c != "unknown")
 }
 
-fn machine() -> String {
+/// Host name, cores and architecture of this machine.
+pub fn machine() -> String {
     let host = std::fs::read_to_string("/etc/hostname")
         .map(|s| s.trim().to_string())
         .unwrap_or_else(|_| "unknown host".into());

@@ -24,7 +24,7 @@ use anyhow::{bail, Context, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use std::io::Write;
+use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wetcell_engine::{
@@ -717,6 +717,9 @@ pub struct ShearRun {
     pub dir: PathBuf,
     /// The simulation.
     pub sim: Simulation,
+    /// The time series so far (`timeseries.csv` is rewritten from it, under
+    /// a temporary name and renamed, at every checkpoint).
+    ts_text: String,
 }
 
 impl ShearRun {
@@ -738,19 +741,21 @@ impl ShearRun {
             );
         }
         state::write(&dir.join("state.csv"), &st)?;
-        std::fs::write(dir.join("run.json"), serde_json::to_string_pretty(&opts)?)
-            .with_context(|| format!("cannot write {}", dir.join("run.json").display()))?;
+        output::write_atomic(
+            &dir.join("run.json"),
+            serde_json::to_string_pretty(&opts)?.as_bytes(),
+        )?;
         let sim = shear_simulation(&case, &st, opts.volume_m3, opts.threads)?;
-        let mut f = std::fs::File::create(dir.join("timeseries.csv"))?;
-        writeln!(f, "{TIMESERIES_HEADER}")?;
-        let run = ShearRun {
+        let mut run = ShearRun {
             case,
             groups: st.groups,
             opts,
             dir: dir.to_path_buf(),
             sim,
+            ts_text: format!("{TIMESERIES_HEADER}\n"),
         };
         run.append_row()?;
+        run.write_timeseries()?;
         Ok(run)
     }
 
@@ -790,11 +795,16 @@ impl ShearRun {
             .with_context(|| format!("cannot read {}", ts.display()))?;
         let t_cp = sim.time();
         let mut kept = String::new();
+        let columns = TIMESERIES_HEADER.split(',').count();
         for (k, line) in text.lines().enumerate() {
             if k == 0 {
                 kept.push_str(line);
                 kept.push('\n');
                 continue;
+            }
+            if line.split(',').count() != columns {
+                // A row cut short by a crash (older runs appended rows).
+                break;
             }
             let t: f64 = line
                 .split(',')
@@ -808,31 +818,32 @@ impl ShearRun {
                 kept.push('\n');
             }
         }
-        std::fs::write(&ts, kept)?;
-        std::fs::write(&run_json, serde_json::to_string_pretty(&opts)?)?;
+        output::write_atomic(&ts, kept.as_bytes())?;
+        output::write_atomic(&run_json, serde_json::to_string_pretty(&opts)?.as_bytes())?;
         Ok(ShearRun {
             case,
             groups: st.groups,
             opts,
             dir: dir.to_path_buf(),
             sim,
+            ts_text: kept,
         })
     }
 
-    fn append_row(&self) -> Result<()> {
+    /// Rewrite `timeseries.csv` from the rows so far (temporary name, rename).
+    fn write_timeseries(&self) -> Result<()> {
+        output::write_atomic(&self.dir.join("timeseries.csv"), self.ts_text.as_bytes())
+    }
+
+    fn append_row(&mut self) -> Result<()> {
         let (to, ti) = wall_torques(&self.sim, &self.groups);
         let cell = Cell::of(&self.case)?;
         let full = (2.0 * std::f64::consts::PI / cell.sector) * (to - ti);
         let (contacts, bridges) = self.sim.contact_counts();
         let ke = self.sim.particles.kinetic_energy();
         let l = mobile_angular_momentum(&self.sim, &self.groups);
-        let path = self.dir.join("timeseries.csv");
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .with_context(|| format!("cannot append to {}", path.display()))?;
         writeln!(
-            f,
+            self.ts_text,
             "{:?},{:?},{:?},{:?},{:?},{contacts},{bridges},{:?},{:?}",
             self.sim.time(),
             to,
@@ -842,7 +853,8 @@ impl ShearRun {
             ke,
             l
         )
-        .with_context(|| format!("cannot write {}", path.display()))
+        .expect("writing to a String cannot fail");
+        Ok(())
     }
 
     fn snapshot(&self, k: u64) -> Result<()> {
@@ -905,15 +917,17 @@ impl ShearRun {
                 self.sim.set_recording(false);
             }
             if next.is_multiple_of(snap_every) || next == end {
+                // The time series first: a checkpoint never runs ahead of it.
+                self.write_timeseries()?;
                 checkpoint::write(&self.dir.join("checkpoint.bin"), &self.sim.checkpoint())?;
             }
             progress(self.sim.step_count(), total);
         }
         let wall = start.elapsed().as_secs_f64();
         let summary = self.summary(wall, self.sim.step_count() - step0, timings0)?;
-        std::fs::write(
-            self.dir.join("summary.json"),
-            serde_json::to_string_pretty(&summary)?,
+        output::write_atomic(
+            &self.dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
         Ok(summary)
     }

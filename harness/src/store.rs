@@ -1,0 +1,855 @@
+//! The run store: a directory holding every run of the sweeps, each under a
+//! key made from the hash of its inputs, so that a finished run is never
+//! done again and an interrupted one continues where it stopped.
+//!
+//! Layout (format 1; every file is written under a temporary name and
+//! renamed):
+//!
+//! ```text
+//! STORE/store.json                    {"format": "wetcell-store", "version": 1}
+//! STORE/lock                          the sweep holding the store (pid, host, since)
+//! STORE/states/<case>-<hash12>/       one prepared state per case: state.csv, prepare.json
+//! STORE/runs/<key>/spec.json          the run's inputs (RunSpec); key = first 16 hex of their SHA-256
+//! STORE/runs/<key>/status.json        pending | running | done | failed, attempts, reasons
+//! STORE/runs/<key>/<label>/           the run directory (timeseries.csv, summary.json, snapshots/, ...)
+//! STORE/report/, STORE/gate.xml       the report and gate of the last sweep
+//! STORE/slurm/<batch>/                batch scripts, key lists and logs of `--executor slurm`
+//! ```
+//!
+//! A run's key covers the code and its version, the case (its resolved TOML),
+//! the prepared state (its hash), the bridge volume, the replica and its
+//! seed, the duration, the snapshot setting, and wetcell's version and commit.
+//! Threads are not part of it: the native engine's results do not depend on
+//! them (the determinism tests check this).
+
+use crate::case::Case;
+use crate::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
+use crate::state;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// Version of the store layout.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Everything a run's result depends on; its hash is the run's key.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunSpec {
+    /// Profile name or case file, as the sweep was given it.
+    pub profile: String,
+    /// Case name.
+    pub case: String,
+    /// SHA-256 of the resolved case TOML.
+    pub case_sha256: String,
+    /// Hash of the prepared state file the run starts from.
+    pub state_sha256: String,
+    /// Code: `native`, `liggghts` or `yade`.
+    pub code: String,
+    /// Contact laws: `profile` (the case's) or `yade` (the normal force
+    /// clipped at zero and YADE's Willett_analytic bridge).
+    pub laws: String,
+    /// Bridge volume, nl.
+    pub volume_nl: f64,
+    /// Replica number (0: the prepared state as it is).
+    pub replica: u32,
+    /// Seed of the replica's velocity perturbation (0 for replica 0).
+    pub seed: u64,
+    /// Simulated shear time, s.
+    pub duration_s: f64,
+    /// Particle and contact snapshots written.
+    pub snapshots: bool,
+    /// wetcell version and commit.
+    pub wetcell: String,
+    /// The code's version line.
+    pub code_version: String,
+}
+
+impl RunSpec {
+    /// The run's key: the first 16 hex digits of the SHA-256 of the spec's
+    /// JSON (fields in declaration order).
+    pub fn key(&self) -> String {
+        let json = serde_json::to_string(self).expect("a spec serialises");
+        let h = Sha256::digest(json.as_bytes());
+        h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The run directory's name: `<code>[-yadelaws]-vb-<V>nl-r<k>` (the
+    /// report reads the laws from `-yadelaws-`).
+    pub fn label(&self) -> String {
+        let tag = if self.laws == "yade" && self.code != "yade" {
+            "-yadelaws"
+        } else {
+            ""
+        };
+        format!(
+            "{}{tag}-vb-{}nl-r{}",
+            self.code, self.volume_nl, self.replica
+        )
+    }
+
+    /// A line for tables: code, laws, volume, replica.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({} laws) {} nl r{}",
+            self.code, self.laws, self.volume_nl, self.replica
+        )
+    }
+}
+
+/// State of a run.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "state", rename_all = "lowercase")]
+pub enum RunState {
+    /// Planned, not started (or given back to pending for a retry).
+    Pending,
+    /// Started by process `pid` on `host` (`executor`: `local` or
+    /// `slurm <job id>`).
+    Running {
+        /// Process id.
+        pid: u32,
+        /// Host name.
+        host: String,
+        /// Who runs it.
+        executor: String,
+    },
+    /// Finished; its run directory holds summary.json.
+    Done,
+    /// Failed, with the reason.
+    Failed {
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// A run's status file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Status {
+    /// Current state.
+    #[serde(flatten)]
+    pub state: RunState,
+    /// Attempts started so far.
+    pub attempts: u32,
+    /// When the status was written (UTC, RFC 3339).
+    pub updated_utc: String,
+    /// Steps done and total, where known.
+    #[serde(default)]
+    pub progress: Option<(u64, u64)>,
+    /// Reasons of earlier failed attempts, oldest first.
+    #[serde(default)]
+    pub past_failures: Vec<String>,
+}
+
+impl Status {
+    fn pending() -> Status {
+        Status {
+            state: RunState::Pending,
+            attempts: 0,
+            updated_utc: utc_now(),
+            progress: None,
+            past_failures: Vec::new(),
+        }
+    }
+
+    /// The state as shown by `wetcell store ls`: `running` with a process
+    /// that is gone on this host reads `interrupted`.
+    pub fn shown(&self) -> String {
+        match &self.state {
+            RunState::Pending => "pending".into(),
+            RunState::Running { pid, host, .. } if host == &hostname() && !pid_alive(*pid) => {
+                format!("interrupted (pid {pid} gone)")
+            }
+            RunState::Running { executor, .. } => format!("running ({executor})"),
+            RunState::Done => "done".into(),
+            RunState::Failed { reason } => format!("failed: {reason}"),
+        }
+    }
+}
+
+/// One run in the store.
+#[derive(Clone, Debug)]
+pub struct Entry {
+    /// Key.
+    pub key: String,
+    /// Inputs.
+    pub spec: RunSpec,
+    /// Status.
+    pub status: Status,
+}
+
+/// The store directory.
+#[derive(Clone, Debug)]
+pub struct Store {
+    /// Its root.
+    pub root: PathBuf,
+}
+
+/// The store's lock, released (the lock file removed) when dropped.
+#[derive(Debug)]
+pub struct StoreLock {
+    path: PathBuf,
+    /// A stale lock found and replaced, described.
+    pub replaced_stale: Option<String>,
+}
+
+impl Drop for StoreLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Contents of the lock file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LockInfo {
+    /// Process id of the holder.
+    pub pid: u32,
+    /// Its host.
+    pub host: String,
+    /// Since when (UTC).
+    pub since_utc: String,
+    /// What it runs.
+    pub command: String,
+}
+
+impl Store {
+    /// Open (create if needed) the store at `root`.
+    pub fn open(root: &Path) -> Result<Store> {
+        std::fs::create_dir_all(root.join("runs"))
+            .with_context(|| format!("cannot create the store {}", root.display()))?;
+        std::fs::create_dir_all(root.join("states"))
+            .with_context(|| format!("cannot create {}", root.join("states").display()))?;
+        let meta = root.join("store.json");
+        if meta.exists() {
+            let text = std::fs::read_to_string(&meta)
+                .with_context(|| format!("cannot read {}", meta.display()))?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a store description", meta.display()))?;
+            if v["format"] != "wetcell-store" || v["version"] != FORMAT_VERSION {
+                bail!(
+                    "{}: expected {{\"format\": \"wetcell-store\", \"version\": {FORMAT_VERSION}}}, found {v}",
+                    meta.display()
+                );
+            }
+        } else {
+            crate::output::write_atomic(
+                &meta,
+                serde_json::json!({"format": "wetcell-store", "version": FORMAT_VERSION})
+                    .to_string()
+                    .as_bytes(),
+            )?;
+        }
+        Ok(Store {
+            root: root.to_path_buf(),
+        })
+    }
+
+    /// Take the store's lock for `command`. A lock of a process that is
+    /// gone (same host, no such pid) is stale: it is replaced, and said so in
+    /// [`StoreLock::replaced_stale`]. A live holder is an error naming it.
+    pub fn lock(&self, command: &str) -> Result<StoreLock> {
+        let path = self.root.join("lock");
+        let me = LockInfo {
+            pid: std::process::id(),
+            host: hostname(),
+            since_utc: utc_now(),
+            command: command.into(),
+        };
+        let mut replaced = None;
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    f.write_all(serde_json::to_string(&me)?.as_bytes())
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                    return Ok(StoreLock {
+                        path,
+                        replaced_stale: replaced,
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    let holder: Option<LockInfo> = serde_json::from_str(&text).ok();
+                    match holder {
+                        Some(h) if h.host == me.host && !pid_alive(h.pid) => {
+                            replaced = Some(format!(
+                                "stale lock of pid {} on {} (`{}`, since {}): that process is gone, lock replaced",
+                                h.pid, h.host, h.command, h.since_utc
+                            ));
+                            std::fs::remove_file(&path).with_context(|| {
+                                format!("cannot remove the stale lock {}", path.display())
+                            })?;
+                        }
+                        Some(h) => bail!(
+                            "the store {} is locked by pid {} on {} (`{}`, since {}); if that process is gone, remove {}",
+                            self.root.display(),
+                            h.pid,
+                            h.host,
+                            h.command,
+                            h.since_utc,
+                            path.display()
+                        ),
+                        None if text.is_empty() => {
+                            // A lock being written this instant, or left empty
+                            // by a crash between create and write.
+                            replaced = Some(format!("empty lock file {} replaced", path.display()));
+                            std::fs::remove_file(&path).ok();
+                        }
+                        None => bail!(
+                            "{}: not a lock file ({text:?}); remove it if no sweep is running",
+                            path.display()
+                        ),
+                    }
+                }
+                Err(e) => {
+                    return Err(e).with_context(|| format!("cannot create {}", path.display()))
+                }
+            }
+        }
+        bail!("cannot take the lock {}", path.display())
+    }
+
+    /// Folder of run `key`.
+    pub fn run_root(&self, key: &str) -> PathBuf {
+        self.root.join("runs").join(key)
+    }
+
+    /// The run directory of a spec (inside its run folder).
+    pub fn run_dir(&self, spec: &RunSpec) -> PathBuf {
+        self.run_root(&spec.key()).join(spec.label())
+    }
+
+    /// Folder of the prepared state of `case`.
+    pub fn state_dir(&self, case: &Case) -> PathBuf {
+        self.root.join("states").join(format!(
+            "{}-{}",
+            sanitize(&case.spec.name),
+            &case_sha256(case)[..12]
+        ))
+    }
+
+    /// Add a run (a no-op when its key is already there); returns the key.
+    pub fn add(&self, spec: &RunSpec) -> Result<String> {
+        let key = spec.key();
+        let dir = self.run_root(&key);
+        let spec_path = dir.join("spec.json");
+        if spec_path.exists() {
+            let old = self.spec(&key)?;
+            if &old != spec {
+                bail!(
+                    "{}: holds another run under the same key (hash collision?)",
+                    spec_path.display()
+                );
+            }
+            return Ok(key);
+        }
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        crate::output::write_atomic(
+            &dir.join("status.json"),
+            serde_json::to_string_pretty(&Status::pending())?.as_bytes(),
+        )?;
+        crate::output::write_atomic(&spec_path, serde_json::to_string_pretty(spec)?.as_bytes())?;
+        Ok(key)
+    }
+
+    /// The spec of run `key`.
+    pub fn spec(&self, key: &str) -> Result<RunSpec> {
+        let p = self.run_root(key).join("spec.json");
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not a run spec", p.display()))
+    }
+
+    /// The status of run `key`.
+    pub fn status(&self, key: &str) -> Result<Status> {
+        let p = self.run_root(key).join("status.json");
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not a run status", p.display()))
+    }
+
+    /// Write the status of run `key`.
+    pub fn set_status(&self, key: &str, status: &Status) -> Result<()> {
+        let mut s = status.clone();
+        s.updated_utc = utc_now();
+        crate::output::write_atomic(
+            &self.run_root(key).join("status.json"),
+            serde_json::to_string_pretty(&s)?.as_bytes(),
+        )
+    }
+
+    /// Mark run `key` failed with `reason` (keeping its attempts).
+    pub fn fail(&self, key: &str, reason: &str) -> Result<()> {
+        let mut s = self.status(key)?;
+        s.state = RunState::Failed {
+            reason: reason.to_string(),
+        };
+        self.set_status(key, &s)
+    }
+
+    /// Every run in the store, sorted by case, code, laws, volume, replica.
+    /// A run folder without a readable spec is reported as an error.
+    pub fn list(&self) -> Result<Vec<Entry>> {
+        let dir = self.root.join("runs");
+        let mut out = Vec::new();
+        for e in
+            std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))?
+        {
+            let e = e.with_context(|| format!("cannot list {}", dir.display()))?;
+            let key = e.file_name().to_string_lossy().to_string();
+            if !e.path().join("spec.json").exists() {
+                continue; // a run being added
+            }
+            out.push(Entry {
+                spec: self.spec(&key)?,
+                status: self.status(&key)?,
+                key,
+            });
+        }
+        out.sort_by(|a, b| {
+            (&a.spec.case, &a.spec.code, &a.spec.laws)
+                .cmp(&(&b.spec.case, &b.spec.code, &b.spec.laws))
+                .then(a.spec.volume_nl.total_cmp(&b.spec.volume_nl))
+                .then(a.spec.replica.cmp(&b.spec.replica))
+        });
+        Ok(out)
+    }
+
+    /// The `store ls` table.
+    pub fn table(&self) -> Result<String> {
+        let mut s = format!(
+            "{:<16} {:<16} {:<9} {:<8} {:>9} {:>3} {:>8} {:>9}  state\n",
+            "key", "case", "code", "laws", "V_b [nl]", "r", "t [s]", "progress"
+        );
+        for e in self.list()? {
+            let progress = match (&e.status.state, e.status.progress) {
+                (RunState::Done, _) => "100 %".to_string(),
+                (_, Some((d, t))) if t > 0 => format!("{:.0} %", 100.0 * d as f64 / t as f64),
+                _ => "-".into(),
+            };
+            s.push_str(&format!(
+                "{:<16} {:<16} {:<9} {:<8} {:>9} {:>3} {:>8} {:>9}  {}{}\n",
+                e.key,
+                e.spec.case,
+                e.spec.code,
+                e.spec.laws,
+                e.spec.volume_nl,
+                e.spec.replica,
+                e.spec.duration_s,
+                progress,
+                e.status.shown(),
+                if e.status.attempts > 1 {
+                    format!(" ({} attempts)", e.status.attempts)
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        Ok(s)
+    }
+}
+
+/// SHA-256 (hex) of a case's resolved TOML.
+pub fn case_sha256(case: &Case) -> String {
+    Sha256::digest(case.to_toml().as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// This machine's short host name.
+pub fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().split('.').next().unwrap_or("").to_string())
+        .unwrap_or_else(|_| "unknown-host".into())
+}
+
+/// Whether process `pid` exists on this host (and is not a zombie).
+pub fn pid_alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(s) => {
+            // Field 3, after the parenthesised command name, is the state.
+            let state = s
+                .rsplit(')')
+                .next()
+                .and_then(|r| r.split_whitespace().next());
+            state != Some("Z") && state != Some("X")
+        }
+        Err(_) => false,
+    }
+}
+
+/// Now, UTC, RFC 3339 to the second.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    utc_of(secs)
+}
+
+/// Seconds since 1970 as UTC RFC 3339 (days to civil date after Howard
+/// Hinnant, "chrono-Compatible Low-Level Date Algorithms").
+pub fn utc_of(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        (rem % 3600) / 60,
+        rem % 60
+    )
+}
+
+/// wetcell's version and commit, as run specs record them.
+pub fn wetcell_id() -> String {
+    format!("{} {}", env!("CARGO_PKG_VERSION"), crate::COMMIT)
+}
+
+/// The prepared state of a replica: replica 0 is the state itself; replica
+/// `k > 0` adds to every free particle's velocity a perturbation of 1e-6 m/s
+/// per component, uniform in [-1, 1] times that, drawn from ChaCha8 seeded
+/// with `seed` (the sheared flow forgets it within a fraction of a second,
+/// so replicas are independent samples of the same steady state).
+pub fn replica_state(st: &state::State, seed: u64) -> state::State {
+    use rand::{Rng, SeedableRng};
+    let mut out = st.clone();
+    if seed == 0 {
+        return out;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    for p in out.particles.iter_mut() {
+        if matches!(p.motion, wetcell_engine::Motion::Free) {
+            for c in 0..3 {
+                p.velocity[c] += 1e-6 * rng.gen_range(-1.0..1.0);
+            }
+        }
+    }
+    out
+}
+
+/// The seed of replica `k` of a case (0 for `k == 0`).
+pub fn replica_seed(case_sha: &str, k: u32) -> u64 {
+    if k == 0 {
+        return 0;
+    }
+    let h = Sha256::digest(format!("{case_sha} replica {k}").as_bytes());
+    u64::from_le_bytes(h[..8].try_into().expect("8 bytes")) | 1
+}
+
+/// Run `key` to its end in this process with `threads` threads: a native
+/// run of the case's laws continues from its checkpoint when it has one;
+/// the other runs (LIGGGHTS, YADE, native with YADE's laws) have no
+/// checkpoint and start again from their first step. The status moves to
+/// running, then done or failed; `progress(done, total)` is called as steps
+/// are done. Returns the summary.
+pub fn execute(
+    store: &Store,
+    key: &str,
+    threads: usize,
+    executor: &str,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<ShearSummary> {
+    let spec = store.spec(key)?;
+    let mut status = store.status(key)?;
+    if status.state == RunState::Done {
+        let s = read_summary(&store.run_dir(&spec))?;
+        return Ok(s);
+    }
+    if let RunState::Failed { reason } = &status.state {
+        status.past_failures.push(reason.clone());
+    }
+    status.attempts += 1;
+    status.state = RunState::Running {
+        pid: std::process::id(),
+        host: hostname(),
+        executor: executor.into(),
+    };
+    store.set_status(key, &status)?;
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        execute_inner(store, &spec, threads, progress)
+    }))
+    .unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "panic".into());
+        Err(anyhow::anyhow!("panicked: {msg}"))
+    });
+    match result {
+        Ok(s) => {
+            status.state = RunState::Done;
+            status.progress = Some((s.steps, s.steps));
+            store.set_status(key, &status)?;
+            Ok(s)
+        }
+        Err(e) => {
+            status.state = RunState::Failed {
+                reason: format!("{e:#}"),
+            };
+            // On a full disk even this may fail: the run then reads as
+            // interrupted and is retried all the same.
+            if let Err(e2) = store.set_status(key, &status) {
+                eprintln!("cannot record the failure of run {key}: {e2:#}");
+            }
+            Err(e)
+        }
+    }
+}
+
+/// A run directory's summary.
+pub fn read_summary(dir: &Path) -> Result<ShearSummary> {
+    let p = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a run summary", p.display()))
+}
+
+fn execute_inner(
+    store: &Store,
+    spec: &RunSpec,
+    threads: usize,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<ShearSummary> {
+    let st_path = store.state_path_of(spec)?;
+    let dir = store.run_dir(spec);
+    let volume = spec.volume_nl * 1e-12;
+    if spec.code == "native" && spec.laws == "profile" {
+        let run = if dir.join("checkpoint.bin").exists() {
+            ShearRun::resume(&dir, Some(threads), None)?
+        } else {
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            let start_state = store.run_root(&spec.key()).join("initial-state.csv");
+            let st = state::read(&st_path)?;
+            state::write(&start_state, &replica_state(&st, spec.seed))?;
+            ShearRun::start(
+                &start_state,
+                ShearOptions {
+                    volume_m3: volume,
+                    duration_s: spec.duration_s,
+                    threads,
+                    snapshots: spec.snapshots,
+                },
+                &dir,
+            )?
+        };
+        let mut run = run;
+        return run.run(None, progress);
+    }
+    // The job-based codes: from the first step, in a fresh work folder.
+    let st = replica_state(&state::read(&st_path)?, spec.seed);
+    let case = crate::case::parse(
+        &format!("{} (embedded case)", st_path.display()),
+        &st.case_toml,
+    )?;
+    let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
+    let job = if spec.laws == "yade" {
+        shearcell::yade_parity(&base)
+    } else {
+        base
+    };
+    let code: Box<dyn wetcell_adapters::Code> = match spec.code.as_str() {
+        "native" => Box::new(crate::native::Native { threads }),
+        "yade" => Box::new(wetcell_adapters::yade::Yade::default()),
+        "liggghts" => Box::new(wetcell_adapters::liggghts::Liggghts::default()),
+        other => bail!("run spec: unknown code `{other}`"),
+    };
+    let work = store.run_root(&spec.key()).join("work");
+    if work.exists() {
+        std::fs::remove_dir_all(&work)
+            .with_context(|| format!("cannot remove {}", work.display()))?;
+    }
+    progress(0, job.steps);
+    let o = wetcell_adapters::run_job(code.as_ref(), &job, Some(&work))?;
+    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), &o)?;
+    std::fs::remove_dir_all(&work).ok();
+    progress(job.steps, job.steps);
+    Ok(s)
+}
+
+impl Store {
+    /// The prepared state file a spec starts from (checked against its hash).
+    pub fn state_path_of(&self, spec: &RunSpec) -> Result<PathBuf> {
+        let dir = self.root.join("states");
+        for e in
+            std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))?
+        {
+            let p = e?.path().join("state.csv");
+            if p.exists()
+                && p.parent()
+                    .and_then(|d| d.file_name())
+                    .is_some_and(|n| n.to_string_lossy().ends_with(&spec.case_sha256[..12]))
+            {
+                let st = state::read(&p)?;
+                if st.hash() != spec.state_sha256 {
+                    bail!(
+                        "{}: state hash {} differs from the run's {} (the prepared state was replaced)",
+                        p.display(),
+                        st.hash(),
+                        spec.state_sha256
+                    );
+                }
+                return Ok(p);
+            }
+        }
+        bail!(
+            "no prepared state for case `{}` (hash {}) in {}",
+            spec.case,
+            &spec.case_sha256[..12],
+            dir.display()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_of_known_dates() {
+        assert_eq!(utc_of(0), "1970-01-01T00:00:00Z");
+        // 2000-02-29 12:34:56 UTC (a leap day).
+        assert_eq!(utc_of(951_827_696), "2000-02-29T12:34:56Z");
+        // `date -u -d @1797206400`: Mon Dec 14 00:00:00 UTC 2026.
+        assert_eq!(utc_of(1_797_206_400), "2026-12-14T00:00:00Z");
+    }
+
+    fn spec() -> RunSpec {
+        RunSpec {
+            profile: "smoke".into(),
+            case: "smoke".into(),
+            case_sha256: "ab".repeat(32),
+            state_sha256: "cd".repeat(32),
+            code: "native".into(),
+            laws: "profile".into(),
+            volume_nl: 20.0,
+            replica: 0,
+            seed: 0,
+            duration_s: 1.0,
+            snapshots: true,
+            wetcell: "0.1.0 abc".into(),
+            code_version: "native".into(),
+        }
+    }
+
+    #[test]
+    fn key_changes_with_every_input() {
+        let a = spec();
+        let k = a.key();
+        assert_eq!(k.len(), 16);
+        assert_eq!(k, spec().key(), "the key is a function of the inputs");
+        let mut b = spec();
+        b.volume_nl = 20.000001;
+        assert_ne!(b.key(), k);
+        let mut b = spec();
+        b.replica = 1;
+        assert_ne!(b.key(), k);
+        let mut b = spec();
+        b.code_version = "native 2".into();
+        assert_ne!(b.key(), k);
+        let mut b = spec();
+        b.wetcell = "0.1.0 def".into();
+        assert_ne!(b.key(), k);
+    }
+
+    #[test]
+    fn lock_refuses_a_live_holder_and_replaces_a_stale_one() {
+        let d = tempfile::tempdir().unwrap();
+        let s = Store::open(d.path()).unwrap();
+        let l = s.lock("test").unwrap();
+        assert!(l.replaced_stale.is_none());
+        let e = s.lock("second").unwrap_err().to_string();
+        assert!(e.contains("is locked by pid"), "{e}");
+        assert!(e.contains(&std::process::id().to_string()), "{e}");
+        drop(l);
+        // A lock left by a process that is gone: pid beyond pid_max.
+        let stale = LockInfo {
+            pid: 4_194_399,
+            host: hostname(),
+            since_utc: "2026-01-01T00:00:00Z".into(),
+            command: "sweep".into(),
+        };
+        std::fs::write(
+            d.path().join("lock"),
+            serde_json::to_string(&stale).unwrap(),
+        )
+        .unwrap();
+        let l = s.lock("third").unwrap();
+        let msg = l.replaced_stale.clone().unwrap();
+        assert!(msg.contains("stale lock of pid 4194399"), "{msg}");
+    }
+
+    #[test]
+    fn add_is_idempotent_and_list_shows_pending() {
+        let d = tempfile::tempdir().unwrap();
+        let s = Store::open(d.path()).unwrap();
+        let k1 = s.add(&spec()).unwrap();
+        let k2 = s.add(&spec()).unwrap();
+        assert_eq!(k1, k2);
+        let l = s.list().unwrap();
+        assert_eq!(l.len(), 1);
+        assert_eq!(l[0].status.state, RunState::Pending);
+        assert!(s.table().unwrap().contains("pending"));
+        s.fail(&k1, "disk full").unwrap();
+        assert!(s.table().unwrap().contains("failed: disk full"));
+    }
+
+    #[test]
+    fn replica_zero_is_the_state_and_others_differ_reproducibly() {
+        let st = state::State {
+            case_name: "x".into(),
+            case_toml: String::new(),
+            time: 0.0,
+            particles: vec![wetcell_engine::ParticleInit {
+                id: 1,
+                radius: 1e-3,
+                density: 2500.0,
+                position: wetcell_engine::DVec3::ZERO,
+                velocity: wetcell_engine::DVec3::ZERO,
+                spin: wetcell_engine::DVec3::ZERO,
+                motion: wetcell_engine::Motion::Free,
+            }],
+            groups: vec![state::Group::Mobile],
+        };
+        assert_eq!(
+            replica_state(&st, 0).particles[0].velocity,
+            st.particles[0].velocity
+        );
+        let seed = replica_seed("abc", 1);
+        assert_ne!(seed, 0);
+        let a = replica_state(&st, seed).particles[0].velocity;
+        let b = replica_state(&st, seed).particles[0].velocity;
+        assert_eq!(a, b);
+        assert!(a.length() > 0.0 && a.abs().max_element() <= 1e-6);
+        assert_ne!(replica_seed("abc", 2), seed);
+    }
+}

@@ -1,0 +1,437 @@
+//! `wetcell sweep`: plan every run of a profile (codes x bridge volumes x
+//! replicas) in a run store, share one prepared state among them, and run
+//! what is not done yet with local workers (or hand it to Slurm, see
+//! [`crate::slurm`]).
+//!
+//! Cores: a run takes as many cores as it has threads (the native engine) or
+//! processes (LIGGGHTS runs one MPI rank here, YADE one thread); workers are
+//! started while the running runs' cores stay within `--cores`.
+//!
+//! Resumption: the sweep holds the store's lock; a run found `running` with
+//! its process gone was interrupted and is run again (a native run of the
+//! case's laws from its checkpoint, bit for bit as if never stopped; the
+//! others from their first step); `failed` runs are retried; `done` runs are
+//! never redone.
+
+use crate::case::Case;
+use crate::profiles;
+use crate::shearcell;
+use crate::state;
+use crate::store::{self, RunSpec, RunState, Store};
+use anyhow::{bail, Context, Result};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Options of a sweep.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// Profile name or case file.
+    pub profile: String,
+    /// Codes asked for.
+    pub codes: Vec<String>,
+    /// Bridge volumes, m^3.
+    pub volumes_m3: Vec<f64>,
+    /// Replicas per (code, volume); replica 0 starts from the prepared
+    /// state, the others from a perturbed copy.
+    pub replicas: u32,
+    /// Simulated shear time, s (default: the case's).
+    pub duration_s: Option<f64>,
+    /// Write snapshots.
+    pub snapshots: bool,
+    /// Cores the workers may use together.
+    pub cores: usize,
+    /// Threads of each native run (default: 1 when there are at least as
+    /// many runs to do as cores, else the cores shared out).
+    pub threads_per_run: Option<usize>,
+}
+
+/// A planned sweep: its case, prepared state, and runs.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The case.
+    pub case: Case,
+    /// The prepared state file in the store.
+    pub state: PathBuf,
+    /// Keys and specs of every run of the sweep, in plan order.
+    pub runs: Vec<(String, RunSpec)>,
+    /// Codes or runs left out, with the reason.
+    pub skipped: Vec<String>,
+}
+
+/// A run that failed, with the reason.
+#[derive(Clone, Debug)]
+pub struct Failure {
+    /// Key.
+    pub key: String,
+    /// The run, described.
+    pub run: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// Steps of a run of `duration` s of `case`.
+pub fn run_steps(case: &Case, duration: f64) -> u64 {
+    (duration / case.dt).round() as u64
+}
+
+/// The store's prepared state of `case`, prepared (and written under a
+/// temporary name, then renamed) when missing. `log` gets progress lines.
+pub fn prepared_state(
+    store: &Store,
+    case: &Case,
+    threads: usize,
+    log: &mut dyn FnMut(String),
+) -> Result<PathBuf> {
+    let dir = store.state_dir(case);
+    let path = dir.join("state.csv");
+    if path.exists() {
+        return Ok(path);
+    }
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    log(format!(
+        "preparing `{}` into {} ...",
+        case.spec.name,
+        path.display()
+    ));
+    let start = Instant::now();
+    let mut last = Instant::now();
+    let (st, rep) = shearcell::prepare(case, threads, &mut |stage, t, ratio| {
+        if last.elapsed() > Duration::from_secs(10) {
+            last = Instant::now();
+            log(format!(
+                "[{:.0} s] prepare {stage}: {t:.2} s simulated, kinetic/elastic = {ratio:.2e}",
+                start.elapsed().as_secs_f64()
+            ));
+        }
+    })?;
+    crate::output::write_atomic(
+        &dir.join("prepare.json"),
+        serde_json::to_string_pretty(&rep)?.as_bytes(),
+    )?;
+    state::write(&path, &st)?;
+    log(format!(
+        "prepared `{}` in {:.1} s: {} mobile particles (state sha256 {})",
+        case.spec.name,
+        rep.wall_s,
+        rep.mobile,
+        st.hash()
+    ));
+    Ok(path)
+}
+
+/// The version line of each code asked for; codes that are missing or
+/// cannot run the case are left out with the reason.
+pub fn available_codes(
+    case: &Case,
+    codes: &[String],
+) -> Result<(Vec<(String, String)>, Vec<String>)> {
+    let cell = shearcell::Cell::of(case)?;
+    let mut ok = Vec::new();
+    let mut skipped = Vec::new();
+    for c in codes {
+        match c.as_str() {
+            "native" => ok.push((
+                "native".to_string(),
+                format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
+            )),
+            name @ ("liggghts" | "yade") => {
+                if cell.n != 1 {
+                    skipped.push(format!(
+                        "{name}: profile `{}` is a {} degree sector and {name} has no angular periodicity (use a 360 degree profile such as crosscode-smoke)",
+                        case.spec.name,
+                        360 / cell.n
+                    ));
+                    continue;
+                }
+                let code: Box<dyn wetcell_adapters::Code> = if name == "yade" {
+                    Box::new(wetcell_adapters::yade::Yade::default())
+                } else {
+                    Box::new(wetcell_adapters::liggghts::Liggghts::default())
+                };
+                match code.version() {
+                    Ok(v) => ok.push((name.to_string(), v)),
+                    Err(e) => skipped.push(format!("{name}: {e}")),
+                }
+            }
+            other => bail!("--codes {other}: expected native, liggghts or yade"),
+        }
+    }
+    Ok((ok, skipped))
+}
+
+/// Plan the sweep in `store`: the prepared state (prepared when missing),
+/// then one run per code, laws, volume and replica, added to the store.
+/// YADE runs YADE's laws; when YADE is in the sweep the native engine runs
+/// them as well, beside the case's.
+pub fn plan(
+    store: &Store,
+    opts: &SweepOptions,
+    threads: usize,
+    log: &mut dyn FnMut(String),
+) -> Result<Plan> {
+    let case = profiles::load(&opts.profile)?;
+    let (codes, skipped) = available_codes(&case, &opts.codes)?;
+    let state_path = prepared_state(store, &case, threads, log)?;
+    let st = state::read(&state_path)?;
+    let state_sha = st.hash();
+    let case_sha = store::case_sha256(&case);
+    let duration = opts.duration_s.unwrap_or(case.spec.time.duration);
+    let has_yade = codes.iter().any(|c| c.0 == "yade");
+    let mut runs = Vec::new();
+    for &v in &opts.volumes_m3 {
+        for r in 0..opts.replicas.max(1) {
+            for (code, version) in &codes {
+                let mut laws = vec![if code == "yade" { "yade" } else { "profile" }];
+                if code == "native" && has_yade {
+                    laws.push("yade");
+                }
+                for l in laws {
+                    let spec = RunSpec {
+                        profile: opts.profile.clone(),
+                        case: case.spec.name.clone(),
+                        case_sha256: case_sha.clone(),
+                        state_sha256: state_sha.clone(),
+                        code: code.clone(),
+                        laws: l.to_string(),
+                        volume_nl: v * 1e12,
+                        replica: r,
+                        seed: store::replica_seed(&case_sha, r),
+                        duration_s: duration,
+                        snapshots: opts.snapshots,
+                        wetcell: store::wetcell_id(),
+                        code_version: version.clone(),
+                    };
+                    let key = store.add(&spec)?;
+                    runs.push((key, spec));
+                }
+            }
+        }
+    }
+    Ok(Plan {
+        case,
+        state: state_path,
+        runs,
+        skipped,
+    })
+}
+
+/// Cores a run takes: its native threads, or 1 for LIGGGHTS (one MPI rank)
+/// and YADE (`-j1`).
+pub fn run_cores(spec: &RunSpec, native_threads: usize) -> usize {
+    if spec.code == "native" {
+        native_threads
+    } else {
+        1
+    }
+}
+
+/// The runs of a plan still to do: not done, and not running in a live
+/// process elsewhere. Interrupted runs (their process gone) are included.
+pub fn todo(
+    store: &Store,
+    plan: &Plan,
+    log: &mut dyn FnMut(String),
+) -> Result<Vec<(String, RunSpec)>> {
+    let mut out = Vec::new();
+    for (key, spec) in &plan.runs {
+        let s = store.status(key)?;
+        match &s.state {
+            RunState::Done => {}
+            RunState::Running {
+                pid,
+                host,
+                executor,
+            } if !(host == &store::hostname() && !store::pid_alive(*pid))
+                && *pid != std::process::id() =>
+            {
+                log(format!(
+                    "{}: running in pid {pid} on {host} ({executor}), left to it",
+                    spec.describe()
+                ));
+            }
+            _ => out.push((key.clone(), spec.clone())),
+        }
+    }
+    Ok(out)
+}
+
+enum Msg {
+    Progress(usize, u64),
+    Finished(usize, Result<f64, String>),
+}
+
+/// Run the given runs with local workers within `cores`; returns the
+/// failures. `log` gets one line per start and end and a progress line at
+/// most every `every` (the overall steps done, with an estimate of the time
+/// left).
+pub fn run_local(
+    store: &Store,
+    runs: &[(String, RunSpec)],
+    case: &Case,
+    cores: usize,
+    native_threads: usize,
+    every: Duration,
+    log: &(dyn Fn(String) + Sync),
+) -> Result<Vec<Failure>> {
+    let steps: Vec<u64> = runs
+        .iter()
+        .map(|(_, s)| run_steps(case, s.duration_s))
+        .collect();
+    let total: u64 = steps.iter().sum();
+    let mut done_steps = vec![0u64; runs.len()];
+    // Runs continued from a checkpoint start where they stopped.
+    for (k, (key, _)) in runs.iter().enumerate() {
+        if let Ok(s) = store.status(key) {
+            if let Some((d, _)) = s.progress {
+                done_steps[k] = d.min(steps[k]);
+            }
+        }
+    }
+    let start_steps: u64 = done_steps.iter().sum();
+    let mut queue: VecDeque<usize> = (0..runs.len()).collect();
+    let mut free = cores.max(1);
+    let mut running = 0usize;
+    let mut failures = Vec::new();
+    let mut finished = 0usize;
+    let t0 = Instant::now();
+    let mut last_line = Instant::now();
+    let (tx, rx) = mpsc::channel::<Msg>();
+    std::thread::scope(|scope| -> Result<()> {
+        loop {
+            while let Some(&k) = queue.front() {
+                let c = run_cores(&runs[k].1, native_threads).min(cores.max(1));
+                if c > free && running > 0 {
+                    break;
+                }
+                queue.pop_front();
+                free -= c.min(free);
+                running += 1;
+                let tx = tx.clone();
+                let (key, spec) = (&runs[k].0, &runs[k].1);
+                log(format!("start {} [{key}] ({c} cores)", spec.describe()));
+                let threads = if spec.code == "native" { c } else { 1 };
+                scope.spawn(move || {
+                    let mut last = Instant::now();
+                    let mut last_status = Instant::now();
+                    let r = store::execute(store, key, threads, "local", &mut |d, t| {
+                        if last.elapsed() > Duration::from_millis(500) {
+                            last = Instant::now();
+                            let _ = tx.send(Msg::Progress(k, d));
+                        }
+                        if last_status.elapsed() > Duration::from_secs(5) {
+                            last_status = Instant::now();
+                            if let Ok(mut s) = store.status(key) {
+                                s.progress = Some((d, t));
+                                let _ = store.set_status(key, &s);
+                            }
+                        }
+                    });
+                    let _ = tx.send(Msg::Finished(
+                        k,
+                        r.map(|s| s.wall_s).map_err(|e| format!("{e:#}")),
+                    ));
+                });
+            }
+            if running == 0 && queue.is_empty() {
+                return Ok(());
+            }
+            match rx.recv_timeout(Duration::from_millis(200)) {
+                Ok(Msg::Progress(k, d)) => done_steps[k] = d.min(steps[k]),
+                Ok(Msg::Finished(k, r)) => {
+                    running -= 1;
+                    finished += 1;
+                    free += run_cores(&runs[k].1, native_threads).min(cores.max(1));
+                    done_steps[k] = steps[k];
+                    let (key, spec) = &runs[k];
+                    match r {
+                        Ok(wall) => log(format!(
+                            "done  {} [{key}] in {wall:.1} s ({finished}/{} runs)",
+                            spec.describe(),
+                            runs.len()
+                        )),
+                        Err(reason) => {
+                            log(format!("FAILED {} [{key}]: {reason}", spec.describe()));
+                            failures.push(Failure {
+                                key: key.clone(),
+                                run: spec.describe(),
+                                reason,
+                            });
+                        }
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => {}
+            }
+            if last_line.elapsed() >= every {
+                last_line = Instant::now();
+                let d: u64 = done_steps.iter().sum();
+                let el = t0.elapsed().as_secs_f64();
+                let rate = (d - start_steps.min(d)) as f64 / el.max(1e-9);
+                let eta = if rate > 0.0 {
+                    format!("{:.0} s", (total - d) as f64 / rate)
+                } else {
+                    "unknown".into()
+                };
+                log(format!(
+                    "[{el:.0} s] sweep: {:.1} % of {total} run-steps, {finished}/{} runs ended, {running} running, {} failed, ETA {eta}",
+                    100.0 * d as f64 / total.max(1) as f64,
+                    runs.len(),
+                    failures.len()
+                ));
+            }
+        }
+    })?;
+    Ok(failures)
+}
+
+/// The run directories of the plan's finished runs.
+pub fn done_dirs(store: &Store, plan: &Plan) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for (key, spec) in &plan.runs {
+        if store.status(key)?.state == RunState::Done {
+            out.push(store.run_dir(spec));
+        }
+    }
+    Ok(out)
+}
+
+/// Native threads per run: `threads` when given, else 1 when there are at
+/// least as many runs as cores, else the cores shared out.
+pub fn native_threads(threads: Option<usize>, cores: usize, runs: usize) -> usize {
+    threads
+        .unwrap_or_else(|| {
+            if runs >= cores || runs == 0 {
+                1
+            } else {
+                cores / runs
+            }
+        })
+        .clamp(1, cores.max(1))
+}
+
+/// Write the report of the finished runs into `out` (`index.html`,
+/// `report.md`, `summary.json`).
+pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let (rep, analysed) = crate::report::build(dirs, &crate::report::Options::default())?;
+    crate::report::write(out, &rep, &analysed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn native_threads_share_the_cores() {
+        assert_eq!(native_threads(None, 2, 9), 1);
+        assert_eq!(native_threads(None, 2, 1), 2);
+        assert_eq!(native_threads(None, 16, 3), 5);
+        assert_eq!(
+            native_threads(Some(4), 2, 1),
+            2,
+            "never more than the cores"
+        );
+        assert_eq!(native_threads(None, 2, 0), 1);
+    }
+}
