@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # wetcell's full test command (the README's second command; .ci/run calls it).
-# Installs LIGGGHTS and YADE from Debian's packages when missing, then checks
+# Installs LIGGGHTS and YADE from Debian's packages when missing, starts a
+# one-node Slurm cluster (scripts/slurm.sh, installing slurm-wlm and munge
+# when missing) for the sweep tests, then checks
 # formatting and lints and runs every test in the release profile, the same
 # build that `cargo run --release` uses.
 set -euo pipefail
@@ -19,6 +21,15 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 echo "external codes: $(command -v liggghts) $(command -v yade)"
+
+# A real one-node Slurm cluster for the sweep tests (stopped again at exit).
+if [ "$(id -u)" -eq 0 ]; then
+  bash scripts/slurm.sh up
+  trap 'bash scripts/slurm.sh down' EXIT
+  export WETCELL_REQUIRE_SLURM=1
+else
+  echo "not root: the Slurm sweep test is skipped (scripts/slurm.sh up needs root)"
+fi
 
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings

@@ -271,10 +271,7 @@ pub fn decode(b: &[u8], file: &Path) -> Result<Checkpoint> {
 
 /// Write a checkpoint file (temporary name, then renamed).
 pub fn write(path: &Path, cp: &Checkpoint) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, encode(cp)).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+    crate::output::write_atomic(path, &encode(cp))
 }
 
 /// Read a checkpoint file.

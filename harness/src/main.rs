@@ -486,16 +486,22 @@ fn sweep_cmd(a: &SweepArgs) -> Result<ExitCode> {
             &say,
         )?
     };
-    print!("{}", store.table()?);
+    let keys: Vec<String> = plan.runs.iter().map(|r| r.0.clone()).collect();
+    print!("{}", store.table_of(Some(&keys))?);
     let dirs = sweep::done_dirs(&store, &plan)?;
     let mut code = ExitCode::SUCCESS;
     if dirs.is_empty() {
         say("no finished runs: no report".into());
     } else {
         let rdir = store.root.join("report");
-        sweep::report(&dirs, &rdir)?;
-        say(format!("report: {}", rdir.join("index.html").display()));
-        code = gate(&rdir, None, Some(&store.root.join("gate.xml")), None, 3.0)?;
+        match sweep::report(&dirs, &rdir) {
+            Ok(()) => {
+                say(format!("report: {}", rdir.join("index.html").display()));
+                code = gate(&rdir, None, Some(&store.root.join("gate.xml")), None, 3.0)?;
+            }
+            Err(e) if !failures.is_empty() => say(format!("no report: {e:#}")),
+            Err(e) => return Err(e),
+        }
     }
     if !failures.is_empty() {
         for f in &failures {

@@ -320,7 +320,7 @@ pub fn read_snapshot(dir: &Path, k: u64, n: usize) -> Result<wetcell_adapters::S
 /// final name by [`AtomicFile::commit`]; dropped without a commit, only the
 /// temporary file is left.
 pub struct AtomicFile {
-    w: std::io::BufWriter<std::fs::File>,
+    w: Option<std::io::BufWriter<std::fs::File>>,
     tmp: std::path::PathBuf,
     path: std::path::PathBuf,
 }
@@ -334,21 +334,27 @@ impl AtomicFile {
         let f = std::fs::File::create(&tmp)
             .with_context(|| format!("cannot create {}", tmp.display()))?;
         Ok(AtomicFile {
-            w: std::io::BufWriter::new(f),
+            w: Some(std::io::BufWriter::new(f)),
             tmp,
             path: path.to_path_buf(),
         })
     }
 
     /// Flush, sync and rename the file to its final name.
-    pub fn commit(self) -> Result<()> {
-        let f = self
+    pub fn commit(mut self) -> Result<()> {
+        let tmp = self.tmp.clone();
+        let flushed = self
             .w
+            .take()
+            .expect("not committed yet")
             .into_inner()
             .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
-        f.sync_all()
-            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
+            .and_then(|f| f.sync_all());
+        if let Err(e) = flushed {
+            // A full disk: give the space of the partial file back.
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e).with_context(|| format!("cannot write {}", tmp.display()));
+        }
         std::fs::rename(&self.tmp, &self.path).with_context(|| {
             format!(
                 "cannot rename {} to {}",
@@ -361,10 +367,19 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.w.write(buf)
+        self.w.as_mut().expect("not committed").write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        self.w.flush()
+        self.w.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.w.take().is_some() {
+            // Dropped without a commit (a write failed): remove the partial file.
+            let _ = std::fs::remove_file(&self.tmp);
+        }
     }
 }
 
@@ -374,7 +389,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        // A full disk: give the space of the partial file back.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("cannot write {}", tmp.display()));
+    }
     std::fs::rename(&tmp, path)
         .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
 }

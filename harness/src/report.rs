@@ -759,11 +759,23 @@ pub fn build(roots: &[PathBuf], opts: &Options) -> Result<(Report, Vec<Analysed>
     let mut notes = Vec::new();
     for d in &dirs {
         eprintln!("analysing {} ...", d.display());
-        let a = analyse_run(d, opts)?;
+        // A run that cannot be analysed is left out with the reason (the
+        // gate then misses its values and says so), not the whole report.
+        let a = match analyse_run(d, opts) {
+            Ok(a) => a,
+            Err(e) => {
+                eprintln!("not analysed: {e:#}");
+                notes.push(format!("{}: not analysed: {e:#}", d.display()));
+                continue;
+            }
+        };
         if let Some(e) = &a.result.band_error {
             notes.push(format!("{}: no band fit: {e}", d.display()));
         }
         analysed.push(a);
+    }
+    if analysed.is_empty() {
+        bail!("no run could be analysed: {}", notes.join("; "));
     }
     analysed.sort_by(|a, b| {
         (&a.result.case, &a.result.code, &a.result.laws)

@@ -380,6 +380,9 @@ pub fn run(
     let t0 = Instant::now();
     let mut last = Instant::now() - Duration::from_secs(60);
     let mut misses = 0;
+    // The last state squeue showed for each task: a task cancelled while
+    // pending leaves no record in `scontrol` either.
+    let mut last_seen: BTreeMap<String, String> = BTreeMap::new();
     loop {
         let q = match squeue(&ids) {
             Ok(q) => {
@@ -394,6 +397,9 @@ pub fn run(
             }
             Err(e) => return Err(e.context("Slurm stopped answering; the store keeps every finished run: start the sweep again")),
         };
+        for (task, state) in &q {
+            last_seen.insert(task.clone(), state.clone());
+        }
         if q.is_empty() {
             break;
         }
@@ -422,9 +428,15 @@ pub fn run(
             if status.state == RunState::Done {
                 continue;
             }
+            let seen = last_seen
+                .get(&task)
+                .map(|s| format!("last seen {s}"))
+                .unwrap_or_else(|| "never seen in squeue".into());
             let slurm_end = scontrol_state(&task)
                 .map(|(s, r)| format!("{s}, reason {r}"))
-                .unwrap_or_else(|| "end state no longer known to Slurm (node lost?)".into());
+                .unwrap_or_else(|| {
+                    format!("{seen}, then gone from the queue with no record in scontrol (cancelled while pending, or its node lost)")
+                });
             let log = dir.join("logs").join(format!("{id}_{k}.out"));
             let reason = match &status.state {
                 RunState::Failed { reason } => {

@@ -141,7 +141,7 @@ fn row(p: &ParticleInit, g: Group) -> String {
 /// Write a state file (to a temporary name, then renamed).
 pub fn write(path: &Path, state: &State) -> Result<()> {
     let tmp = path.with_extension("tmp");
-    {
+    let written = (|| -> Result<()> {
         let f = std::fs::File::create(&tmp)
             .with_context(|| format!("cannot create {}", tmp.display()))?;
         let mut w = std::io::BufWriter::new(f);
@@ -159,6 +159,12 @@ pub fn write(path: &Path, state: &State) -> Result<()> {
         }
         w.flush()
             .with_context(|| format!("cannot write {}", tmp.display()))?;
+        Ok(())
+    })();
+    if let Err(e) = written {
+        // A full disk: give the space of the partial file back.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
     }
     std::fs::rename(&tmp, path)
         .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;

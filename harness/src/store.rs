@@ -421,11 +421,19 @@ impl Store {
 
     /// The `store ls` table.
     pub fn table(&self) -> Result<String> {
+        self.table_of(None)
+    }
+
+    /// The table of the runs with the given keys (all runs for `None`).
+    pub fn table_of(&self, keys: Option<&[String]>) -> Result<String> {
         let mut s = format!(
             "{:<16} {:<16} {:<9} {:<8} {:>9} {:>3} {:>8} {:>9}  state\n",
             "key", "case", "code", "laws", "V_b [nl]", "r", "t [s]", "progress"
         );
         for e in self.list()? {
+            if keys.is_some_and(|k| !k.contains(&e.key)) {
+                continue;
+            }
             let progress = match (&e.status.state, e.status.progress) {
                 (RunState::Done, _) => "100 %".to_string(),
                 (_, Some((d, t))) if t > 0 => format!("{:.0} %", 100.0 * d as f64 / t as f64),
@@ -690,6 +698,7 @@ fn execute_inner(
     }
     progress(0, job.steps);
     let o = wetcell_adapters::run_job(code.as_ref(), &job, Some(&work))?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), &o)?;
     std::fs::remove_dir_all(&work).ok();
     progress(job.steps, job.steps);

@@ -121,12 +121,12 @@ pub fn prepared_state(
     Ok(path)
 }
 
+/// Codes with their version lines, and the codes left out with the reason.
+pub type Availability = (Vec<(String, String)>, Vec<String>);
+
 /// The version line of each code asked for; codes that are missing or
 /// cannot run the case are left out with the reason.
-pub fn available_codes(
-    case: &Case,
-    codes: &[String],
-) -> Result<(Vec<(String, String)>, Vec<String>)> {
+pub fn available_codes(case: &Case, codes: &[String]) -> Result<Availability> {
     let cell = shearcell::Cell::of(case)?;
     let mut ok = Vec::new();
     let mut skipped = Vec::new();
@@ -243,7 +243,7 @@ pub fn todo(
                 pid,
                 host,
                 executor,
-            } if !(host == &store::hostname() && !store::pid_alive(*pid))
+            } if (host != &store::hostname() || store::pid_alive(*pid))
                 && *pid != std::process::id() =>
             {
                 log(format!(

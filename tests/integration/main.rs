@@ -9,6 +9,7 @@ mod liggghts;
 mod micro;
 mod output_corpus;
 mod shearcell;
+mod sweep;
 mod yade;
 
 /// The repository root.

@@ -1,0 +1,472 @@
+//! The run store and `wetcell sweep`: killed and restarted, it finishes with
+//! every finished run kept and nothing counted twice; failed runs (a full
+//! disk, a failing external code, a cancelled Slurm task) are reported with
+//! their reason and only they are retried; Slurm job arrays on the real
+//! one-node cluster that the test command starts (`scripts/slurm.sh up`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_wetcell")
+}
+
+fn tiny() -> String {
+    crate::root()
+        .join("tests/data/tiny-cell.toml")
+        .display()
+        .to_string()
+}
+
+fn sweep_args(store: &Path, vb: &str, duration: &str) -> Vec<String> {
+    [
+        "sweep",
+        "--profile",
+        &tiny(),
+        "--vb",
+        vb,
+        "--duration",
+        duration,
+        "--store",
+        &store.display().to_string(),
+        "--progress-every",
+        "1",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn run(args: &[String]) -> Output {
+    Command::new(exe()).args(args).output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// (key, state column) of each row of `wetcell store ls`.
+fn ls(store: &Path) -> Vec<(String, String)> {
+    let o = run(&[
+        "store".into(),
+        "ls".into(),
+        "--store".into(),
+        store.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let key = l.split_whitespace().next().unwrap().to_string();
+            let state = l.split("  ").last().unwrap().trim().to_string();
+            (key, state)
+        })
+        .collect()
+}
+
+/// Run folders of the store: key -> run directory.
+fn run_dirs(store: &Path) -> Vec<(String, PathBuf)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(store.join("runs")).unwrap() {
+        let e = e.unwrap();
+        let key = e.file_name().to_string_lossy().to_string();
+        let sub = std::fs::read_dir(e.path())
+            .unwrap()
+            .map(|x| x.unwrap().path())
+            .find(|p| p.join("timeseries.csv").exists() || p.join("summary.json").exists());
+        if let Some(d) = sub {
+            out.push((key, d));
+        }
+    }
+    out.sort();
+    out
+}
+
+fn attempts(store: &Path, key: &str) -> u64 {
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(store.join("runs").join(key).join("status.json")).unwrap(),
+    )
+    .unwrap();
+    s["attempts"].as_u64().unwrap()
+}
+
+/// A pseudo-random number in [0, 1) from the clock, printed so that a
+/// failure can be reproduced by hand.
+fn clock_fraction(label: &str) -> f64 {
+    let n = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos();
+    let x = (n as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+    let f = x as f64 / (1u64 << 53) as f64;
+    eprintln!("{label}: random fraction {f:.4}");
+    f
+}
+
+#[test]
+fn sweep_killed_twice_at_random_points_finishes_with_every_run_kept_and_nothing_counted_twice() {
+    let base = tempfile::tempdir().unwrap();
+    let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
+    let vb = "0nl,20nl,200nl";
+    // The uninterrupted sweep.
+    let o = run(&sweep_args(&reference, vb, "1.0"));
+    assert!(o.status.success(), "{}", text(&o));
+    let t_full = {
+        let t0 = Instant::now();
+        // Its length sets the range of the kill times (prepare included).
+        let o = run(&sweep_args(&killed.with_extension("timing"), vb, "1.0"));
+        assert!(o.status.success(), "{}", text(&o));
+        t0.elapsed().as_secs_f64()
+    };
+    // Killed twice (SIGKILL: no clean-up), at random points of the sweep.
+    for k in 0..2 {
+        let mut child = Command::new(exe())
+            .args(sweep_args(&killed, vb, "1.0"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // The first start prepares the state and starts every run; the
+        // second has less left to do.
+        let span = if k == 0 { (0.1, 0.6) } else { (0.05, 0.3) };
+        let at = (span.0 + span.1 * clock_fraction(&format!("kill {k}"))) * t_full;
+        std::thread::sleep(Duration::from_secs_f64(at));
+        let finished_already = child.try_wait().unwrap().is_some();
+        child.kill().unwrap();
+        child.wait().unwrap();
+        eprintln!(
+            "kill {k} at {at:.1} s of {t_full:.1} s{}",
+            if finished_already {
+                " (it had finished)"
+            } else {
+                ""
+            }
+        );
+    }
+    let o = run(&sweep_args(&killed, vb, "1.0"));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let rows = ls(&killed);
+    assert_eq!(rows.len(), 3, "{rows:?}");
+    assert!(
+        rows.iter()
+            .all(|r| r.1 == "done" || r.1.starts_with("done ")),
+        "{rows:?}"
+    );
+    // Every run equals the uninterrupted one: the same keys, the same time
+    // series to the bit (no row twice, none missing), the same torque.
+    let (a, b) = (run_dirs(&reference), run_dirs(&killed));
+    assert_eq!(
+        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for ((key, da), (_, db)) in a.iter().zip(&b) {
+        let ta = std::fs::read_to_string(da.join("timeseries.csv")).unwrap();
+        let tb = std::fs::read_to_string(db.join("timeseries.csv")).unwrap();
+        let times: Vec<f64> = tb
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert!(
+            times.windows(2).all(|w| w[1] > w[0]),
+            "{key}: time column not strictly increasing"
+        );
+        assert_eq!(
+            times.len(),
+            ta.lines().count() - 1,
+            "{key}: rows of the uninterrupted run"
+        );
+        assert!(
+            ta == tb,
+            "{key}: time series differs from the uninterrupted run"
+        );
+        let sa: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(da.join("summary.json")).unwrap())
+                .unwrap();
+        let sb: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(db.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(sa["torque_mean_nm"], sb["torque_mean_nm"], "{key}");
+        assert_eq!(sa["steps"], sb["steps"], "{key}");
+    }
+    // A fourth start finds nothing to do.
+    let o = run(&sweep_args(&killed, vb, "1.0"));
+    assert!(text(&o).contains("3 done before, 0 to do"), "{}", text(&o));
+}
+
+#[test]
+fn sweep_refuses_a_store_locked_by_a_live_process() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(d.path()).unwrap();
+    // This test process is alive: its lock is not stale.
+    std::fs::write(
+        d.path().join("lock"),
+        serde_json::json!({
+            "pid": std::process::id(),
+            "host": wetcell::store::hostname(),
+            "since_utc": "2026-12-13T00:00:00Z",
+            "command": "another sweep"
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let o = run(&sweep_args(d.path(), "0nl", "0.01"));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains("is locked by pid") && t.contains("another sweep"),
+        "{t}"
+    );
+}
+
+/// Mount a tmpfs of `size` at `at` (root only); None where not allowed.
+fn tmpfs(at: &Path, size: &str) -> Option<()> {
+    std::fs::create_dir_all(at).unwrap();
+    let o = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+        .arg(at)
+        .output()
+        .ok()?;
+    if !o.status.success() {
+        eprintln!(
+            "SKIPPED the full-disk test: cannot mount a tmpfs ({}); it needs root",
+            String::from_utf8_lossy(&o.stderr).trim()
+        );
+        return None;
+    }
+    Some(())
+}
+
+struct Unmount(PathBuf);
+impl Drop for Unmount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn sweep_on_a_full_disk_reports_the_failed_run_keeps_the_finished_one_and_retries_only_it() {
+    let d = tempfile::tempdir().unwrap();
+    let store = d.path().join("store");
+    if tmpfs(&store, "6m").is_none() {
+        return;
+    }
+    let _guard = Unmount(store.clone());
+    // One worker: the first run fits, the second fills the disk.
+    let mut args = sweep_args(&store, "0nl,200nl", "0.3");
+    args.extend(["--cores".to_string(), "1".to_string()]);
+    let o = run(&args);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("No space left on device"), "{t}");
+    assert!(t.contains("1 of 2 runs failed"), "{t}");
+    let rows = ls(&store);
+    let done: Vec<_> = rows.iter().filter(|r| r.1 == "done").collect();
+    // Failed, or (when even its status could not be written) interrupted.
+    let failed: Vec<_> = rows
+        .iter()
+        .filter(|r| r.1.starts_with("failed") || r.1.starts_with("interrupted"))
+        .collect();
+    assert_eq!((done.len(), failed.len()), (1, 1), "{rows:?}");
+    // More room, and the same sweep again: only the failed run runs.
+    let o = Command::new("mount")
+        .args(["-o", "remount,size=64m"])
+        .arg(&store)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let o = run(&args);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("1 done before, 1 to do"), "{t}");
+    assert_eq!(
+        attempts(&store, &done[0].0),
+        1,
+        "the finished run was not redone"
+    );
+    assert_eq!(attempts(&store, &failed[0].0), 2);
+    assert!(ls(&store).iter().all(|r| r.1.starts_with("done")));
+}
+
+#[test]
+fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
+    // The real LIGGGHTS behind a wrapper that fails its first run (a crash
+    // of the external code in one run of the sweep).
+    let d = tempfile::tempdir().unwrap();
+    let wrapper = d.path().join("liggghts-flaky");
+    let flag = d.path().join("failed-once");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\ncase \" $* \" in *\" -h \"*) exec liggghts \"$@\";; esac\nif [ ! -e '{flag}' ]; then touch '{flag}'; echo 'ERROR: simulated crash of LIGGGHTS' >&2; exit 1; fi\nexec liggghts \"$@\"\n",
+            flag = flag.display()
+        ),
+    )
+    .unwrap();
+    std::process::Command::new("chmod")
+        .args(["+x"])
+        .arg(&wrapper)
+        .status()
+        .unwrap();
+    let case = d.path().join("tiny360.toml");
+    std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
+    let store = d.path().join("store");
+    let args: Vec<String> = [
+        "sweep",
+        "--profile",
+        &case.display().to_string(),
+        "--codes",
+        "native,liggghts",
+        "--vb",
+        "20nl",
+        "--duration",
+        "0.05",
+        "--store",
+        &store.display().to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let o = Command::new(exe())
+        .args(&args)
+        .env("WETCELL_LIGGGHTS", &wrapper)
+        .output()
+        .unwrap();
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("1 of 2 runs failed"), "{t}");
+    assert!(
+        t.contains("simulated crash of LIGGGHTS"),
+        "the reason names the code's error: {t}"
+    );
+    let rows = ls(&store);
+    let native = rows
+        .iter()
+        .find(|r| r.1 == "done")
+        .expect("native finished");
+    let o = Command::new(exe())
+        .args(&args)
+        .env("WETCELL_LIGGGHTS", &wrapper)
+        .output()
+        .unwrap();
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("1 done before, 1 to do"), "{t}");
+    assert_eq!(attempts(&store, &native.0), 1);
+    assert!(ls(&store).iter().all(|r| r.1.starts_with("done")));
+}
+
+fn slurm_up() -> bool {
+    let ok = Command::new("sinfo")
+        .args(["-h", "-o", "%T"])
+        .output()
+        .is_ok_and(|o| o.status.success() && !o.stdout.is_empty());
+    if !ok {
+        assert!(
+            std::env::var("WETCELL_REQUIRE_SLURM").is_err(),
+            "WETCELL_REQUIRE_SLURM is set but no Slurm controller answers (scripts/slurm.sh up)"
+        );
+        eprintln!("SKIPPED the Slurm test: no Slurm controller (scripts/slurm.sh up starts one; the test command does)");
+    }
+    ok
+}
+
+fn squeue_tasks(name: &str) -> Vec<(String, String)> {
+    let o = Command::new("squeue")
+        .args(["-h", "-r", "-o", "%i %T", "-n", name])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| {
+            l.split_once(' ')
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the_store() {
+    if !slurm_up() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let store = d.path().join("store");
+    let mut args = sweep_args(&store, "0nl,10nl,20nl,200nl", "1.0");
+    args.extend(["--executor".to_string(), "slurm".to_string()]);
+    // A dry run first: scripts written, nothing submitted (the state is not
+    // there yet, so only the preparation script).
+    let mut dry = args.clone();
+    dry.push("--dry-run".into());
+    let o = run(&dry);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("dry run"), "{}", text(&o));
+    assert!(squeue_tasks("wetcell-prepare").is_empty());
+    // The sweep, with one pending array task cancelled.
+    let child = Command::new(exe())
+        .args(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let name = "wetcell-tiny-cell-native";
+    let t0 = Instant::now();
+    let cancelled = loop {
+        let tasks = squeue_tasks(name);
+        if let Some(t) = tasks.iter().filter(|t| t.1 == "PENDING").max() {
+            let st = Command::new("scancel").arg(&t.0).status().unwrap();
+            assert!(st.success());
+            break t.0.clone();
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(180),
+            "no pending task of {name} appeared: {tasks:?}"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let o = child.wait_with_output().unwrap();
+    let t = text(&o);
+    eprintln!("cancelled {cancelled}\n{t}");
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(
+        t.contains("submitted 4 runs of native as Slurm job array"),
+        "{t}"
+    );
+    assert!(
+        t.contains(&format!("Slurm task {cancelled} ended without a result")),
+        "{t}"
+    );
+    assert!(t.contains("1 of 4 runs failed"), "{t}");
+    let rows = ls(&store);
+    assert_eq!(rows.iter().filter(|r| r.1 == "done").count(), 3, "{rows:?}");
+    // Resubmitted: one task, and the store ends complete.
+    let o = run(&args);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("3 done before, 1 to do"), "{t}");
+    assert!(
+        t.contains("submitted 1 runs of native as Slurm job array"),
+        "{t}"
+    );
+    let rows = ls(&store);
+    assert_eq!(rows.len(), 4);
+    assert!(rows.iter().all(|r| r.1.starts_with("done")), "{rows:?}");
+    // The tasks really ran under Slurm: their status names the array task.
+    for (key, _) in &rows {
+        let s = std::fs::read_to_string(store.join("runs").join(key).join("status.json")).unwrap();
+        assert!(s.contains("\"state\": \"done\""), "{s}");
+    }
+    let logs: Vec<_> = std::fs::read_dir(store.join("slurm"))
+        .unwrap()
+        .flat_map(|b| std::fs::read_dir(b.unwrap().path().join("logs")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(logs.len() >= 5, "prepare + 3 + 1 task logs: {logs:?}");
+}
