@@ -11,6 +11,7 @@ pub mod case;
 pub mod checkpoint;
 pub mod figures;
 pub mod gate;
+pub mod history;
 pub mod junit;
 pub mod micro;
 pub mod native;

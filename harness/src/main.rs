@@ -144,6 +144,21 @@ enum Command {
         #[command(flatten)]
         sweep: SweepArgs,
     },
+    /// The nightly job: a sweep (default: every code on the crosscode
+    /// profile), its report and gate, and the night's coefficients and
+    /// cross-code differences appended to a history, with trend figures; the
+    /// gate also fails when the newest night leaves its tolerance band.
+    Nightly {
+        #[command(flatten)]
+        sweep: SweepArgs,
+        /// History directory (history.csv, trend/).
+        #[arg(long)]
+        history: PathBuf,
+        /// The night's id (default: today's UTC date); a night run again
+        /// replaces its own rows.
+        #[arg(long)]
+        night: Option<String>,
+    },
     /// The run store: list runs, run one (what Slurm array tasks call).
     Store {
         #[command(subcommand)]
@@ -339,6 +354,7 @@ fn gate(
     junit: Option<&std::path::Path>,
     write_golden: Option<&std::path::Path>,
     sigmas: f64,
+    extra: Vec<wetcell::junit::TestCase>,
 ) -> Result<ExitCode> {
     let r = wetcell::gate::read_report(report)?;
     let profile = r["runs"][0]["case"]
@@ -369,7 +385,8 @@ fn gate(
             None
         }
     };
-    let checks = wetcell::gate::checks(&r, g.as_ref());
+    let mut checks = wetcell::gate::checks(&r, g.as_ref());
+    checks.extend(extra);
     let failed = checks.iter().filter(|c| c.failure.is_some()).count();
     for c in &checks {
         match &c.failure {
@@ -399,7 +416,7 @@ fn gate(
     })
 }
 
-fn sweep_cmd(a: &SweepArgs) -> Result<ExitCode> {
+fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode> {
     use wetcell::store::Store;
     let store = Store::open(&a.store)?;
     let lock = store.lock(&format!("wetcell sweep --profile {}", a.profile))?;
@@ -494,10 +511,31 @@ fn sweep_cmd(a: &SweepArgs) -> Result<ExitCode> {
         say("no finished runs: no report".into());
     } else {
         let rdir = store.root.join("report");
-        match sweep::report(&dirs, &rdir) {
-            Ok(()) => {
+        let gpath = golden_path(&plan.case.spec.name);
+        let golden = if gpath.exists() {
+            Some(wetcell::gate::read_golden(&gpath)?)
+        } else {
+            None
+        };
+        match sweep::report(&dirs, &rdir, golden.as_ref(), nightly) {
+            Ok(history_checks) => {
+                if let Some(n) = nightly {
+                    say(format!(
+                        "history: {} ({} checks of the newest night), trend figures in {}",
+                        n.history.join(wetcell::history::FILE).display(),
+                        history_checks.len(),
+                        n.history.join("trend").display()
+                    ));
+                }
                 say(format!("report: {}", rdir.join("index.html").display()));
-                code = gate(&rdir, None, Some(&store.root.join("gate.xml")), None, 3.0)?;
+                code = gate(
+                    &rdir,
+                    None,
+                    Some(&store.root.join("gate.xml")),
+                    None,
+                    3.0,
+                    history_checks,
+                )?;
             }
             Err(e) if !failures.is_empty() => say(format!("no report: {e:#}")),
             Err(e) => return Err(e),
@@ -884,6 +922,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             junit.as_deref(),
             write_golden.as_deref(),
             sigmas,
+            Vec::new(),
         ),
         Command::Reproduce {
             profile,
@@ -922,9 +961,25 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let rdir = out.join("report");
             wetcell::report::write(&rdir, &rep, &analysed)?;
             println!("report: {}", rdir.join("index.html").display());
-            gate(&rdir, None, Some(&out.join("gate.xml")), None, 3.0)
+            gate(
+                &rdir,
+                None,
+                Some(&out.join("gate.xml")),
+                None,
+                3.0,
+                Vec::new(),
+            )
         }
-        Command::Sweep { sweep } => sweep_cmd(&sweep),
+        Command::Sweep { sweep } => sweep_cmd(&sweep, None),
+        Command::Nightly {
+            sweep,
+            history,
+            night,
+        } => {
+            let night = night.unwrap_or_else(|| wetcell::store::utc_now()[..10].to_string());
+            println!("night {night}: history in {}", history.display());
+            sweep_cmd(&sweep, Some(&sweep::Nightly { history, night }))
+        }
         Command::Store { action } => match action {
             StoreAction::Ls { store } => {
                 let st = wetcell::store::Store::open(&store)?;

@@ -1258,9 +1258,21 @@ fn html_escape(s: &str) -> String {
 /// Write `summary.json`, `report.md`, `index.html` (self-contained: the
 /// figures inline) and `figures/*.svg` into `out`.
 pub fn write(out: &Path, report: &Report, analysed: &[Analysed]) -> Result<()> {
+    write_with(out, report, analysed, &[])
+}
+
+/// [`write`], with extra figures (name, SVG) after the report's own: the
+/// nightly trend figures.
+pub fn write_with(
+    out: &Path,
+    report: &Report,
+    analysed: &[Analysed],
+    extra: &[(String, String)],
+) -> Result<()> {
     let fd = out.join("figures");
     std::fs::create_dir_all(&fd).with_context(|| format!("cannot create {}", fd.display()))?;
     let mut figs = law_figures(report)?;
+    figs.extend_from_slice(extra);
     for (k, a) in analysed.iter().enumerate() {
         let name = format!(
             "{}-{}-{}nl-{k}",

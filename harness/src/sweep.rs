@@ -411,11 +411,44 @@ pub fn native_threads(threads: Option<usize>, cores: usize, runs: usize) -> usiz
         .clamp(1, cores.max(1))
 }
 
+/// Nightly additions to a sweep: the history directory and the night's id.
+#[derive(Clone, Debug)]
+pub struct Nightly {
+    /// History directory (holds `history.csv` and `trend/`).
+    pub history: PathBuf,
+    /// The night's id.
+    pub night: String,
+}
+
 /// Write the report of the finished runs into `out` (`index.html`,
-/// `report.md`, `summary.json`).
-pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
+/// `report.md`, `summary.json`); with `nightly`, first add the night to the
+/// history and put the trend figures into the report (and into
+/// `HISTORY/trend/`). Returns the history's gate checks (none without
+/// `nightly`).
+pub fn report(
+    dirs: &[PathBuf],
+    out: &Path,
+    golden: Option<&crate::gate::Golden>,
+    nightly: Option<&Nightly>,
+) -> Result<Vec<crate::junit::TestCase>> {
     let (rep, analysed) = crate::report::build(dirs, &crate::report::Options::default())?;
-    crate::report::write(out, &rep, &analysed)
+    let mut figs = Vec::new();
+    let mut checks = Vec::new();
+    if let Some(n) = nightly {
+        let value = serde_json::to_value(&rep)?;
+        let profile = rep.runs.first().map(|r| r.case.clone()).unwrap_or_default();
+        let rows = crate::history::rows_of(&value, &n.night, &profile);
+        let all = crate::history::append(&n.history, &rows)?;
+        figs = crate::history::trend_figures(&all, &profile, golden)?;
+        let td = n.history.join("trend");
+        std::fs::create_dir_all(&td).with_context(|| format!("cannot create {}", td.display()))?;
+        for (name, svg) in &figs {
+            crate::output::write_atomic(&td.join(name), svg.as_bytes())?;
+        }
+        checks = crate::history::checks(&all, &profile, golden);
+    }
+    crate::report::write_with(out, &rep, &analysed, &figs)?;
+    Ok(checks)
 }
 
 #[cfg(test)]

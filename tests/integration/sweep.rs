@@ -470,3 +470,69 @@ fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the
         .collect();
     assert!(logs.len() >= 5, "prepare + 3 + 1 task logs: {logs:?}");
 }
+
+#[test]
+fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_band() {
+    let d = tempfile::tempdir().unwrap();
+    let (store, history) = (d.path().join("store"), d.path().join("history"));
+    let night = |n: &str| {
+        let mut a = sweep_args(&store, "0nl,20nl,200nl", "0.3");
+        a[0] = "nightly".into();
+        a.extend([
+            "--history".to_string(),
+            history.display().to_string(),
+            "--night".to_string(),
+            n.to_string(),
+        ]);
+        run(&a)
+    };
+    for n in ["n1", "n2", "n3", "n4"] {
+        let o = night(n);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let path = history.join("history.csv");
+    let rows = |p: &Path| wetcell::history::read(p).unwrap();
+    let all = rows(&path);
+    let per_night = all.iter().filter(|r| r.night == "n1").count();
+    assert!(
+        per_night >= 7,
+        "torques at 3 volumes and 4 coefficients: {all:?}"
+    );
+    assert_eq!(all.len(), 4 * per_night);
+    // The same night again replaces its rows.
+    let o = night("n4");
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        rows(&path).len(),
+        4 * per_night,
+        "a night is never counted twice"
+    );
+    // The report has the trend figures, the history folder too.
+    let md = std::fs::read_to_string(store.join("report/report.md")).unwrap();
+    assert!(md.contains("figures/trend_native_profile_T0.svg"), "{md}");
+    assert!(history.join("trend/trend_native_profile_T0.svg").exists());
+    // Earlier nights with another T0 (and a spread): the newest night now
+    // lies outside their band, and the gate says which coefficient drifted.
+    let mut changed = rows(&path);
+    for (k, r) in changed.iter_mut().enumerate() {
+        if r.quantity == "native/profile/T0" {
+            r.value = r.value * 3.0 + 1e-9 * k as f64;
+        }
+    }
+    wetcell::history::write(&path, &changed).unwrap();
+    let mut a = sweep_args(&store, "0nl,20nl,200nl", "0.3");
+    a[0] = "nightly".into();
+    a.extend([
+        "--history".to_string(),
+        history.display().to_string(),
+        "--night".to_string(),
+        "n5".to_string(),
+    ]);
+    let o = run(&a);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(
+        t.contains("FAIL history.tiny-cell: drift over nights: native/profile/T0 night n5"),
+        "{t}"
+    );
+}
