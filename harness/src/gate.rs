@@ -27,6 +27,13 @@ pub struct GoldenValue {
     pub tolerance: f64,
     /// Unit.
     pub unit: String,
+    /// Standard deviation of the value over the replicas it was measured
+    /// on (absent when the golden value comes from one run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replica_sd: Option<f64>,
+    /// Number of those replicas.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replicas: Option<usize>,
 }
 
 /// A golden file: the numbers of a trusted run of a profile.
@@ -111,8 +118,62 @@ pub fn golden_from(report: &serde_json::Value, profile: &str, k: f64, source: &s
                 value,
                 tolerance: k * se,
                 unit,
+                replica_sd: None,
+                replicas: None,
             })
             .collect(),
+    }
+}
+
+/// A golden file from the reports of replicas of the same runs (other
+/// seeds): each value is the replicas' mean, its tolerance `k` times the
+/// larger of the replicas' standard deviation (n - 1 in the denominator)
+/// and the median of their own standard errors, so that it covers the
+/// measured run-to-run spread and never falls below the statistical error
+/// of one run. Keys missing from any replica are left out.
+pub fn golden_from_replicas(
+    reports: &[serde_json::Value],
+    profile: &str,
+    k: f64,
+    source: &str,
+) -> Golden {
+    let all: Vec<Vec<(String, f64, f64, String)>> = reports.iter().map(report_values).collect();
+    let mut values = Vec::new();
+    if let Some(first) = all.first() {
+        for (key, _, _, unit) in first {
+            let per: Vec<(f64, f64)> = all
+                .iter()
+                .filter_map(|r| r.iter().find(|v| &v.0 == key).map(|v| (v.1, v.2)))
+                .filter(|v| v.0.is_finite() && v.1.is_finite())
+                .collect();
+            if per.len() != all.len() || per.len() < 2 {
+                continue;
+            }
+            let xs: Vec<f64> = per.iter().map(|v| v.0).collect();
+            let m = crate::stats::mean(&xs);
+            let sd =
+                (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() - 1) as f64).sqrt();
+            let mut ses: Vec<f64> = per.iter().map(|v| v.1).collect();
+            ses.sort_by(f64::total_cmp);
+            let se = ses[ses.len() / 2];
+            values.push(GoldenValue {
+                key: key.clone(),
+                value: m,
+                tolerance: k * sd.max(se),
+                unit: unit.clone(),
+                replica_sd: Some(sd),
+                replicas: Some(xs.len()),
+            });
+        }
+    }
+    Golden {
+        profile: profile.into(),
+        source: source.into(),
+        tolerance_rule: format!(
+            "{k} x max(standard deviation over {} replicas with perturbed initial velocities, median standard error of one replica); value = mean of the replicas",
+            reports.len()
+        ),
+        values,
     }
 }
 
@@ -254,5 +315,35 @@ mod tests {
         g.values[0].key = "yade/yade/20nl/torque_nm".into();
         let c = checks(&report(), Some(&g));
         assert!(c[0].failure.as_deref().unwrap().contains("no such value"));
+    }
+}
+
+#[cfg(test)]
+mod replica_tests {
+    use super::*;
+
+    fn report(t: f64, se: f64) -> serde_json::Value {
+        serde_json::json!({"runs": [{"code": "native", "laws": "profile", "volume_nl": 20.0,
+            "torque": {"mean_nm": t, "se_nm": se}}], "laws": []})
+    }
+
+    #[test]
+    fn replica_golden_takes_the_mean_and_the_larger_of_spread_and_error() {
+        // Spread 1, 2, 3 (s.d. 1) beats a standard error of 0.1.
+        let g = golden_from_replicas(
+            &[report(1.0, 0.1), report(2.0, 0.1), report(3.0, 0.1)],
+            "p",
+            3.0,
+            "test",
+        );
+        assert_eq!(g.values.len(), 1);
+        let v = &g.values[0];
+        assert_eq!(v.key, "native/profile/20nl/torque_nm");
+        assert!((v.value - 2.0).abs() < 1e-12);
+        assert!((v.tolerance - 3.0).abs() < 1e-12);
+        assert_eq!(v.replicas, Some(3));
+        // Identical replicas: the standard error sets the tolerance.
+        let g = golden_from_replicas(&[report(1.0, 0.2), report(1.0, 0.2)], "p", 3.0, "t");
+        assert!((g.values[0].tolerance - 0.6).abs() < 1e-12);
     }
 }

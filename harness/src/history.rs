@@ -314,10 +314,12 @@ pub fn checks(rows: &[Row], profile: &str, golden: Option<&Golden>) -> Vec<TestC
                     tc.system_out = Some(msg.replace("outside", "inside"));
                 }
             }
-            None => tc.system_out = Some(format!(
+            None => {
+                tc.system_out = Some(format!(
                 "{} night {}: {:e} {}; no band yet (no golden value, fewer than 3 earlier nights)",
                 r.quantity, r.night, r.value, r.unit
-            )),
+            ))
+            }
         }
         out.push(tc);
     }
@@ -469,6 +471,8 @@ mod tests {
                 value: 1.0,
                 tolerance: 0.1,
                 unit: "N m".into(),
+                replica_sd: None,
+                replicas: None,
             }],
         };
         assert!(checks(&rows, "p", Some(&g))[0].failure.is_none());

@@ -115,9 +115,15 @@ enum Command {
         /// Instead of checking, write a golden file from this report.
         #[arg(long)]
         write_golden: Option<PathBuf>,
-        /// Tolerance of written golden values, in standard errors.
+        /// Tolerance of written golden values, in standard errors (or in
+        /// replica standard deviations with --replica-reports).
         #[arg(long, default_value_t = 3.0)]
         sigmas: f64,
+        /// With --write-golden: more reports of replicas of the same runs
+        /// (other seeds); the golden values are then the replicas' means and
+        /// the tolerances come from their spread.
+        #[arg(long, value_delimiter = ',', requires = "write_golden")]
+        replica_reports: Vec<PathBuf>,
     },
     /// Prepare, shear every bridge volume (every available code on 360 degree
     /// profiles), report and gate, in one go.
@@ -912,10 +918,59 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Gate {
             report,
+            write_golden,
+            sigmas,
+            replica_reports,
+            ..
+        } if !replica_reports.is_empty() => {
+            let mut reps = vec![wetcell::gate::read_report(&report)?];
+            for r in &replica_reports {
+                reps.push(wetcell::gate::read_report(r)?);
+            }
+            let profile = reps[0]["runs"][0]["case"]
+                .as_str()
+                .unwrap_or("unknown")
+                .to_string();
+            let mut dirs = vec![report.display().to_string()];
+            dirs.extend(replica_reports.iter().map(|r| r.display().to_string()));
+            let g = wetcell::gate::golden_from_replicas(
+                &reps,
+                &profile,
+                sigmas,
+                &format!(
+                    "wetcell {} (commit {}), reports {}",
+                    env!("CARGO_PKG_VERSION"),
+                    wetcell::COMMIT,
+                    dirs.join(", ")
+                ),
+            );
+            let p = write_golden.expect("clap: requires");
+            wetcell::output::write_atomic(&p, serde_json::to_string_pretty(&g)?.as_bytes())?;
+            println!(
+                "wrote {} ({} values from {} replicas)",
+                p.display(),
+                g.values.len(),
+                reps.len()
+            );
+            for v in &g.values {
+                println!(
+                    "  {:<36} {:>13.5e} {:<5} sd {:>10.3e} tolerance {:>10.3e}",
+                    v.key,
+                    v.value,
+                    v.unit,
+                    v.replica_sd.unwrap_or(f64::NAN),
+                    v.tolerance
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Gate {
+            report,
             golden,
             junit,
             write_golden,
             sigmas,
+            ..
         } => gate(
             &report,
             golden,
