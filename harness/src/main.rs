@@ -101,6 +101,10 @@ enum Command {
         /// Shear band: fraction of the row maximum of the strain rate.
         #[arg(long, default_value_t = 0.8)]
         band_fraction: f64,
+        /// Also fit the laws under other analysis choices (CG width, band
+        /// fraction, p_min, window) and tabulate their effect.
+        #[arg(long)]
+        sensitivity: bool,
     },
     /// Check a report against golden values and verdicts; exit 0 pass, 1 drift, 2 error.
     Gate {
@@ -899,13 +903,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             cg_width,
             band_fraction,
+            sensitivity,
         } => {
             let opts = wetcell::report::Options {
                 cg_width_d: cg_width,
                 band_fraction,
                 ..Default::default()
             };
-            let (rep, analysed) = wetcell::report::build(&runs, &opts)?;
+            let (mut rep, analysed) = wetcell::report::build(&runs, &opts)?;
+            if sensitivity {
+                let dirs = wetcell::report::find_runs(&runs)?;
+                rep.sensitivity = wetcell::report::sensitivity(&dirs, &opts)?;
+            }
             wetcell::report::write(&out, &rep, &analysed)?;
             println!(
                 "report of {} runs: {}, {}, {}",

@@ -20,7 +20,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 /// Options of the analysis.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Options {
     /// Coarse-graining width in particle diameters (default 0.5).
     pub cg_width_d: f64,
@@ -30,6 +30,11 @@ pub struct Options {
     /// scaled by the fill height, 100 Pa x H / 0.039 m, so that a smaller
     /// cell leaves out the same top part of its depth).
     pub p_min: Option<f64>,
+    /// Start of the averaging window as a fraction of the simulated time
+    /// (default: none, the MSER-5 start of the steady state).
+    pub window_start_fraction: Option<f64>,
+    /// Factor on p_min (1 in reports; the sensitivity table varies it).
+    pub p_min_factor: f64,
 }
 
 impl Default for Options {
@@ -38,8 +43,98 @@ impl Default for Options {
             cg_width_d: 0.5,
             band_fraction: 0.8,
             p_min: None,
+            window_start_fraction: None,
+            p_min_factor: 1.0,
         }
     }
+}
+
+/// The law coefficients of one analysis variant (one analysis choice
+/// changed from the report's options), for the sensitivity table.
+#[derive(Clone, Debug, Serialize)]
+pub struct SensitivityRow {
+    /// What was changed (`CG width 0.25 d`, ...).
+    pub variant: String,
+    /// Code.
+    pub code: String,
+    /// Laws.
+    pub laws: String,
+    /// Case.
+    pub case: String,
+    /// c0 and a of eq. 6 (Pa, Pa/m) with standard errors.
+    pub c0_a: Option<[f64; 4]>,
+    /// T0 and b of eq. 9 (N m, N) with standard errors.
+    pub t0_b: Option<[f64; 4]>,
+    /// Mean friction coefficient mu of the band fits over the runs.
+    pub mu_mean: f64,
+}
+
+/// The analysis variants of the sensitivity table: CG width halved and
+/// doubled, band fraction 0.7 and 0.9, p_min halved and doubled, the window
+/// starting at a quarter and at half of the simulated time.
+pub fn variants(base: &Options) -> Vec<(String, Options)> {
+    let mut out = vec![("as reported".to_string(), base.clone())];
+    for f in [0.5, 2.0] {
+        let mut o = base.clone();
+        o.cg_width_d = base.cg_width_d * f;
+        out.push((format!("CG width {} d", o.cg_width_d), o));
+    }
+    for b in [0.7, 0.9] {
+        let mut o = base.clone();
+        o.band_fraction = b;
+        out.push((format!("band fraction {b}"), o));
+    }
+    for f in [0.5, 2.0] {
+        let mut o = base.clone();
+        o.p_min_factor = base.p_min_factor * f;
+        out.push((format!("p_min x {f}"), o));
+    }
+    for w in [0.25, 0.5] {
+        let mut o = base.clone();
+        o.window_start_fraction = Some(w);
+        out.push((format!("window from {w} of the run"), o));
+    }
+    out
+}
+
+/// Re-analyse the runs under each variant and fit the laws: the effect of
+/// the analysis choices on the coefficients.
+pub fn sensitivity(dirs: &[PathBuf], base: &Options) -> Result<Vec<SensitivityRow>> {
+    let mut rows = Vec::new();
+    for (name, o) in variants(base) {
+        let mut runs = Vec::new();
+        for d in dirs {
+            match analyse_run(d, &o) {
+                Ok(a) => runs.push(a.result),
+                Err(e) => eprintln!("sensitivity `{name}`: {} not analysed: {e:#}", d.display()),
+            }
+        }
+        for l in fit_laws(&runs) {
+            let mus: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.code == l.code && r.laws == l.laws && r.case == l.case)
+                .filter_map(|r| r.band.as_ref().map(|b| b.mu))
+                .collect();
+            let four = |x: &Option<Line>| {
+                x.as_ref()
+                    .map(|f| [f.intercept, f.se_intercept, f.slope, f.se_slope])
+            };
+            rows.push(SensitivityRow {
+                variant: name.clone(),
+                code: l.code.clone(),
+                laws: l.laws.clone(),
+                case: l.case.clone(),
+                c0_a: four(&l.c_vs_vb),
+                t0_b: four(&l.t_vs_vb),
+                mu_mean: if mus.is_empty() {
+                    f64::NAN
+                } else {
+                    crate::stats::mean(&mus)
+                },
+            });
+        }
+    }
+    Ok(rows)
 }
 
 /// The torque of one run over its steady window.
@@ -228,6 +323,9 @@ pub struct Report {
     pub paper_comparisons: Vec<VerdictRow>,
     /// Notes (what was skipped and why).
     pub notes: Vec<String>,
+    /// The law coefficients under other analysis choices (`wetcell report
+    /// --sensitivity`; empty otherwise).
+    pub sensitivity: Vec<SensitivityRow>,
 }
 
 fn f64_column(df: &DataFrame, name: &str, file: &Path) -> Result<Vec<f64>> {
@@ -425,6 +523,36 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         steady::PlateauRule::default(),
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", dir.join("timeseries.csv").display()))?;
+    let mut st = st;
+    if let Some(f) = opts.window_start_fraction {
+        // A fixed window instead of MSER-5's.
+        let t_end = t.last().copied().unwrap_or(0.0);
+        let t0 = f * t_end;
+        let xs: Vec<f64> = t
+            .iter()
+            .zip(&x)
+            .filter(|(ti, _)| **ti >= t0)
+            .map(|(_, xi)| *xi)
+            .collect();
+        if xs.len() < 2 {
+            bail!(
+                "{}: no samples after {t0} s",
+                dir.join("timeseries.csv").display()
+            );
+        }
+        let m = crate::stats::mean(&xs);
+        let se = crate::stats::block_standard_error(&xs);
+        let var = xs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (xs.len() - 1) as f64;
+        st.mean = m;
+        st.se = se;
+        st.start_time = t0;
+        st.n_samples = xs.len();
+        st.n_eff = if se > 0.0 {
+            var / (se * se)
+        } else {
+            xs.len() as f64
+        };
+    }
     let torque = TorqueResult {
         mean_nm: st.mean,
         se_nm: st.se,
@@ -462,7 +590,8 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             Ok(f) => {
                 let bo = band::BandOptions {
                     fraction: opts.band_fraction,
-                    p_min: opts.p_min.unwrap_or(100.0 * cell.fill_height_m / 0.039),
+                    p_min: opts.p_min.unwrap_or(100.0 * cell.fill_height_m / 0.039)
+                        * opts.p_min_factor,
                     r_range: Some([
                         cell.inner_radius_m + 2.0 * cell.d_mean_m,
                         cell.outer_radius_m - 2.0 * cell.d_mean_m,
@@ -796,6 +925,7 @@ pub fn build(roots: &[PathBuf], opts: &Options) -> Result<(Report, Vec<Analysed>
         laws,
         runs,
         notes,
+        sensitivity: Vec::new(),
     };
     Ok((report, analysed))
 }
@@ -1236,6 +1366,27 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
             ));
         }
     }
+    if !r.sensitivity.is_empty() {
+        s.push_str("\n## Sensitivity to the analysis choices\n\nEach row changes one choice of the analysis and fits the laws again (eqs. 6 and 9; +- one standard error). Case parameters (radius convention, k_t, mu_p) are compared by running cases that differ in them: each case has its own rows in the law table.\n\n| variant | code | laws | case | c0 (Pa) | a (Pa/m) | T0 (N m) | b (N) | mean mu |\n|---|---|---|---|---|---|---|---|---|\n");
+        for x in &r.sensitivity {
+            let pair = |v: &Option<[f64; 4]>, k: usize| match v {
+                Some(a) => format!("{:.4e} +- {:.1e}", a[2 * k], a[2 * k + 1]),
+                None => "-".into(),
+            };
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} |\n",
+                x.variant,
+                x.code,
+                x.laws,
+                x.case,
+                pair(&x.c0_a, 0),
+                pair(&x.c0_a, 1),
+                pair(&x.t0_b, 0),
+                pair(&x.t0_b, 1),
+                x.mu_mean
+            ));
+        }
+    }
     if !r.notes.is_empty() {
         s.push_str("\n## Notes\n\n");
         for n in &r.notes {
@@ -1339,4 +1490,30 @@ pub fn write_with(
     }
     html.push_str("</body></html>\n");
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sensitivity_variants_change_one_choice_each() {
+        let base = Options::default();
+        let v = variants(&base);
+        assert_eq!(v[0].1, base, "the first row is the report's own analysis");
+        assert_eq!(v.len(), 9);
+        for (name, o) in &v[1..] {
+            let changed = [
+                o.cg_width_d != base.cg_width_d,
+                o.band_fraction != base.band_fraction,
+                o.p_min_factor != base.p_min_factor,
+                o.window_start_fraction != base.window_start_fraction,
+            ];
+            assert_eq!(
+                changed.iter().filter(|c| **c).count(),
+                1,
+                "{name}: exactly one choice changed"
+            );
+        }
+    }
 }
