@@ -334,11 +334,14 @@ fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let o = Command::new(exe())
-        .args(&args)
-        .env("WETCELL_LIGGGHTS", &wrapper)
-        .output()
-        .unwrap();
+    let flaky_sweep = || {
+        Command::new(exe())
+            .args(&args)
+            .env("WETCELL_LIGGGHTS", &wrapper)
+            .output()
+            .unwrap()
+    };
+    let o = flaky_sweep();
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("1 of 2 runs failed"), "{t}");
@@ -351,11 +354,7 @@ fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
         .iter()
         .find(|r| r.1 == "done")
         .expect("native finished");
-    let o = Command::new(exe())
-        .args(&args)
-        .env("WETCELL_LIGGGHTS", &wrapper)
-        .output()
-        .unwrap();
+    let o = flaky_sweep();
     let t = text(&o);
     assert!(o.status.success(), "{t}");
     assert!(t.contains("1 done before, 1 to do"), "{t}");
