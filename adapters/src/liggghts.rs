@@ -16,9 +16,12 @@
 //! hooke/stiffness tangential history primitive type 1 zplane <z>
 //! absolute_damping on`, the laws and contact geometry of the native plane,
 //! see [`planes`]), the linear normal and tangential laws, gravity, pairs of
-//! fixed particles excluded. Refused with the reason: tilted planes and
-//! cylinder walls, bridges to walls, periodic boundaries, Willett bridges, a
-//! normal force clipped at zero, motions that translate and rotate at once.
+//! fixed particles excluded; a box periodic in x and y (`boundary p p f`,
+//! positions wrapped into it) for plain runs and trajectories; MPI ranks
+//! through `mpirun -np N` ([`Liggghts::ranks`]). Refused with the reason:
+//! tilted planes and cylinder walls, bridges to walls, angular periodic
+//! boundaries, Willett bridges, a normal force clipped at zero, motions that
+//! translate and rotate at once.
 
 use crate::dump;
 use crate::{
@@ -34,15 +37,42 @@ use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion, Wall};
 pub struct Liggghts {
     /// The program (from `WETCELL_LIGGGHTS`, else `liggghts` on PATH).
     pub program: PathBuf,
+    /// MPI ranks: 1 runs the program directly, more run it under `mpirun -np
+    /// N` (from `WETCELL_MPIRUN`, else `mpirun` on PATH; Debian's liggghts is
+    /// built with OpenMPI).
+    pub ranks: usize,
 }
 
 impl Default for Liggghts {
     fn default() -> Self {
         Liggghts {
             program: crate::program("WETCELL_LIGGGHTS", "liggghts"),
+            ranks: 1,
         }
     }
 }
+
+/// The loop time of the last `run` of a LIGGGHTS log (`Loop time of T on P
+/// procs for N steps with M atoms`): T in s and N; `None` without such a line.
+/// This is the time stepping took, without start-up and input.
+pub fn loop_time(log: &str) -> Option<(f64, u64)> {
+    log.lines().rev().find_map(|l| {
+        let rest = l.trim().strip_prefix("Loop time of ")?;
+        let mut w = rest.split_whitespace();
+        let t: f64 = w.next()?.parse().ok()?;
+        let steps = rest
+            .split(" for ")
+            .nth(1)?
+            .split_whitespace()
+            .next()?
+            .parse()
+            .ok()?;
+        Some((t, steps))
+    })
+}
+
+/// The log file a run writes in its directory.
+pub const LOG: &str = "log.liggghts";
 
 const DECK: &str = "in.wetcell";
 const DATA: &str = "particles.data";
@@ -70,11 +100,22 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
         ));
     }
-    if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
+    if !matches!(
+        c.boundary,
+        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
+    ) {
         return Err(unsupported(
             job,
-            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`); translational periodicity is not translated yet",
+            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
         ));
+    }
+    if let Boundary::PeriodicXY { .. } = c.boundary {
+        if c.bounds.is_some() || !job.torque_groups.is_empty() || job.snapshot_every > 0 {
+            return Err(unsupported(
+                job,
+                "a periodic x-y box is translated for plain runs only (no explicit bounds, torque groups or snapshots)",
+            ));
+        }
     }
     match c.laws.bridge {
         BridgeLaw::Willett(w) if w.wet() => {
@@ -221,9 +262,23 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         lo = DVec3::from_array(a);
         hi = DVec3::from_array(b);
     }
-    let (lo, hi) = match c.bounds {
+    let (mut lo, mut hi) = match c.bounds {
         Some(b) => b,
         None => (lo - DVec3::splat(margin), hi + DVec3::splat(margin)),
+    };
+    // A box periodic in x and y (`boundary p p f`): the native domain
+    // [0, lx) x [0, ly), positions wrapped into it (the same particles: a
+    // shift by a period).
+    let periodic = match c.boundary {
+        Boundary::PeriodicXY { lx, ly } => {
+            (lo.x, hi.x, lo.y, hi.y) = (0.0, lx, 0.0, ly);
+            Some((lx, ly))
+        }
+        _ => None,
+    };
+    let wrap = |x: DVec3| match periodic {
+        Some((lx, ly)) => DVec3::new(x.x.rem_euclid(lx), x.y.rem_euclid(ly), x.z),
+        None => x,
     };
     let mut data = String::new();
     let _ = writeln!(data, "wetcell job {} (generated)\n", job.name);
@@ -240,7 +295,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     );
     let _ = writeln!(data, "Atoms\n");
     for (k, p) in job.particles.iter().enumerate() {
-        let x = p.position;
+        let x = wrap(p.position);
         let _ = writeln!(
             data,
             "{} 1 {} {} {} {} {}",
@@ -310,7 +365,11 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     for line in [
         "atom_style    granular",
         "atom_modify   map array",
-        "boundary      f f f",
+        if periodic.is_some() {
+            "boundary      p p f"
+        } else {
+            "boundary      f f f"
+        },
         "newton        off",
         "communicate   single vel yes",
         "units         si",
@@ -576,14 +635,26 @@ impl Code for Liggghts {
     fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
         // stdbuf -o0 keeps the error message of an MPI abort (RESEARCH.md).
         let stdbuf = Path::new("/usr/bin/stdbuf");
+        let mut argv: Vec<std::ffi::OsString> = Vec::new();
+        if self.ranks > 1 {
+            // OpenMPI refuses root without the two variables; no binding, as
+            // for the native engine's threads.
+            argv.push(crate::program("WETCELL_MPIRUN", "mpirun").into());
+            argv.extend(["-np".into(), self.ranks.to_string().into()]);
+            argv.extend(["--bind-to".into(), "none".into()]);
+        }
+        argv.push(self.program.clone().into());
         let mut cmd = if stdbuf.exists() {
             let mut c = Command::new(stdbuf);
-            c.arg("-o0").arg(&self.program);
+            c.arg("-o0");
             c
         } else {
-            Command::new(&self.program)
+            Command::new(argv.remove(0))
         };
-        cmd.args(["-echo", "none", "-log", "log.liggghts", "-in", DECK]);
+        cmd.args(&argv)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        cmd.args(["-echo", "none", "-log", LOG, "-in", DECK]);
         let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
         if !status.success() {
             return Err(AdapterError::Failed {

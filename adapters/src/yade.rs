@@ -17,7 +17,9 @@
 //! with `Ig2_Facet_Sphere_ScGeom`, the native plane's contact geometry, see
 //! [`wall_facets`]) with the linear laws (its normal force is always clipped
 //! at zero), and YADE's Willett_analytic bridges between spheres. Refused
-//! with the reason: cylinder walls, bridges to walls, periodic boundaries,
+//! with the reason: cylinder walls, bridges to walls, angular periodic
+//! boundaries (a box periodic in x and y with floor planes is translated:
+//! [`periodic_floors`]),
 //! the paper's Willett and the easo bridges, motions that translate and
 //! rotate at once, several densities.
 
@@ -34,14 +36,43 @@ use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion, Wall};
 pub struct Yade {
     /// The program (from `WETCELL_YADE`, else `yade` on PATH).
     pub program: PathBuf,
+    /// OpenMP threads (`yade -jN`).
+    pub threads: usize,
 }
 
 impl Default for Yade {
     fn default() -> Self {
         Yade {
             program: crate::program("WETCELL_YADE", "yade"),
+            threads: 1,
         }
     }
+}
+
+/// The file in which the script writes the wall time of `O.run` (s): the
+/// time stepping took, without start-up and input.
+pub const LOOP_TIME: &str = "loop_time.txt";
+
+/// The floor planes of a periodic box as YADE walls: the z of each plane
+/// (normal +z). YADE's periodic collider refuses bodies larger than half the
+/// cell unless `allowBiggerThanPeriod=True`, which the script sets; a tiled
+/// floor of facets would be seamed (a sphere near a seam touches two facets:
+/// tried, the bed then moved 1e-2 diameters in 100 steps). The wall's
+/// contact point is on the plane (`Ig2_Wall_Sphere_ScGeom`), the native one
+/// halfway through the overlap: the lever arm of the wall's tangential force
+/// differs by delta/2.
+pub fn periodic_floors(job: &Job) -> Vec<f64> {
+    if !matches!(job.config.boundary, Boundary::PeriodicXY { .. }) {
+        return vec![];
+    }
+    job.config
+        .walls
+        .iter()
+        .filter_map(|w| match *w {
+            Wall::Plane { point, .. } => Some(point.z),
+            _ => None,
+        })
+        .collect()
 }
 
 const SCRIPT: &str = "wetcell_job.py";
@@ -69,7 +100,18 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "liquid bridges to geometric walls are not translated (ViscElCapMat against a facet is untested)",
         ));
     }
-    if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
+    if let Boundary::PeriodicXY { .. } = c.boundary {
+        let floor_only = c
+            .walls
+            .iter()
+            .all(|w| matches!(w, Wall::Plane { normal, .. } if normal.normalize() == DVec3::Z));
+        if !floor_only || !job.torque_groups.is_empty() || job.snapshot_every > 0 {
+            return Err(unsupported(
+                job,
+                "a periodic x-y box is translated with floor planes (normal +z) only and without torque groups or snapshots",
+            ));
+        }
+    } else if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
         return Err(unsupported(
             job,
             "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
@@ -144,6 +186,10 @@ fn v3(v: DVec3) -> String {
 /// particle must start with its centre on the plane's inside. Cylinders are
 /// refused.
 pub fn wall_facets(job: &Job) -> Result<Vec<[DVec3; 3]>, AdapterError> {
+    if let Boundary::PeriodicXY { .. } = job.config.boundary {
+        // The floors are walls there (see periodic_floors).
+        return Ok(vec![]);
+    }
     let free: Vec<&wetcell_engine::ParticleInit> = job
         .particles
         .iter()
@@ -257,7 +303,8 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
     // bit 16 only (the native walls act on free particles only), and bit 32
     // in avoidSelfInteractionMask keeps facets from pairing with facets.
     let facets = wall_facets(job)?;
-    if !facets.is_empty() {
+    let floors = periodic_floors(job);
+    if !facets.is_empty() || !floors.is_empty() {
         mm |= 16;
         avoid |= 32;
     }
@@ -280,7 +327,22 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
         "# wetcell job `{}`: generated YADE script. Exit 0 on success.",
         job.name
     );
-    let _ = writeln!(s, "import math, os, sys");
+    let _ = writeln!(s, "import math, os, sys, time");
+    if let Boundary::PeriodicXY { lx, ly } = c.boundary {
+        // The cell is periodic in z too: make it twice the highest particle
+        // plus 20 radii, so nothing meets the floor's image.
+        let top = job
+            .particles
+            .iter()
+            .map(|p| p.position.z + p.radius)
+            .fold(0.0, f64::max);
+        let rmax = job.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let lz = 2.0 * top + 20.0 * rmax;
+        let _ = writeln!(
+            s,
+            "O.periodic = True\nO.cell.hSize = Matrix3({lx:e}, 0, 0, 0, {ly:e}, 0, 0, 0, {lz:e})"
+        );
+    }
     // Series combination of two equal materials: per-material = 2 x pair.
     // Bridges (RESEARCH.md, case 3): ViscElCapMat, Willett_analytic, theta in
     // degrees, dcap 0 (no viscous part), equal on both materials.
@@ -352,7 +414,7 @@ def snap():
         b = O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos
         rows.append('%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g' % (index[I.id1], index[I.id2], f[0], f[1], f[2], b[0], b[1], b[2], I.geom.penetrationDepth))
     put('{SNAP}_contacts_%05d.txt' % k, '# iter %d: i j fx fy fz bx by bz overlap (force on i)\n' % O.iter + ''.join(r + '\n' for r in rows))
-{facet_lines}engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(){bo1_facet}], avoidSelfInteractionMask={avoid}),
+{facet_lines}engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(){bo1_facet}], avoidSelfInteractionMask={avoid}{bigger}),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(){ig2_facet}], [{ip2}()], [{law2}()])]
 if groups: engines.append(PyRunner(command='torques()', iterPeriod={every}))
 if {snap_every} > 0: engines.append(PyRunner(command='snap()', iterPeriod=max({snap_every}, 1)))
@@ -384,16 +446,28 @@ def rec():
                 v3(f[1]),
                 v3(f[2])
             ))
+            .chain(floors.iter().map(|z| format!(
+                "O.bodies.append(wall({z:e}, axis=2, sense=1, material=mat, mask=48))\n"
+            )))
             .collect::<String>(),
-        bo1_facet = if facets.is_empty() {
+        bo1_facet = if !floors.is_empty() {
+            ", Bo1_Wall_Aabb()"
+        } else if facets.is_empty() {
             ""
         } else {
             ", Bo1_Facet_Aabb()"
         },
-        ig2_facet = if facets.is_empty() {
+        ig2_facet = if !floors.is_empty() {
+            ", Ig2_Wall_Sphere_ScGeom()"
+        } else if facets.is_empty() {
             ""
         } else {
             ", Ig2_Facet_Sphere_ScGeom()"
+        },
+        bigger = if floors.is_empty() {
+            ""
+        } else {
+            ", allowBiggerThanPeriod=True"
         },
         gravity = v3(c.gravity),
         ip2 = ip2,
@@ -408,7 +482,11 @@ def rec():
             "tmp = '{TRAJ}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('# iter, then per body: x y z vx vy vz wx wy wz fx fy fz\\n')\n    f.write('\\n'.join(rows) + '\\n')\nos.rename(tmp, '{TRAJ}')"
         );
     } else {
-        let _ = writeln!(s, "O.run({}, True)", job.steps);
+        let _ = writeln!(
+            s,
+            "t0 = time.time()\nO.run({}, True)\nput('{LOOP_TIME}', '%.9g\\n' % (time.time() - t0))",
+            job.steps
+        );
     }
     if !job.torque_groups.is_empty() {
         let _ = writeln!(
@@ -460,7 +538,7 @@ impl Code for Yade {
 
     fn run(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let mut cmd = Command::new(&self.program);
-        cmd.args(["-n", "-x", "-j1", SCRIPT]);
+        cmd.args(["-n", "-x", &format!("-j{}", self.threads.max(1)), SCRIPT]);
         let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
         if !status.success() {
             let what = match status.code() {

@@ -26,5 +26,5 @@ pub use laws::{
 };
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{
-    Checkpoint, Config, ContactRecord, EngineError, Partner, Simulation, StageTimings, Wall,
+    Checkpoint, Config, ContactRecord, EngineError, Kernel, Partner, Simulation, StageTimings, Wall,
 };

@@ -230,6 +230,16 @@ impl StageTimings {
         self.stages().iter().map(|s| s.1).sum()
     }
 
+    /// Seconds spent in each stage since `before`, in step order.
+    pub fn seconds_since(&self, before: &StageTimings) -> Vec<(String, f64)> {
+        before
+            .stages()
+            .iter()
+            .zip(self.stages().iter())
+            .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64()))
+            .collect()
+    }
+
     /// Share of each stage in the time spent since `before`, divided by
     /// `wall` seconds (the stages' own total when `wall` is `None`).
     pub fn shares_since(&self, before: &StageTimings, wall: Option<f64>) -> Vec<(String, f64)> {
@@ -243,6 +253,19 @@ impl StageTimings {
             .map(|(b, a)| (a.0.to_string(), (a.1 - b.1).as_secs_f64() / span))
             .collect()
     }
+}
+
+/// A stage of the step, for [`Simulation::kernel`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// First half kick and drift.
+    IntegrateFirst,
+    /// Wrapping and a neighbour-list rebuild (history merged).
+    Neighbours,
+    /// Pair and wall forces.
+    Forces,
+    /// Second half kick and stability check.
+    IntegrateSecond,
 }
 
 /// Scratch buffers of the pair stage, rebuilt every step.
@@ -758,6 +781,27 @@ impl Simulation {
                 s.step_inner()?;
             }
             Ok(())
+        })
+    }
+
+    /// Run one stage of a step on its own, in the thread pool: for
+    /// benchmarks and profiles (`engine/benches/kernels.rs`). Each does what
+    /// its stage of [`Simulation::step`] does (`Neighbours` rebuilds the list
+    /// whether due or not; `Forces` evaluates pair and wall forces and
+    /// advances the contact history by one step); the step counter is not
+    /// advanced.
+    pub fn kernel(&mut self, k: Kernel) -> Result<(), EngineError> {
+        self.pool_install(|s| match k {
+            Kernel::IntegrateFirst => {
+                s.integrate_first();
+                Ok(())
+            }
+            Kernel::Neighbours => s.neighbours(),
+            Kernel::Forces => {
+                s.forces(s.cfg.dt);
+                Ok(())
+            }
+            Kernel::IntegrateSecond => s.integrate_second(),
         })
     }
 

@@ -137,23 +137,71 @@ enum Command {
         #[command(flatten)]
         args: ShearArgs,
     },
-    /// Engine throughput on the settled bed of 10,000 spheres.
+    /// The same work in native, LIGGGHTS and YADE, side by side: (a) the
+    /// settled bed, (b) the crosscode shear cell; scaling and the paper-sweep
+    /// projection on request.
     Bench {
-        /// Thread counts to time, comma separated.
+        /// Works: bed (a), shear (b).
+        #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
+        work: Vec<String>,
+        /// Codes (missing ones are skipped with the reason).
+        #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
+        codes: Vec<String>,
+        /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
         #[arg(long, default_value = "1,2", value_delimiter = ',')]
-        threads: Vec<usize>,
-        /// Timed steps per thread count.
+        widths: Vec<usize>,
+        /// Timed steps of the bed (a).
         #[arg(long, default_value_t = 20000)]
         steps: u64,
-        /// Write the results as JSON to this file.
-        #[arg(long)]
-        json: Option<PathBuf>,
+        /// Timed steps of the shear cell (b).
+        #[arg(long, default_value_t = 2000)]
+        shear_steps: u64,
+        /// Timed runs per code and width, after one warm-up run.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Steps of the warm-up run (0: none).
+        #[arg(long, default_value_t = 500)]
+        warmup_steps: u64,
+        /// Steps of the parity check of each peer against native (0: none).
+        #[arg(long, default_value_t = 200)]
+        parity_steps: u64,
         /// The bed: a profile or case file with a periodic-box geometry.
         #[arg(long, default_value = "bench-bed")]
         case: String,
         /// State file of the settled bed: read if it exists, else written after settling.
         #[arg(long)]
         bed: Option<PathBuf>,
+        /// State of the crosscode cell for (b) (`wetcell prepare --profile crosscode --out DIR` writes DIR/state.csv).
+        #[arg(long)]
+        shear_state: Option<PathBuf>,
+        /// Also time native beds of 2,500, 10,000, 40,000 and 160,000 particles
+        /// (tiles of a settled 2,500 bed; this state file is read or written).
+        #[arg(long)]
+        scaling_bed: Option<PathBuf>,
+        /// Particle-steps per size of the scaling series.
+        #[arg(long, default_value_t = 4e7)]
+        scaling_budget: f64,
+        /// Also project the paper sweep from a prepared `paper` state (`wetcell prepare --profile paper`).
+        #[arg(long)]
+        paper_state: Option<PathBuf>,
+        /// Steps timed per volume and thread count for the projection.
+        #[arg(long, default_value_t = 1000)]
+        paper_steps: u64,
+        /// Directory of the runs' inputs and outputs (default: a temporary one).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// Write the results as JSON (hyperfine-style) to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the tables as Markdown to this file.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
+    /// One timed run of `wetcell bench` (internal: the argument is its spec as JSON).
+    #[command(hide = true)]
+    BenchRun {
+        /// The run's spec.
+        spec: String,
     },
 }
 
@@ -806,41 +854,69 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })
         }
         Command::Bench {
-            threads,
+            work,
+            codes,
+            widths,
             steps,
-            json,
-            bed,
+            shear_steps,
+            runs,
+            warmup_steps,
+            parity_steps,
             case,
+            bed,
+            shear_state,
+            scaling_bed,
+            scaling_budget,
+            paper_state,
+            paper_steps,
+            dir,
+            json,
+            markdown,
         } => {
-            eprintln!("settling the bench bed (10,000 spheres of 2.2 mm) ...");
-            let settled = bench::settled_bed(
-                &case,
-                *threads.iter().max().unwrap_or(&1),
-                true,
-                bed.as_deref(),
-            )?;
-            let mut results = Vec::new();
-            for &t in &threads {
-                let r = bench::time_run(&settled, t, steps)?;
-                println!(
-                    "threads {:>2}: {} particles x {} steps in {:.2} s = {:.3e} particle-steps/s ({:.3e} per thread), {} rebuilds, {:.2} pairs and {:.2} contacts per particle",
-                    r.threads, r.particles, r.steps, r.wall_s, r.particle_steps_per_s, r.per_thread, r.rebuilds,
-                    r.pairs_per_particle, r.contacts_per_particle
-                );
-                for (name, share) in &r.stages {
-                    println!("    {name:<18} {:>5.1} %", 100.0 * share);
-                }
-                results.push(r);
+            let opts = bench::Options {
+                work: work
+                    .iter()
+                    .map(|w| match w.as_str() {
+                        "bed" => Ok(bench::Work::Bed),
+                        "shear" => Ok(bench::Work::Shear),
+                        o => anyhow::bail!("--work: unknown work `{o}` (bed, shear)"),
+                    })
+                    .collect::<Result<_>>()?,
+                codes,
+                widths,
+                steps,
+                shear_steps,
+                runs,
+                warmup_steps,
+                parity_steps,
+                case,
+                bed,
+                shear_state,
+                scaling_bed,
+                scaling_budget,
+                paper_state,
+                paper_steps,
+                dir,
+            };
+            let report = bench::run(&opts, &mut |m| eprintln!("{m}"))?;
+            let md = bench::markdown::render(&report);
+            println!("{md}");
+            if let Some(path) = markdown {
+                std::fs::write(&path, &md)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
             }
             if let Some(path) = json {
-                let text = serde_json::to_string_pretty(&serde_json::json!({
-                    "benchmark": case,
-                    "wetcell_version": env!("CARGO_PKG_VERSION"),
-                    "results": results,
-                }))?;
+                let text = serde_json::to_string_pretty(&bench::json::export(&report))?;
                 std::fs::write(&path, text)
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::BenchRun { spec } => {
+            let spec: bench::RunSpec =
+                serde_json::from_str(&spec).context("bench-run: bad spec")?;
+            let r = bench::run_worker(&spec)?;
+            println!("{}", serde_json::to_string(&r)?);
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -525,6 +525,13 @@ pub struct ShearSummary {
     pub bridges_mean: f64,
     /// Share of wall time per engine stage.
     pub stages: Vec<(String, f64)>,
+    /// Seconds per stage of this invocation: the engine's five
+    /// (integrate_first, neighbours, pair_forces, wall_forces,
+    /// integrate_second) and `output` (time series rows, snapshots and
+    /// checkpoints, measured in the harness). Empty for external codes and
+    /// old summaries.
+    #[serde(default)]
+    pub stages_s: std::collections::BTreeMap<String, f64>,
     /// The cell and material, for the analysis (absent in old summaries).
     #[serde(default)]
     pub cell: Option<CellInfo>,
@@ -653,6 +660,7 @@ pub fn write_crosscode_outputs(
         contacts_mean: f64::NAN,
         bridges_mean: f64::NAN,
         stages: Vec::new(),
+        stages_s: Default::default(),
         cell: Some(CellInfo::of(case)?),
     };
     output::write_atomic(
@@ -883,6 +891,7 @@ impl ShearRun {
         let snap_every = ((self.case.spec.output.snapshot_interval / dt).round() as u64).max(1);
         let total = self.total_steps();
         let end = stop_at_step.map(|s| s.min(total)).unwrap_or(total);
+        let mut output_s = 0.0;
         while self.sim.step_count() < end {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
@@ -897,6 +906,7 @@ impl ShearRun {
             } else {
                 self.sim.run(next - s)?;
             }
+            let t_out = Instant::now();
             if next.is_multiple_of(every) {
                 self.append_row()?;
             }
@@ -907,10 +917,18 @@ impl ShearRun {
             if next.is_multiple_of(snap_every) || next == end {
                 checkpoint::write(&self.dir.join("checkpoint.bin"), &self.sim.checkpoint())?;
             }
+            output_s += t_out.elapsed().as_secs_f64();
             progress(self.sim.step_count(), total);
         }
         let wall = start.elapsed().as_secs_f64();
-        let summary = self.summary(wall, self.sim.step_count() - step0, timings0)?;
+        let mut summary = self.summary(wall, self.sim.step_count() - step0, timings0)?;
+        summary.stages_s = self
+            .sim
+            .timings()
+            .seconds_since(&timings0)
+            .into_iter()
+            .chain([("output".to_string(), output_s)])
+            .collect();
         std::fs::write(
             self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?,
@@ -965,6 +983,7 @@ impl ShearRun {
                 idx.iter().map(|&k| ts.bridges[k]).sum::<f64>() / idx.len() as f64
             },
             stages,
+            stages_s: Default::default(),
             cell: Some(CellInfo::of(&self.case)?),
         })
     }

@@ -67,6 +67,7 @@ fn cases_liggghts_cannot_express_are_skipped_with_the_reason() {
 fn missing_liggghts_says_how_to_install_it() {
     let l = Liggghts {
         program: "/nonexistent/liggghts".into(),
+        ..Default::default()
     };
     let e = l.version().unwrap_err().to_string();
     assert!(

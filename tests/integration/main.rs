@@ -1,5 +1,6 @@
 //! wetcell's integration tests: one binary, one module per concern.
 
+mod bench;
 mod case_corpus;
 mod cli;
 mod crosscode;

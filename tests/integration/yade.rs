@@ -36,6 +36,7 @@ fn yade_impacts_match_the_clipped_analytic_values() {
 fn missing_yade_says_how_to_install_it() {
     let y = Yade {
         program: "/nonexistent/yade".into(),
+        ..Default::default()
     };
     let e = y.version().unwrap_err().to_string();
     assert!(
