@@ -499,72 +499,101 @@ impl Measurement {
     }
 }
 
+/// Run `spec` once in a child process (`wetcell bench-run`).
+pub fn run_child(spec: &RunSpec) -> Result<(child::ChildRun, WorkerResult)> {
+    let exe = std::env::current_exe().context("cannot find the wetcell binary")?;
+    let mut cmd = std::process::Command::new(&exe);
+    cmd.arg("bench-run").arg(serde_json::to_string(spec)?);
+    let r = child::run(cmd)?;
+    if r.exit_code != 0 {
+        bail!(
+            "{} {} failed (exit {}); its run directory: {}",
+            spec.code,
+            spec.width,
+            r.exit_code,
+            spec.dir.display()
+        );
+    }
+    let line = r.stdout.lines().last().unwrap_or("");
+    let w: WorkerResult = serde_json::from_str(line)
+        .with_context(|| format!("bench-run printed `{line}`, not a result"))?;
+    Ok((r, w))
+}
+
 /// Run `spec` in a child process `runs` times after a warm-up run of
 /// `warmup_steps` steps (not recorded; 0: none).
 pub fn measure(spec: &RunSpec, runs: usize, warmup_steps: u64) -> Result<Measurement> {
-    let exe = std::env::current_exe().context("cannot find the wetcell binary")?;
-    let once = |s: &RunSpec| -> Result<(child::ChildRun, WorkerResult)> {
-        let mut cmd = std::process::Command::new(&exe);
-        cmd.arg("bench-run").arg(serde_json::to_string(s)?);
-        let r = child::run(cmd)?;
-        if r.exit_code != 0 {
-            bail!(
-                "{} {} failed (exit {}); its run directory: {}",
-                s.code,
-                s.width,
-                r.exit_code,
-                s.dir.display()
-            );
-        }
-        let line = r.stdout.lines().last().unwrap_or("");
-        let w: WorkerResult = serde_json::from_str(line)
-            .with_context(|| format!("bench-run printed `{line}`, not a result"))?;
-        Ok((r, w))
-    };
+    Ok(measure_interleaved(std::slice::from_ref(spec), runs, warmup_steps, &mut |_| {})?.remove(0))
+}
+
+/// Measure several specs side by side: one warm-up run of each, then
+/// `runs` rounds, each running every spec once in turn, so that a change of
+/// the machine's load during the invocation falls on every code alike.
+pub fn measure_interleaved(
+    specs: &[RunSpec],
+    runs: usize,
+    warmup_steps: u64,
+    say: &mut dyn FnMut(&str),
+) -> Result<Vec<Measurement>> {
     if warmup_steps > 0 {
-        let mut w = spec.clone();
-        w.steps = warmup_steps;
-        once(&w)?;
+        for spec in specs {
+            let mut w = spec.clone();
+            w.steps = warmup_steps;
+            run_child(&w)?;
+        }
     }
-    let mut records = Vec::new();
-    let mut last = None;
-    for _ in 0..runs.max(1) {
-        let (r, w) = once(spec)?;
-        records.push(RunRecord {
-            wall_s: r.wall_s,
-            loop_s: w.loop_s,
-            user_s: r.user_s,
-            system_s: r.system_s,
-            max_rss_bytes: r.max_rss_bytes,
-            stages_s: w.stages_s.clone(),
+    let mut records: Vec<Vec<RunRecord>> = vec![vec![]; specs.len()];
+    let mut last: Vec<Option<WorkerResult>> = vec![None; specs.len()];
+    for round in 0..runs.max(1) {
+        for (k, spec) in specs.iter().enumerate() {
+            let (r, w) = run_child(spec)?;
+            say(&format!(
+                "    round {}: {} {}: loop {:.3} s",
+                round + 1,
+                spec.code,
+                spec.width,
+                w.loop_s
+            ));
+            records[k].push(RunRecord {
+                wall_s: r.wall_s,
+                loop_s: w.loop_s,
+                user_s: r.user_s,
+                system_s: r.system_s,
+                max_rss_bytes: r.max_rss_bytes,
+                stages_s: w.stages_s.clone(),
+            });
+            last[k] = Some(w);
+        }
+    }
+    let mut out = Vec::new();
+    for ((spec, records), w) in specs.iter().zip(records).zip(last) {
+        let w = w.expect("at least one run");
+        let ps = w.particles as f64 * w.steps as f64;
+        let rates: Vec<f64> = records.iter().map(|r| ps / r.loop_s).collect();
+        let rate = stats::summary(&rates);
+        let stages_s = w
+            .stages_s
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| {
+                let v: Vec<f64> = records.iter().map(|r| r.stages_s[k].1).collect();
+                (name.clone(), stats::median(&v))
+            })
+            .collect();
+        out.push(Measurement {
+            spec: spec.clone(),
+            version: w.version,
+            particles: w.particles,
+            rate_per_core: rate.median / spec.width as f64,
+            rate,
+            loop_s: stats::summary(&records.iter().map(|r| r.loop_s).collect::<Vec<_>>()),
+            wall_s: stats::summary(&records.iter().map(|r| r.wall_s).collect::<Vec<_>>()),
+            max_rss_bytes: records.iter().map(|r| r.max_rss_bytes).max().unwrap_or(0),
+            runs: records,
+            stages_s,
         });
-        last = Some(w);
     }
-    let w = last.expect("at least one run");
-    let ps = w.particles as f64 * w.steps as f64;
-    let rates: Vec<f64> = records.iter().map(|r| ps / r.loop_s).collect();
-    let rate = stats::summary(&rates);
-    let stages_s = w
-        .stages_s
-        .iter()
-        .enumerate()
-        .map(|(k, (name, _))| {
-            let v: Vec<f64> = records.iter().map(|r| r.stages_s[k].1).collect();
-            (name.clone(), stats::median(&v))
-        })
-        .collect();
-    Ok(Measurement {
-        spec: spec.clone(),
-        version: w.version,
-        particles: w.particles,
-        rate_per_core: rate.median / spec.width as f64,
-        rate,
-        loop_s: stats::summary(&records.iter().map(|r| r.loop_s).collect::<Vec<_>>()),
-        wall_s: stats::summary(&records.iter().map(|r| r.wall_s).collect::<Vec<_>>()),
-        max_rss_bytes: records.iter().map(|r| r.max_rss_bytes).max().unwrap_or(0),
-        runs: records,
-        stages_s,
-    })
+    Ok(out)
 }
 
 /// A native/peer ratio measured in one invocation.
@@ -1135,16 +1164,24 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
             for c in &peers {
                 todo.push(spec(c, width, c == "yade"));
             }
-            for s in todo {
-                say(&format!(
-                    "{}: {} {} x {} runs of {} steps ...",
-                    work.label(),
-                    s.code,
-                    width,
-                    o.runs.max(1),
-                    s.steps
-                ));
-                let m = measure(&s, o.runs, o.warmup_steps)?;
+            say(&format!(
+                "{}: width {width}: {} in turn, {} rounds ...",
+                work.label(),
+                todo.iter()
+                    .map(|s| format!(
+                        "{}{}",
+                        s.code,
+                        if s.yade_laws && s.code == "native" {
+                            " (YADE laws)"
+                        } else {
+                            ""
+                        }
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                o.runs.max(1)
+            ));
+            for m in measure_interleaved(&todo, o.runs, o.warmup_steps, say)? {
                 say(&format!(
                     "    {}: {:.3e} particle-steps/s (median; {:.3e}..{:.3e})",
                     m.label(),
@@ -1162,13 +1199,18 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                     work.label(),
                     o.parity_steps
                 ));
-                report.parity.push(parity(
+                match parity(
                     work,
                     &state,
                     c,
                     o.parity_steps,
                     &dir.join(format!("parity-{work:?}-{c}")),
-                )?);
+                ) {
+                    Ok(p) => report.parity.push(p),
+                    Err(e) => report
+                        .skipped
+                        .push(format!("parity of {c} on {}: {e:#}", work.label())),
+                }
             }
         }
     }
