@@ -75,6 +75,12 @@ fn packing(n_side: usize, layers: usize) -> (Config, Vec<ParticleInit>) {
 
 fn kernels(c: &mut Criterion) {
     let (cfg, p) = packing(20, 10);
+    // Integration alone, repeated, accelerates the particles without end: a
+    // copy with no speed limit, so that it never stops as unstable.
+    let mut free_cfg = cfg.clone();
+    free_cfg.max_speed = f64::INFINITY;
+    let mut drift = Simulation::new(free_cfg, Particles::from_inits(&p)).expect("bench set-up");
+    drift.run(1).expect("warm-up");
     let mut sim = Simulation::new(cfg, Particles::from_inits(&p)).expect("bench set-up");
     sim.run(10).expect("warm-up");
     let mut g = c.benchmark_group("kernels_4000_spheres");
@@ -87,8 +93,8 @@ fn kernels(c: &mut Criterion) {
     });
     g.bench_function("integration", |b| {
         b.iter(|| {
-            sim.kernel(Kernel::IntegrateFirst).unwrap();
-            sim.kernel(black_box(Kernel::IntegrateSecond)).unwrap()
+            drift.kernel(Kernel::IntegrateFirst).unwrap();
+            drift.kernel(black_box(Kernel::IntegrateSecond)).unwrap()
         })
     });
     g.bench_function("full_step", |b| b.iter(|| sim.step().unwrap()));
