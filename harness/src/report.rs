@@ -1412,7 +1412,7 @@ pub fn write(out: &Path, report: &Report, analysed: &[Analysed]) -> Result<()> {
     write_with(out, report, analysed, &[])
 }
 
-/// [`write`], with extra figures (name, SVG) after the report's own: the
+/// [`write()`], with extra figures (name, SVG) after the report's own: the
 /// nightly trend figures.
 pub fn write_with(
     out: &Path,
