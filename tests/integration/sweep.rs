@@ -417,9 +417,22 @@ fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the
         .unwrap();
     let name = "wetcell-tiny-cell-native";
     let t0 = Instant::now();
+    let mut first_seen: Option<Instant> = None;
     let cancelled = loop {
         let tasks = squeue_tasks(name);
-        if let Some(t) = tasks.iter().filter(|t| t.1 == "PENDING").max() {
+        // A pending task (on 2 cores two of the four wait); on a node with
+        // cores enough for all four, a running one a second after they
+        // appear.
+        if !tasks.is_empty() && first_seen.is_none() {
+            first_seen = Some(Instant::now());
+        }
+        let pick = tasks.iter().filter(|t| t.1 == "PENDING").max().or_else(|| {
+            first_seen
+                .is_some_and(|s| s.elapsed() > Duration::from_secs(1))
+                .then(|| tasks.iter().filter(|t| t.1 == "RUNNING").max())
+                .flatten()
+        });
+        if let Some(t) = pick {
             let st = Command::new("scancel").arg(&t.0).status().unwrap();
             assert!(st.success());
             break t.0.clone();
