@@ -374,11 +374,27 @@ pub fn run_local(
                 } else {
                     "unknown".into()
                 };
+                // LIGGGHTS, YADE and native-with-YADE's-laws runs report
+                // their steps only at their end.
+                let silent = runs
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, r)| {
+                        done_steps[*k] < steps[*k]
+                            && !(r.1.code == "native" && r.1.laws == "profile")
+                            && !queue.contains(k)
+                    })
+                    .count();
                 log(format!(
-                    "[{el:.0} s] sweep: {:.1} % of {total} run-steps, {finished}/{} runs ended, {running} running, {} failed, ETA {eta}",
+                    "[{el:.0} s] sweep: {:.1} % of {total} run-steps, {finished}/{} runs ended, {running} running, {} failed, ETA {eta}{}",
                     100.0 * d as f64 / total.max(1) as f64,
                     runs.len(),
-                    failures.len()
+                    failures.len(),
+                    if silent > 0 {
+                        format!(" ({silent} running runs count their steps only at their end)")
+                    } else {
+                        String::new()
+                    }
                 ));
             }
         }
