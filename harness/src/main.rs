@@ -516,18 +516,15 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
     if slurm && !a.dry_run {
         wetcell::slurm::check_available()?;
     }
-    let plan = if slurm {
-        let case = profiles::load(&a.profile)?;
-        if !store.state_dir(&case).join("state.csv").exists() {
-            wetcell::slurm::prepare(&store, &a.profile, cores, a.dry_run, &say)?;
-        }
-        if a.dry_run && !store.state_dir(&case).join("state.csv").exists() {
+    if slurm && !store.state_dir(&case).join("state.csv").exists() {
+        // The preparation as a Slurm job of its own (a dry run only writes
+        // its script: the runs cannot be planned without the state).
+        wetcell::slurm::prepare(&store, &a.profile, cores, a.dry_run, &say)?;
+        if a.dry_run {
             return Ok(ExitCode::SUCCESS);
         }
-        sweep::plan(&store, &opts, cores, &mut |s| say(s))?
-    } else {
-        sweep::plan(&store, &opts, cores, &mut |s| say(s))?
-    };
+    }
+    let plan = sweep::plan(&store, &opts, cores, &mut |s| say(s))?;
     for s in &plan.skipped {
         say(format!("skipped {s}"));
     }

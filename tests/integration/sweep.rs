@@ -532,15 +532,7 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
         }
     }
     wetcell::history::write(&path, &changed).unwrap();
-    let mut a = sweep_args(&store, "0nl,20nl,200nl", "0.3");
-    a[0] = "nightly".into();
-    a.extend([
-        "--history".to_string(),
-        history.display().to_string(),
-        "--night".to_string(),
-        "n5".to_string(),
-    ]);
-    let o = run(&a);
+    let o = night("n5");
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
     assert!(
