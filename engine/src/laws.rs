@@ -131,18 +131,53 @@ impl TangentialLaw {
     /// tangential relative velocity `vt` (m/s, second body relative to the first,
     /// already in the tangent plane), the repulsive normal force `f_n` (N) and the
     /// time step `dt` (s). Returns the force and whether the contact slides.
+    ///
+    /// This is [`TangentialLaw::trial`], then the scale `fmax / |f|`, then
+    /// [`TangentialLaw::finish`]; the pair loop runs the three over a batch of
+    /// contacts at a time, with the same bits.
     #[inline(always)]
     pub fn force(&self, xi: &mut DVec3, n: DVec3, vt: DVec3, f_n: f64, dt: f64) -> (DVec3, bool) {
+        let t = self.trial(xi, n, vt, f_n, dt);
+        let scale = if t.f2 > t.fmax * t.fmax {
+            t.fmax / t.f2.sqrt()
+        } else {
+            0.0
+        };
+        self.finish(&t, scale, xi, vt)
+    }
+
+    /// First part of [`TangentialLaw::force`]: the spring `xi` projected onto
+    /// the tangent plane and advanced by `vt dt`, the force before the limit
+    /// (`k_t xi + gamma_t v_t` for [`CoulombLimit::Total`], `k_t xi` for
+    /// [`CoulombLimit::Spring`]), its square and the limit `mu_p max(f_n, 0)`.
+    #[inline(always)]
+    pub fn trial(&self, xi: &mut DVec3, n: DVec3, vt: DVec3, f_n: f64, dt: f64) -> TangentialTrial {
         let proj = *xi - xi.dot(n) * n;
         *xi = proj + vt * dt;
         let fmax = self.friction * f_n.max(0.0);
+        let f = match self.limit {
+            CoulombLimit::Total => self.stiffness * *xi + self.damping * vt,
+            CoulombLimit::Spring => self.stiffness * *xi,
+        };
+        TangentialTrial {
+            f,
+            f2: f.length_squared(),
+            fmax,
+        }
+    }
+
+    /// Last part of [`TangentialLaw::force`]: with `scale = fmax / |f|` of the
+    /// trial `t`, the force and whether it slides; a sliding contact's spring
+    /// is reset to the limit (`xi = (f_t - gamma_t v_t) / k_t`, or scaled for
+    /// [`CoulombLimit::Spring`]).
+    #[inline(always)]
+    pub fn finish(&self, t: &TangentialTrial, scale: f64, xi: &mut DVec3, vt: DVec3) -> (DVec3, bool) {
+        let slides = t.f2 > t.fmax * t.fmax;
         match self.limit {
             CoulombLimit::Total => {
-                let mut ft = self.stiffness * *xi + self.damping * vt;
-                let ft2 = ft.length_squared();
-                if ft2 > fmax * fmax {
+                if slides {
                     // One division for the scale and one for the spring reset.
-                    ft *= fmax / ft2.sqrt();
+                    let ft = t.f * scale;
                     if self.stiffness > 0.0 {
                         *xi = (ft - self.damping * vt) * (1.0 / self.stiffness);
                     } else {
@@ -150,18 +185,15 @@ impl TangentialLaw {
                     }
                     (ft, true)
                 } else {
-                    (ft, false)
+                    (t.f, false)
                 }
             }
             CoulombLimit::Spring => {
-                let fs = self.stiffness * *xi;
-                let fs2 = fs.length_squared();
-                if fs2 > fmax * fmax {
-                    let r = fmax / fs2.sqrt();
-                    *xi *= r;
-                    (fs * r, true)
+                if slides {
+                    *xi *= scale;
+                    (t.f * scale, true)
                 } else {
-                    (fs + self.damping * vt, false)
+                    (t.f + self.damping * vt, false)
                 }
             }
         }
@@ -171,6 +203,18 @@ impl TangentialLaw {
     pub fn energy(&self, xi: DVec3) -> f64 {
         0.5 * self.stiffness * xi.length_squared()
     }
+}
+
+/// The tangential force of one contact before the Coulomb limit (see
+/// [`TangentialLaw::trial`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TangentialTrial {
+    /// Force before the limit, N.
+    pub f: DVec3,
+    /// Its square, N^2.
+    pub f2: f64,
+    /// The limit `mu_p max(f_n, 0)`, N.
+    pub fmax: f64,
 }
 
 /// Effective radius convention of a liquid bridge between radii r_i and r_j.
@@ -311,18 +355,51 @@ impl EasoLaw {
         if s > (1.0 + 0.5 * self.contact_angle) * self.volume.cbrt() {
             return 0.0;
         }
-        let s = s.max(0.0);
-        let r2 = ri.max(rj);
+        self.force_with(ri, rj, s, &self.coefficients(ri.max(rj)))
+    }
+
+    /// The coefficients `A`, `B`, `C` (and `exp B`) for the larger radius
+    /// `r2` (m): they depend on the pair only through `r2`.
+    pub fn coefficients(&self, r2: f64) -> EasoCoefficients {
         let lv = (self.volume / (r2 * r2 * r2)).ln();
         let a = -1.1 * (self.volume / (r2 * r2 * r2)).powf(-0.53);
         let th = self.contact_angle;
         let b = (-0.148 * lv - 0.96) * th * th - 0.0082 * lv + 0.48;
         let c = 0.0018 * lv + 0.078;
-        std::f64::consts::PI
-            * self.surface_tension
-            * (ri * rj).sqrt()
-            * ((a * s / r2 + b).exp() + c)
+        EasoCoefficients {
+            a,
+            b,
+            c,
+            exp_b: b.exp(),
+        }
     }
+
+    /// The force of [`EasoLaw::force`] inside the rupture distance, with the
+    /// coefficients `k` of `r2 = max(ri, rj)` (both radii finite). In contact
+    /// `exp(A s / R_2 + B)` is `exp B` exactly (`A s / R_2` is a signed zero).
+    #[inline(always)]
+    pub fn force_with(&self, ri: f64, rj: f64, s: f64, k: &EasoCoefficients) -> f64 {
+        let e = if s > 0.0 {
+            (k.a * s / ri.max(rj) + k.b).exp()
+        } else {
+            k.exp_b
+        };
+        std::f64::consts::PI * self.surface_tension * (ri * rj).sqrt() * (e + k.c)
+    }
+}
+
+/// The radius-dependent coefficients of [`EasoLaw`] for one larger radius
+/// `R_2` (dimensionless).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EasoCoefficients {
+    /// `A = -1.1 V*^-0.53`.
+    pub a: f64,
+    /// `B = (-0.148 ln V* - 0.96) theta^2 - 0.0082 ln V* + 0.48`.
+    pub b: f64,
+    /// `C = 0.0018 ln V* + 0.078`.
+    pub c: f64,
+    /// `exp B`: the exponential in contact.
+    pub exp_b: f64,
 }
 
 /// YADE 2023.02a's `Willett_analytic` capillary law of `ViscElCapMat`, for
@@ -441,6 +518,128 @@ impl BridgeLaw {
     }
 }
 
+/// A [`BridgeLaw`] with its constant factors evaluated once (cosines, cube
+/// roots, the rupture distance): the form the force loops use. Each force and
+/// rupture gap is computed with the same operations in the same order as
+/// [`BridgeLaw::force`] and [`BridgeLaw::rupture_gap`], so the results are the
+/// same bits (test `prepared_bridge_gives_the_same_bits`). Easo's
+/// radius-dependent coefficients are evaluated per particle by the caller
+/// ([`EasoLaw::coefficients`]) and passed in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedBridge {
+    /// The law.
+    pub law: BridgeLaw,
+    /// `2 pi gamma` (Willett laws), N/m.
+    two_pi_gamma: f64,
+    /// `cos(theta)`.
+    cos_theta: f64,
+    /// The paper's rupture distance S_c (eq. 4), m; YADE: `1 + theta/2`.
+    rupture: f64,
+    /// YADE: `V_b^(1/3)`, m.
+    v3: f64,
+    /// YADE: `0.1 V_b^(1/3) V_b^(1/3)`, m^2.
+    v3sq: f64,
+}
+
+impl PreparedBridge {
+    /// Evaluate the constants of `law`.
+    pub fn new(law: BridgeLaw) -> PreparedBridge {
+        let mut p = PreparedBridge {
+            law,
+            two_pi_gamma: 0.0,
+            cos_theta: 0.0,
+            rupture: law.rupture_distance(),
+            v3: 0.0,
+            v3sq: 0.0,
+        };
+        match law {
+            BridgeLaw::Willett(w) => {
+                p.two_pi_gamma = 2.0 * std::f64::consts::PI * w.surface_tension;
+                p.cos_theta = w.contact_angle.cos();
+            }
+            BridgeLaw::WillettYade(y) => {
+                p.two_pi_gamma = 2.0 * std::f64::consts::PI * y.surface_tension;
+                p.cos_theta = y.contact_angle.cos();
+                p.v3 = y.volume.cbrt();
+                p.v3sq = 0.1 * p.v3 * p.v3;
+                p.rupture = 1.0 + 0.5 * y.contact_angle;
+            }
+            BridgeLaw::Easo(e) => {
+                p.rupture = (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt();
+            }
+            BridgeLaw::None => {}
+        }
+        p
+    }
+
+    /// Whether bridges can form.
+    #[inline(always)]
+    pub fn wet(&self) -> bool {
+        self.law.wet()
+    }
+
+    /// [`BridgeLaw::rupture_gap`], m.
+    #[inline(always)]
+    pub fn rupture_gap(&self, ri: f64, rj: f64) -> f64 {
+        match self.law {
+            BridgeLaw::WillettYade(_) => {
+                let r_eff = BridgeRadius::Harmonic.effective(ri, rj);
+                self.rupture * (self.v3 + self.v3sq / r_eff)
+            }
+            _ => self.rupture,
+        }
+    }
+
+    /// [`BridgeLaw::force`] in N, for radii `ri`, `rj` (m; `rj` infinite for a
+    /// flat wall) at gap `s` (m); `ki`, `kj` are the easo coefficients of the
+    /// two particles (ignored by the other laws; `kj` is ignored at a wall).
+    #[inline(always)]
+    pub fn force(
+        &self,
+        ri: f64,
+        rj: f64,
+        s: f64,
+        ki: &EasoCoefficients,
+        kj: &EasoCoefficients,
+    ) -> f64 {
+        match self.law {
+            BridgeLaw::None => 0.0,
+            BridgeLaw::Willett(w) => {
+                let r_eff = w.radius.effective(ri, rj);
+                if s <= 0.0 {
+                    return self.two_pi_gamma * r_eff * self.cos_theta;
+                }
+                if s > self.rupture {
+                    return 0.0;
+                }
+                let sn = s * (r_eff / w.volume).sqrt();
+                self.two_pi_gamma * r_eff * self.cos_theta / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+            }
+            BridgeLaw::Easo(e) => {
+                if s > self.rupture {
+                    return 0.0;
+                }
+                let (rj, k) = if !rj.is_finite() {
+                    (ri, ki)
+                } else if rj > ri {
+                    (rj, kj)
+                } else {
+                    (rj, ki)
+                };
+                e.force_with(ri, rj, s, k)
+            }
+            BridgeLaw::WillettYade(y) => {
+                let r_eff = BridgeRadius::Harmonic.effective(ri, rj);
+                if s <= 0.0 || s > self.rupture * (self.v3 + self.v3sq / r_eff) {
+                    return 0.0;
+                }
+                let sn = s * (r_eff / y.volume).sqrt();
+                self.two_pi_gamma * r_eff * self.cos_theta / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+            }
+        }
+    }
+}
+
 /// All contact laws of a simulation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactLaws {
@@ -532,6 +731,70 @@ mod tests {
             };
             let got = e.force(1.1e-3, 1.1e-3, 0.0);
             assert!(((got - f) / f).abs() < 1e-9, "{got} vs {f}");
+        }
+    }
+
+    /// `EasoLaw::force` as it was first written (before its coefficients
+    /// could be evaluated once per radius).
+    fn easo_as_first_written(e: &EasoLaw, ri: f64, rj: f64, s: f64) -> f64 {
+        let rj = if rj.is_finite() { rj } else { ri };
+        if s > (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt() {
+            return 0.0;
+        }
+        let s = s.max(0.0);
+        let r2 = ri.max(rj);
+        let lv = (e.volume / (r2 * r2 * r2)).ln();
+        let a = -1.1 * (e.volume / (r2 * r2 * r2)).powf(-0.53);
+        let th = e.contact_angle;
+        let b = (-0.148 * lv - 0.96) * th * th - 0.0082 * lv + 0.48;
+        let c = 0.0018 * lv + 0.078;
+        std::f64::consts::PI * e.surface_tension * (ri * rj).sqrt() * ((a * s / r2 + b).exp() + c)
+    }
+
+    /// The prepared laws give exactly the bits of the plain ones, in contact,
+    /// stretched, near and beyond rupture, for unequal radii both ways round
+    /// and against a wall.
+    #[test]
+    fn prepared_bridge_gives_the_same_bits() {
+        let theta = 20f64.to_radians();
+        let laws = [
+            BridgeLaw::Willett(willett(BridgeRadius::Harmonic)),
+            BridgeLaw::Willett(willett(BridgeRadius::Reduced)),
+            BridgeLaw::Easo(EasoLaw {
+                surface_tension: 0.020,
+                contact_angle: theta,
+                volume: 20e-12,
+            }),
+            BridgeLaw::WillettYade(WillettYadeLaw {
+                surface_tension: 0.020,
+                contact_angle: theta,
+                volume: 200e-12,
+                min_radius: 0.8e-3,
+            }),
+        ];
+        let radii = [(1.1e-3, 1.1e-3), (1.1e-3, 0.8e-3), (0.8e-3, 1.1e-3), (0.95e-3, f64::INFINITY)];
+        for law in laws {
+            let p = PreparedBridge::new(law);
+            for (ri, rj) in radii {
+                let coef = |r: f64| match law {
+                    BridgeLaw::Easo(e) => e.coefficients(r),
+                    _ => EasoCoefficients::default(),
+                };
+                let (ki, kj) = (coef(ri), coef(if rj.is_finite() { rj } else { ri }));
+                let gap = law.rupture_gap(ri, rj);
+                assert_eq!(p.rupture_gap(ri, rj).to_bits(), gap.to_bits(), "{law:?}");
+                for k in -3..=45 {
+                    let s = gap * k as f64 / 40.0;
+                    for s in [s, -0.0, 0.0, gap, gap * (1.0 + 1e-15)] {
+                        let want = law.force(ri, rj, s);
+                        if let BridgeLaw::Easo(e) = law {
+                            assert_eq!(want.to_bits(), easo_as_first_written(&e, ri, rj, s).to_bits());
+                        }
+                        let got = p.force(ri, rj, s, &ki, &kj);
+                        assert_eq!(got.to_bits(), want.to_bits(), "{law:?} ri={ri} rj={rj} s={s}");
+                    }
+                }
+            }
         }
     }
 

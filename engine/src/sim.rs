@@ -22,7 +22,7 @@
 //! particles.
 
 use crate::domain::{Boundary, Transform};
-use crate::laws::{BridgeLaw, ContactLaws};
+use crate::laws::{ContactLaws, EasoCoefficients, PreparedBridge, TangentialTrial};
 use crate::neighbour::{CellGrid, NeighbourList, SearchError, SearchInput, BRIDGE};
 use crate::particles::{Motion, Particles};
 use glam::DVec3;
@@ -307,6 +307,10 @@ pub struct Simulation {
     rebuild_due: bool,
     list_extra: f64,
     lost: usize,
+    /// The bridge law with its constants evaluated (from `cfg.laws`).
+    bridge: PreparedBridge,
+    /// Easo coefficients of each particle's radius (empty for other laws).
+    easo: Vec<EasoCoefficients>,
 }
 
 /// Geometry of one interaction, ready for the laws.
@@ -330,7 +334,8 @@ struct Outcome {
 #[inline(always)]
 fn interact(
     laws: &ContactLaws,
-    bridge: Option<&BridgeLaw>,
+    bridge: Option<&PreparedBridge>,
+    k: &EasoCoefficients,
     g: &Geometry,
     spring: &mut DVec3,
     flags: &mut u8,
@@ -348,7 +353,7 @@ fn interact(
         let f_b = match bridge {
             Some(b) => {
                 *flags |= BRIDGE;
-                b.force(g.ri, f64::INFINITY, 0.0)
+                b.force(g.ri, f64::INFINITY, 0.0, k, k)
             }
             None => 0.0,
         };
@@ -367,7 +372,7 @@ fn interact(
                     *flags &= !BRIDGE;
                     0.0
                 } else {
-                    b.force(g.ri, f64::INFINITY, -g.delta)
+                    b.force(g.ri, f64::INFINITY, -g.delta, k, k)
                 }
             }
             _ => 0.0,
@@ -389,7 +394,9 @@ struct PairCtx<'a> {
     radius: &'a [f64],
     images: &'a [Transform],
     laws: &'a ContactLaws,
-    bridge: Option<&'a BridgeLaw>,
+    bridge: Option<&'a PreparedBridge>,
+    /// Easo coefficients per particle (empty for the other laws).
+    easo: &'a [EasoCoefficients],
     dt_hist: f64,
 }
 
@@ -487,6 +494,9 @@ struct Lanes {
     img: [u8; LANES],
     d: [DVec3; LANES],
     dist2: [f64; LANES],
+    /// Centre distance, m, then its reciprocal, 1/m (whole batch at once).
+    dist: [f64; LANES],
+    inv: [f64; LANES],
     ri: [f64; LANES],
     rj: [f64; LANES],
     nrm: [DVec3; LANES],
@@ -495,6 +505,11 @@ struct Lanes {
     a_j: [f64; LANES],
     vrel: [DVec3; LANES],
     f_n: [f64; LANES],
+    /// Tangential velocity, m/s, and the force before the Coulomb limit.
+    vt: [DVec3; LANES],
+    trial: [TangentialTrial; LANES],
+    /// `fmax / |f|` of the trial (whole batch at once).
+    scale: [f64; LANES],
     ft: [DVec3; LANES],
     f_b: [f64; LANES],
     sliding: [bool; LANES],
@@ -510,6 +525,8 @@ impl Lanes {
             img: [0; LANES],
             d: [DVec3::ZERO; LANES],
             dist2: [0.0; LANES],
+            dist: [0.0; LANES],
+            inv: [0.0; LANES],
             ri: [0.0; LANES],
             rj: [0.0; LANES],
             nrm: [DVec3::ZERO; LANES],
@@ -518,6 +535,9 @@ impl Lanes {
             a_j: [0.0; LANES],
             vrel: [DVec3::ZERO; LANES],
             f_n: [0.0; LANES],
+            vt: [DVec3::ZERO; LANES],
+            trial: [TangentialTrial::default(); LANES],
+            scale: [0.0; LANES],
             ft: [DVec3::ZERO; LANES],
             f_b: [0.0; LANES],
             sliding: [false; LANES],
@@ -525,6 +545,11 @@ impl Lanes {
     }
 
     /// The laws on every lane, then the results in pair order; empties the batch.
+    ///
+    /// The square roots and divisions run over the whole batch in their own
+    /// passes (lanes past `n` hold stale values whose results are unused), so
+    /// that the compiler issues them two at a time; every lane computes the
+    /// same operations in the same order as the laws' scalar functions.
     #[allow(clippy::too_many_arguments)]
     fn process(
         &mut self,
@@ -540,9 +565,15 @@ impl Lanes {
     ) {
         let m = self.n;
         // Geometry.
+        for l in 0..LANES {
+            self.dist[l] = self.dist2[l].sqrt();
+        }
+        for l in 0..LANES {
+            self.inv[l] = 1.0 / self.dist[l];
+        }
         for l in 0..m {
-            let dist = self.dist2[l].sqrt();
-            self.nrm[l] = self.d[l] * (1.0 / dist);
+            let dist = self.dist[l];
+            self.nrm[l] = self.d[l] * self.inv[l];
             let delta = (self.ri[l] + self.rj[l]) - dist;
             self.delta[l] = delta;
             self.a_i[l] = self.ri[l] - 0.5 * delta;
@@ -569,47 +600,79 @@ impl Lanes {
             let vn = self.vrel[l].dot(self.nrm[l]);
             self.f_n[l] = laws.normal.force(self.delta[l], -vn);
         }
-        // Tangential spring with Coulomb limit (contacts), reset otherwise.
+        // Tangential spring with Coulomb limit (contacts), reset otherwise:
+        // the trial force, the scales of the whole batch, then the limit.
         let tang = laws.tangential.active();
-        for l in 0..m {
-            let kk = self.k[l] as usize;
-            if self.delta[l] > 0.0 && tang {
-                let n = self.nrm[l];
-                let vt = self.vrel[l] - self.vrel[l].dot(n) * n;
-                let (ft, sl) =
-                    laws.tangential
-                        .force(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
-                self.ft[l] = ft;
-                self.sliding[l] = sl;
-            } else {
-                if self.delta[l] <= 0.0 {
+        if tang {
+            for l in 0..m {
+                let kk = self.k[l] as usize;
+                if self.delta[l] > 0.0 {
+                    let n = self.nrm[l];
+                    let vt = self.vrel[l] - self.vrel[l].dot(n) * n;
+                    self.vt[l] = vt;
+                    self.trial[l] =
+                        laws.tangential
+                            .trial(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
+                } else {
                     spring[kk] = DVec3::ZERO;
+                    self.trial[l] = TangentialTrial::default();
+                }
+            }
+            for l in 0..LANES {
+                self.scale[l] = self.trial[l].fmax / self.trial[l].f2.sqrt();
+            }
+            for l in 0..m {
+                if self.delta[l] > 0.0 {
+                    let kk = self.k[l] as usize;
+                    let (ft, sl) = laws.tangential.finish(
+                        &self.trial[l],
+                        self.scale[l],
+                        &mut spring[kk],
+                        self.vt[l],
+                    );
+                    self.ft[l] = ft;
+                    self.sliding[l] = sl;
+                } else {
+                    self.ft[l] = DVec3::ZERO;
+                    self.sliding[l] = false;
+                }
+            }
+        } else {
+            for l in 0..m {
+                if self.delta[l] <= 0.0 {
+                    spring[self.k[l] as usize] = DVec3::ZERO;
                 }
                 self.ft[l] = DVec3::ZERO;
                 self.sliding[l] = false;
             }
         }
         // Liquid bridge.
-        for l in 0..m {
-            let kk = self.k[l] as usize;
-            self.f_b[l] = match ctx.bridge {
-                Some(b) => {
-                    if self.delta[l] > 0.0 {
+        match ctx.bridge {
+            Some(b) => {
+                let none = EasoCoefficients::default();
+                for l in 0..m {
+                    let kk = self.k[l] as usize;
+                    let (ki, kj) = if ctx.easo.is_empty() {
+                        (&none, &none)
+                    } else {
+                        (&ctx.easo[self.i[l] as usize], &ctx.easo[self.j[l] as usize])
+                    };
+                    self.f_b[l] = if self.delta[l] > 0.0 {
                         flags[kk] |= BRIDGE;
-                        b.force(self.ri[l], self.rj[l], 0.0)
+                        b.force(self.ri[l], self.rj[l], 0.0, ki, kj)
                     } else if flags[kk] & BRIDGE != 0 {
                         if -self.delta[l] > b.rupture_gap(self.ri[l], self.rj[l]) {
                             flags[kk] &= !BRIDGE;
                             0.0
                         } else {
-                            b.force(self.ri[l], self.rj[l], -self.delta[l])
+                            b.force(self.ri[l], self.rj[l], -self.delta[l], ki, kj)
                         }
                     } else {
                         0.0
-                    }
+                    };
                 }
-                None => 0.0,
-            };
+            }
+            None => self.f_b[..m].iter_mut().for_each(|f| *f = 0.0),
         }
         // Results, in pair order.
         for l in 0..m {
@@ -704,8 +767,11 @@ impl Simulation {
             rebuild_due: true,
             list_extra: 0.0,
             lost: 0,
+            bridge: PreparedBridge::new(cfg.laws.bridge),
+            easo: Vec::new(),
             cfg,
         };
+        sim.prepare_laws();
         sim.pool_install(|s| {
             s.neighbours()?;
             s.forces(0.0);
@@ -732,6 +798,18 @@ impl Simulation {
             self.rebuild_due = true;
         }
         self.cfg.laws = laws;
+        self.prepare_laws();
+    }
+
+    /// Evaluate the constants of the bridge law (and easo's coefficients for
+    /// each particle's radius; radii do not change during a run).
+    fn prepare_laws(&mut self) {
+        self.bridge = PreparedBridge::new(self.cfg.laws.bridge);
+        self.easo.clear();
+        if let crate::laws::BridgeLaw::Easo(e) = self.cfg.laws.bridge {
+            self.easo
+                .extend(self.particles.radius.iter().map(|&r| e.coefficients(r)));
+        }
     }
 
     /// Current step number.
@@ -953,8 +1031,11 @@ impl Simulation {
             rebuild_due,
             list_extra: cp.list_extra,
             lost: 0,
+            bridge: PreparedBridge::new(cfg.laws.bridge),
+            easo: Vec::new(),
             cfg,
         };
+        sim.prepare_laws();
         sim.balance_chunks();
         Ok(sim)
     }
@@ -1027,7 +1108,7 @@ impl Simulation {
 
     fn forces(&mut self, dt_hist: f64) {
         let t0 = Instant::now();
-        let bridge_law = self.cfg.laws.bridge;
+        let bridge_law = self.bridge;
         let bridge = bridge_law.wet().then_some(&bridge_law);
         let record = self.record;
         self.records.clear();
@@ -1041,6 +1122,7 @@ impl Simulation {
             images: &self.images,
             laws: &self.cfg.laws,
             bridge,
+            easo: &self.easo,
             dt_hist,
         };
         let list = &mut self.list;
@@ -1148,7 +1230,7 @@ impl Simulation {
         self.timings.wall_forces += t1.elapsed();
     }
 
-    fn wall_forces(&mut self, dt_hist: f64, bridge: Option<&BridgeLaw>) {
+    fn wall_forces(&mut self, dt_hist: f64, bridge: Option<&PreparedBridge>) {
         let np = self.cfg.walls.len();
         if np == 0 {
             return;
@@ -1156,6 +1238,8 @@ impl Simulation {
         let walls = &self.cfg.walls;
         let laws = &self.cfg.laws;
         let range = laws.bridge.rupture_distance();
+        let easo = &self.easo;
+        let none = EasoCoefficients::default();
         let p = &mut self.particles;
         let record = self.record;
         let blocks: Vec<Vec<ContactRecord>> = p
@@ -1192,8 +1276,16 @@ impl Simulation {
                             vrel,
                             ri: r,
                         };
-                        let out =
-                            interact(laws, bridge, &g, &mut springs[hw], &mut flags[hw], dt_hist);
+                        let k = easo.get(i).unwrap_or(&none);
+                        let out = interact(
+                            laws,
+                            bridge,
+                            k,
+                            &g,
+                            &mut springs[hw],
+                            &mut flags[hw],
+                            dt_hist,
+                        );
                         fs[ii] += out.force;
                         ts[ii] += a_i * n.cross(out.ft);
                         if record {
