@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Particles per block of the parallel per-particle stages.
-const BLOCK: usize = 2048;
+const BLOCK: usize = 512;
 
 /// A rigid geometric wall. Walls act on free particles only.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -508,7 +508,9 @@ struct Lanes {
     /// Tangential velocity, m/s, and the force before the Coulomb limit.
     vt: [DVec3; LANES],
     trial: [TangentialTrial; LANES],
-    /// `fmax / |f|` of the trial (whole batch at once).
+    /// `|f|^2` and `fmax` of the trial, then `fmax / |f|` (whole batch at once).
+    f2: [f64; LANES],
+    fmax: [f64; LANES],
     scale: [f64; LANES],
     ft: [DVec3; LANES],
     f_b: [f64; LANES],
@@ -537,6 +539,8 @@ impl Lanes {
             f_n: [0.0; LANES],
             vt: [DVec3::ZERO; LANES],
             trial: [TangentialTrial::default(); LANES],
+            f2: [0.0; LANES],
+            fmax: [0.0; LANES],
             scale: [0.0; LANES],
             ft: [DVec3::ZERO; LANES],
             f_b: [0.0; LANES],
@@ -610,16 +614,19 @@ impl Lanes {
                     let n = self.nrm[l];
                     let vt = self.vrel[l] - self.vrel[l].dot(n) * n;
                     self.vt[l] = vt;
-                    self.trial[l] =
-                        laws.tangential
-                            .trial(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
+                    let t = laws
+                        .tangential
+                        .trial(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
+                    self.trial[l] = t;
+                    self.f2[l] = t.f2;
+                    self.fmax[l] = t.fmax;
                 } else {
                     spring[kk] = DVec3::ZERO;
                     self.trial[l] = TangentialTrial::default();
                 }
             }
             for l in 0..LANES {
-                self.scale[l] = self.trial[l].fmax / self.trial[l].f2.sqrt();
+                self.scale[l] = self.fmax[l] / self.f2[l].sqrt();
             }
             for l in 0..m {
                 if self.delta[l] > 0.0 {
@@ -922,6 +929,9 @@ impl Simulation {
             .enumerate()
             .map(|(b, (((xs, vs), ws), ms))| {
                 let mut far = false;
+                // The rotation of the last prescribed angular velocity seen
+                // (the walls share one: one sine and cosine per block).
+                let mut rot = (f64::NAN, Transform::rotation(0.0));
                 for k in 0..xs.len() {
                     let i = b * BLOCK + k;
                     let (x, v, w) = (&mut xs[k], &mut vs[k], &mut ws[k]);
@@ -934,7 +944,10 @@ impl Simulation {
                         Motion::Fixed => {}
                         Motion::Prescribed { velocity, omega_z } => {
                             if omega_z != 0.0 {
-                                *x = Transform::rotation(omega_z * dt).rotate(*x);
+                                if rot.0 != omega_z {
+                                    rot = (omega_z, Transform::rotation(omega_z * dt));
+                                }
+                                *x = rot.1.rotate(*x);
                             }
                             *x += velocity * dt;
                             *v = velocity + omega_z * DVec3::Z.cross(*x);
