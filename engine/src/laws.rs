@@ -171,7 +171,13 @@ impl TangentialLaw {
     /// is reset to the limit (`xi = (f_t - gamma_t v_t) / k_t`, or scaled for
     /// [`CoulombLimit::Spring`]).
     #[inline(always)]
-    pub fn finish(&self, t: &TangentialTrial, scale: f64, xi: &mut DVec3, vt: DVec3) -> (DVec3, bool) {
+    pub fn finish(
+        &self,
+        t: &TangentialTrial,
+        scale: f64,
+        xi: &mut DVec3,
+        vt: DVec3,
+    ) -> (DVec3, bool) {
         let slides = t.f2 > t.fmax * t.fmax;
         match self.limit {
             CoulombLimit::Total => {
@@ -772,7 +778,12 @@ mod tests {
                 min_radius: 0.8e-3,
             }),
         ];
-        let radii = [(1.1e-3, 1.1e-3), (1.1e-3, 0.8e-3), (0.8e-3, 1.1e-3), (0.95e-3, f64::INFINITY)];
+        let radii = [
+            (1.1e-3, 1.1e-3),
+            (1.1e-3, 0.8e-3),
+            (0.8e-3, 1.1e-3),
+            (0.95e-3, f64::INFINITY),
+        ];
         for law in laws {
             let p = PreparedBridge::new(law);
             for (ri, rj) in radii {
@@ -788,10 +799,17 @@ mod tests {
                     for s in [s, -0.0, 0.0, gap, gap * (1.0 + 1e-15)] {
                         let want = law.force(ri, rj, s);
                         if let BridgeLaw::Easo(e) = law {
-                            assert_eq!(want.to_bits(), easo_as_first_written(&e, ri, rj, s).to_bits());
+                            assert_eq!(
+                                want.to_bits(),
+                                easo_as_first_written(&e, ri, rj, s).to_bits()
+                            );
                         }
                         let got = p.force(ri, rj, s, &ki, &kj);
-                        assert_eq!(got.to_bits(), want.to_bits(), "{law:?} ri={ri} rj={rj} s={s}");
+                        assert_eq!(
+                            got.to_bits(),
+                            want.to_bits(),
+                            "{law:?} ri={ri} rj={rj} s={s}"
+                        );
                     }
                 }
             }
