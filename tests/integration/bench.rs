@@ -160,6 +160,50 @@ fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
     }
 }
 
+/// Regression: YADE's parity failed on the crosscode cell (2.8e-4 diameters
+/// after 200 steps, tolerance 1e-4) because YADE's leapfrog reads a state's
+/// velocities as those half a step before, the native engine as those at
+/// t = 0; particles that accelerate part by `a dt t / 2`. The small bed,
+/// lifted 0.5 mm off its floor so that it falls for the whole check
+/// (a = g for every particle), shows it: unaligned, the readings part by
+/// `g dt t / 2` (1.5e-4 d after 400 steps); aligned (`bench::parity`), the
+/// difference must stay below a tenth of that.
+#[test]
+fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_behind() {
+    if let Err(e) = bench::external("yade", 1).version() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs yade: {e}");
+        eprintln!("skipped: {e}");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let state = small_bed(dir.path());
+    let mut st = wetcell::state::read(&state).unwrap();
+    for p in &mut st.particles {
+        p.position.z += 0.5e-3;
+    }
+    let lifted = dir.path().join("lifted.csv");
+    wetcell::state::write(&lifted, &st).unwrap();
+    let steps = 400;
+    let p = bench::parity(Work::Bed, &lifted, "yade", steps, &dir.path().join("yade")).unwrap();
+    let (dt, d) = (1.3e-5, 2.2e-3);
+    let t = steps as f64 * dt;
+    let unaligned = 9.81 * dt * t / 2.0 / d;
+    eprintln!(
+        "falling bed: dx/d {:.2e}, unaligned readings would part by {unaligned:.2e}",
+        p.max_dx_over_d
+    );
+    assert!(
+        p.pass,
+        "dx/d {:.2e}, kinetic {:.2e}",
+        p.max_dx_over_d, p.kinetic_rel
+    );
+    assert!(
+        p.max_dx_over_d < 0.1 * unaligned,
+        "dx/d {:.2e}",
+        p.max_dx_over_d
+    );
+}
+
 #[test]
 fn liggghts_loop_time_is_read_from_the_last_run() {
     let log = "Loop time of 0.01 on 1 procs for 0 steps with 5 atoms\n\nLoop time of 12.5 on 2 procs for 2000 steps with 12600 atoms\n";

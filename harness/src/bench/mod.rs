@@ -666,6 +666,9 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
     job.torque_groups.clear();
     job.momentum_group.clear();
     let mut sim = native_sim(&job, 1)?;
+    if code == "yade" {
+        sim = native_sim(&leapfrog_start(&job, &sim), 1)?;
+    }
     sim.run(steps)?;
     let peer = external(code, 1);
     let out = wetcell_adapters::run_job(peer.as_ref(), &job, Some(dir))?;
@@ -712,6 +715,28 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
         tol_kinetic,
         pass: dx <= tol_dx && kinetic_rel <= tol_kinetic,
     })
+}
+
+/// The job whose native run follows YADE's reading of `job`'s state.
+/// YADE's leapfrog takes a state's velocities as those half a step before
+/// (`v(-dt/2)`: its first step adds the whole `a(0) dt`), the native velocity
+/// Verlet as those at `t = 0` (its first half kick adds `a(0) dt/2`). Started
+/// from `v(0) + a(0) dt/2` (`a(0)` from `sim`'s initial forces and gravity),
+/// the native run has YADE's first half-step velocities, so that the parity
+/// compares the laws and not the two readings of the same file: in a cell
+/// with falling or accelerating particles the readings alone part by
+/// `a dt t / 2` (2.8e-4 diameters after 200 steps of the crosscode cell,
+/// 5.5e-5 once aligned; the settled bed is at rest and barely changes).
+fn leapfrog_start(job: &Job, sim: &Simulation) -> Job {
+    let mut out = job.clone();
+    let (g, h) = (job.config.gravity, 0.5 * job.config.dt);
+    let p = &sim.particles;
+    for (k, q) in out.particles.iter_mut().enumerate() {
+        if q.motion.is_free() {
+            q.velocity += h * (p.force[k] * p.inv_mass[k] + g);
+        }
+    }
+    out
 }
 
 /// One bed size of the scaling series.
