@@ -295,21 +295,40 @@ impl WillettLaw {
     /// effective radius `r_eff` (m).
     #[inline(always)]
     pub fn contact_force(&self, r_eff: f64) -> f64 {
-        2.0 * std::f64::consts::PI * self.surface_tension * r_eff * self.contact_angle.cos()
+        let k = self.constants();
+        k.two_pi_gamma * r_eff * k.cos_theta
+    }
+
+    /// The constant factors: `2 pi gamma`, `cos(theta)` and S_c.
+    #[inline(always)]
+    pub fn constants(&self) -> BridgeConstants {
+        BridgeConstants {
+            two_pi_gamma: 2.0 * std::f64::consts::PI * self.surface_tension,
+            cos_theta: self.contact_angle.cos(),
+            rupture: self.rupture_distance(),
+            ..BridgeConstants::default()
+        }
     }
 
     /// Force in N of a formed bridge at gap `s` (m); eq. 2 for `s > 0`, the
     /// constant contact force for `s <= 0`, zero beyond the rupture distance.
     #[inline(always)]
     pub fn force(&self, r_eff: f64, s: f64) -> f64 {
+        self.force_with(r_eff, s, &self.constants())
+    }
+
+    /// [`WillettLaw::force`] with its constants `k` ([`WillettLaw::constants`]).
+    #[inline(always)]
+    pub fn force_with(&self, r_eff: f64, s: f64, k: &BridgeConstants) -> f64 {
+        let f0 = k.two_pi_gamma * r_eff * k.cos_theta;
         if s <= 0.0 {
-            return self.contact_force(r_eff);
+            return f0;
         }
-        if s > self.rupture_distance() {
+        if s > k.rupture {
             return 0.0;
         }
         let sn = s * (r_eff / self.volume).sqrt();
-        self.contact_force(r_eff) / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+        f0 / (1.0 + 1.05 * sn + 2.5 * sn * sn)
     }
 
     /// Potential energy in J of a formed bridge at gap `0 <= s <= S_c`, relative
@@ -358,10 +377,16 @@ impl EasoLaw {
     #[inline(always)]
     pub fn force(&self, ri: f64, rj: f64, s: f64) -> f64 {
         let rj = if rj.is_finite() { rj } else { ri };
-        if s > (1.0 + 0.5 * self.contact_angle) * self.volume.cbrt() {
+        if s > self.rupture_distance() {
             return 0.0;
         }
         self.force_with(ri, rj, s, &self.coefficients(ri.max(rj)))
+    }
+
+    /// Rupture distance `S_c = (1 + theta/2) V_b^(1/3)`, m.
+    #[inline(always)]
+    pub fn rupture_distance(&self) -> f64 {
+        (1.0 + 0.5 * self.contact_angle) * self.volume.cbrt()
     }
 
     /// The coefficients `A`, `B`, `C` (and `exp B`) for the larger radius
@@ -439,21 +464,63 @@ impl WillettYadeLaw {
     /// Rupture gap in m for the harmonic-mean radius `r_eff` (m).
     #[inline(always)]
     pub fn rupture_gap(&self, r_eff: f64) -> f64 {
+        self.rupture_gap_with(r_eff, &self.constants())
+    }
+
+    /// The constant factors: `2 pi gamma`, `cos(theta)`, `1 + theta/2`,
+    /// `V_b^(1/3)` and `0.1 V_b^(2/3)`.
+    #[inline(always)]
+    pub fn constants(&self) -> BridgeConstants {
         let v3 = self.volume.cbrt();
-        (1.0 + 0.5 * self.contact_angle) * (v3 + 0.1 * v3 * v3 / r_eff)
+        BridgeConstants {
+            two_pi_gamma: 2.0 * std::f64::consts::PI * self.surface_tension,
+            cos_theta: self.contact_angle.cos(),
+            rupture: 1.0 + 0.5 * self.contact_angle,
+            v3,
+            v3sq: 0.1 * v3 * v3,
+        }
+    }
+
+    /// [`WillettYadeLaw::rupture_gap`] with its constants `k`.
+    #[inline(always)]
+    pub fn rupture_gap_with(&self, r_eff: f64, k: &BridgeConstants) -> f64 {
+        k.rupture * (k.v3 + k.v3sq / r_eff)
     }
 
     /// Force in N of a formed bridge at gap `s` (m): zero in contact
     /// (`s <= 0`) and beyond the rupture gap, eq. 2 between.
     #[inline(always)]
     pub fn force(&self, r_eff: f64, s: f64) -> f64 {
-        if s <= 0.0 || s > self.rupture_gap(r_eff) {
+        self.force_with(r_eff, s, &self.constants())
+    }
+
+    /// [`WillettYadeLaw::force`] with its constants `k`
+    /// ([`WillettYadeLaw::constants`]).
+    #[inline(always)]
+    pub fn force_with(&self, r_eff: f64, s: f64, k: &BridgeConstants) -> f64 {
+        if s <= 0.0 || s > self.rupture_gap_with(r_eff, k) {
             return 0.0;
         }
         let sn = s * (r_eff / self.volume).sqrt();
-        2.0 * std::f64::consts::PI * self.surface_tension * r_eff * self.contact_angle.cos()
-            / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+        k.two_pi_gamma * r_eff * k.cos_theta / (1.0 + 1.05 * sn + 2.5 * sn * sn)
     }
+}
+
+/// The constant factors of the Willett laws, evaluated once per run by
+/// [`PreparedBridge`] (and on every call by the plain `force`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BridgeConstants {
+    /// `2 pi gamma`, N/m.
+    pub two_pi_gamma: f64,
+    /// `cos(theta)`.
+    pub cos_theta: f64,
+    /// [`WillettLaw`]: the rupture distance S_c (eq. 4), m;
+    /// [`WillettYadeLaw`]: the factor `1 + theta/2`.
+    pub rupture: f64,
+    /// [`WillettYadeLaw`]: `V_b^(1/3)`, m.
+    pub v3: f64,
+    /// [`WillettYadeLaw`]: `0.1 V_b^(1/3) V_b^(1/3)`, m^2.
+    pub v3sq: f64,
 }
 
 /// Liquid bridge law of a case.
@@ -475,7 +542,7 @@ impl BridgeLaw {
     pub fn rupture_distance(&self) -> f64 {
         match self {
             BridgeLaw::Willett(w) if w.wet() => w.rupture_distance(),
-            BridgeLaw::Easo(e) if e.volume > 0.0 => (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt(),
+            BridgeLaw::Easo(e) if e.volume > 0.0 => e.rupture_distance(),
             BridgeLaw::WillettYade(y) if y.volume > 0.0 => y.rupture_gap(y.min_radius),
             _ => 0.0,
         }
@@ -525,57 +592,33 @@ impl BridgeLaw {
 }
 
 /// A [`BridgeLaw`] with its constant factors evaluated once (cosines, cube
-/// roots, the rupture distance): the form the force loops use. Each force and
-/// rupture gap is computed with the same operations in the same order as
-/// [`BridgeLaw::force`] and [`BridgeLaw::rupture_gap`], so the results are the
-/// same bits (test `prepared_bridge_gives_the_same_bits`). Easo's
+/// roots, the rupture distance): the form the force loops use. It calls the
+/// laws' own `force_with` and `rupture_gap_with` with those constants, which
+/// the plain `force` evaluates on every call, so the results are the same
+/// bits (test `prepared_bridge_gives_the_same_bits`). Easo's
 /// radius-dependent coefficients are evaluated per particle by the caller
 /// ([`EasoLaw::coefficients`]) and passed in.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreparedBridge {
     /// The law.
     pub law: BridgeLaw,
-    /// `2 pi gamma` (Willett laws), N/m.
-    two_pi_gamma: f64,
-    /// `cos(theta)`.
-    cos_theta: f64,
-    /// The paper's rupture distance S_c (eq. 4), m; YADE: `1 + theta/2`.
-    rupture: f64,
-    /// YADE: `V_b^(1/3)`, m.
-    v3: f64,
-    /// YADE: `0.1 V_b^(1/3) V_b^(1/3)`, m^2.
-    v3sq: f64,
+    /// Its constants (for easo only `rupture`, its rupture distance).
+    k: BridgeConstants,
 }
 
 impl PreparedBridge {
     /// Evaluate the constants of `law`.
     pub fn new(law: BridgeLaw) -> PreparedBridge {
-        let mut p = PreparedBridge {
-            law,
-            two_pi_gamma: 0.0,
-            cos_theta: 0.0,
-            rupture: law.rupture_distance(),
-            v3: 0.0,
-            v3sq: 0.0,
+        let k = match law {
+            BridgeLaw::Willett(w) => w.constants(),
+            BridgeLaw::WillettYade(y) => y.constants(),
+            BridgeLaw::Easo(e) => BridgeConstants {
+                rupture: e.rupture_distance(),
+                ..BridgeConstants::default()
+            },
+            BridgeLaw::None => BridgeConstants::default(),
         };
-        match law {
-            BridgeLaw::Willett(w) => {
-                p.two_pi_gamma = 2.0 * std::f64::consts::PI * w.surface_tension;
-                p.cos_theta = w.contact_angle.cos();
-            }
-            BridgeLaw::WillettYade(y) => {
-                p.two_pi_gamma = 2.0 * std::f64::consts::PI * y.surface_tension;
-                p.cos_theta = y.contact_angle.cos();
-                p.v3 = y.volume.cbrt();
-                p.v3sq = 0.1 * p.v3 * p.v3;
-                p.rupture = 1.0 + 0.5 * y.contact_angle;
-            }
-            BridgeLaw::Easo(e) => {
-                p.rupture = (1.0 + 0.5 * e.contact_angle) * e.volume.cbrt();
-            }
-            BridgeLaw::None => {}
-        }
-        p
+        PreparedBridge { law, k }
     }
 
     /// Whether bridges can form.
@@ -588,11 +631,11 @@ impl PreparedBridge {
     #[inline(always)]
     pub fn rupture_gap(&self, ri: f64, rj: f64) -> f64 {
         match self.law {
-            BridgeLaw::WillettYade(_) => {
-                let r_eff = BridgeRadius::Harmonic.effective(ri, rj);
-                self.rupture * (self.v3 + self.v3sq / r_eff)
+            BridgeLaw::WillettYade(y) => {
+                y.rupture_gap_with(BridgeRadius::Harmonic.effective(ri, rj), &self.k)
             }
-            _ => self.rupture,
+            BridgeLaw::None => 0.0,
+            _ => self.k.rupture,
         }
     }
 
@@ -610,19 +653,9 @@ impl PreparedBridge {
     ) -> f64 {
         match self.law {
             BridgeLaw::None => 0.0,
-            BridgeLaw::Willett(w) => {
-                let r_eff = w.radius.effective(ri, rj);
-                if s <= 0.0 {
-                    return self.two_pi_gamma * r_eff * self.cos_theta;
-                }
-                if s > self.rupture {
-                    return 0.0;
-                }
-                let sn = s * (r_eff / w.volume).sqrt();
-                self.two_pi_gamma * r_eff * self.cos_theta / (1.0 + 1.05 * sn + 2.5 * sn * sn)
-            }
+            BridgeLaw::Willett(w) => w.force_with(w.radius.effective(ri, rj), s, &self.k),
             BridgeLaw::Easo(e) => {
-                if s > self.rupture {
+                if s > self.k.rupture {
                     return 0.0;
                 }
                 let (rj, k) = if !rj.is_finite() {
@@ -635,12 +668,7 @@ impl PreparedBridge {
                 e.force_with(ri, rj, s, k)
             }
             BridgeLaw::WillettYade(y) => {
-                let r_eff = BridgeRadius::Harmonic.effective(ri, rj);
-                if s <= 0.0 || s > self.rupture * (self.v3 + self.v3sq / r_eff) {
-                    return 0.0;
-                }
-                let sn = s * (r_eff / y.volume).sqrt();
-                self.two_pi_gamma * r_eff * self.cos_theta / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+                y.force_with(BridgeRadius::Harmonic.effective(ri, rj), s, &self.k)
             }
         }
     }
@@ -757,9 +785,35 @@ mod tests {
         std::f64::consts::PI * e.surface_tension * (ri * rj).sqrt() * ((a * s / r2 + b).exp() + c)
     }
 
-    /// The prepared laws give exactly the bits of the plain ones, in contact,
-    /// stretched, near and beyond rupture, for unequal radii both ways round
-    /// and against a wall.
+    /// `WillettLaw::force` as it was first written (constants on every call).
+    fn willett_as_first_written(w: &WillettLaw, r_eff: f64, s: f64) -> f64 {
+        let f0 = 2.0 * std::f64::consts::PI * w.surface_tension * r_eff * w.contact_angle.cos();
+        if s <= 0.0 {
+            return f0;
+        }
+        if s > (1.0 + 0.5 * w.contact_angle) * w.volume.cbrt() {
+            return 0.0;
+        }
+        let sn = s * (r_eff / w.volume).sqrt();
+        f0 / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+    }
+
+    /// `WillettYadeLaw::force` as it was first written.
+    fn yade_as_first_written(y: &WillettYadeLaw, r_eff: f64, s: f64) -> f64 {
+        let v3 = y.volume.cbrt();
+        let gap = (1.0 + 0.5 * y.contact_angle) * (v3 + 0.1 * v3 * v3 / r_eff);
+        if s <= 0.0 || s > gap {
+            return 0.0;
+        }
+        let sn = s * (r_eff / y.volume).sqrt();
+        2.0 * std::f64::consts::PI * y.surface_tension * r_eff * y.contact_angle.cos()
+            / (1.0 + 1.05 * sn + 2.5 * sn * sn)
+    }
+
+    /// The prepared laws give exactly the bits of the plain ones, and both
+    /// the bits of the laws as first written (every constant evaluated on
+    /// every call), in contact, stretched, near and beyond rupture, for
+    /// unequal radii both ways round and against a wall.
     #[test]
     fn prepared_bridge_gives_the_same_bits() {
         let theta = 20f64.to_radians();
@@ -798,12 +852,19 @@ mod tests {
                     let s = gap * k as f64 / 40.0;
                     for s in [s, -0.0, 0.0, gap, gap * (1.0 + 1e-15)] {
                         let want = law.force(ri, rj, s);
-                        if let BridgeLaw::Easo(e) = law {
-                            assert_eq!(
-                                want.to_bits(),
-                                easo_as_first_written(&e, ri, rj, s).to_bits()
-                            );
-                        }
+                        let first = match law {
+                            BridgeLaw::Easo(e) => easo_as_first_written(&e, ri, rj, s),
+                            BridgeLaw::Willett(w) => {
+                                willett_as_first_written(&w, w.radius.effective(ri, rj), s)
+                            }
+                            BridgeLaw::WillettYade(y) => yade_as_first_written(
+                                &y,
+                                BridgeRadius::Harmonic.effective(ri, rj),
+                                s,
+                            ),
+                            BridgeLaw::None => 0.0,
+                        };
+                        assert_eq!(want.to_bits(), first.to_bits(), "{law:?} s={s}");
                         let got = p.force(ri, rj, s, &ki, &kj);
                         assert_eq!(
                             got.to_bits(),

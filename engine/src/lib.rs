@@ -21,8 +21,8 @@ pub mod sim;
 pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
 pub use laws::{
-    BridgeLaw, BridgeRadius, ContactLaws, CoulombLimit, EasoCoefficients, EasoLaw, NormalLaw,
-    PreparedBridge, TangentialLaw, WillettLaw, WillettYadeLaw,
+    BridgeConstants, BridgeLaw, BridgeRadius, ContactLaws, CoulombLimit, EasoCoefficients, EasoLaw,
+    NormalLaw, PreparedBridge, TangentialLaw, WillettLaw, WillettYadeLaw,
 };
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{
