@@ -505,9 +505,9 @@ struct Lanes {
     a_j: [f64; LANES],
     vrel: [DVec3; LANES],
     f_n: [f64; LANES],
-    /// Tangential velocity, m/s, and the force before the Coulomb limit.
+    /// Tangential velocity, m/s, and the force before the Coulomb limit, N.
     vt: [DVec3; LANES],
-    trial: [TangentialTrial; LANES],
+    tf: [DVec3; LANES],
     /// `|f|^2` and `fmax` of the trial, then `fmax / |f|` (whole batch at once).
     f2: [f64; LANES],
     fmax: [f64; LANES],
@@ -538,7 +538,7 @@ impl Lanes {
             vrel: [DVec3::ZERO; LANES],
             f_n: [0.0; LANES],
             vt: [DVec3::ZERO; LANES],
-            trial: [TangentialTrial::default(); LANES],
+            tf: [DVec3::ZERO; LANES],
             f2: [0.0; LANES],
             fmax: [0.0; LANES],
             scale: [0.0; LANES],
@@ -617,12 +617,13 @@ impl Lanes {
                     let t = laws
                         .tangential
                         .trial(&mut spring[kk], n, vt, self.f_n[l], ctx.dt_hist);
-                    self.trial[l] = t;
+                    self.tf[l] = t.f;
                     self.f2[l] = t.f2;
                     self.fmax[l] = t.fmax;
                 } else {
                     spring[kk] = DVec3::ZERO;
-                    self.trial[l] = TangentialTrial::default();
+                    self.f2[l] = 0.0;
+                    self.fmax[l] = 0.0;
                 }
             }
             for l in 0..LANES {
@@ -631,12 +632,14 @@ impl Lanes {
             for l in 0..m {
                 if self.delta[l] > 0.0 {
                     let kk = self.k[l] as usize;
-                    let (ft, sl) = laws.tangential.finish(
-                        &self.trial[l],
-                        self.scale[l],
-                        &mut spring[kk],
-                        self.vt[l],
-                    );
+                    let trial = TangentialTrial {
+                        f: self.tf[l],
+                        f2: self.f2[l],
+                        fmax: self.fmax[l],
+                    };
+                    let (ft, sl) =
+                        laws.tangential
+                            .finish(&trial, self.scale[l], &mut spring[kk], self.vt[l]);
                     self.ft[l] = ft;
                     self.sliding[l] = sl;
                 } else {
