@@ -178,55 +178,9 @@ enum Command {
     /// settled bed, (b) the crosscode shear cell; scaling and the paper-sweep
     /// projection on request.
     Bench {
-        /// Works: bed (a), shear (b).
-        #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
-        work: Vec<String>,
-        /// Codes (missing ones are skipped with the reason).
-        #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
-        codes: Vec<String>,
-        /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
-        #[arg(long, default_value = "1,2", value_delimiter = ',')]
-        widths: Vec<usize>,
-        /// Timed steps of the bed (a).
-        #[arg(long, default_value_t = 20000)]
-        steps: u64,
-        /// Timed steps of the shear cell (b).
-        #[arg(long, default_value_t = 2000)]
-        shear_steps: u64,
-        /// Timed runs per code and width, after one warm-up run.
-        #[arg(long, default_value_t = 3)]
-        runs: usize,
-        /// Steps of the warm-up run (0: none).
-        #[arg(long, default_value_t = 500)]
-        warmup_steps: u64,
-        /// Steps of the parity check of each peer against native (0: none).
-        #[arg(long, default_value_t = 200)]
-        parity_steps: u64,
-        /// The bed: a profile or case file with a periodic-box geometry.
-        #[arg(long, default_value = "bench-bed")]
-        case: String,
-        /// State file of the settled bed: read if it exists, else written after settling.
-        #[arg(long)]
-        bed: Option<PathBuf>,
-        /// State of the crosscode cell for (b) (`wetcell prepare --profile crosscode --out DIR` writes DIR/state.csv).
-        #[arg(long)]
-        shear_state: Option<PathBuf>,
-        /// Also time native beds of 2,500, 10,000, 40,000 and 160,000 particles
-        /// (tiles of a settled 2,500 bed; this state file is read or written).
-        #[arg(long)]
-        scaling_bed: Option<PathBuf>,
-        /// Particle-steps per size of the scaling series.
-        #[arg(long, default_value_t = 4e7)]
-        scaling_budget: f64,
-        /// Also project the paper sweep from a prepared `paper` state (`wetcell prepare --profile paper`).
-        #[arg(long)]
-        paper_state: Option<PathBuf>,
-        /// Steps timed per volume and thread count for the projection.
-        #[arg(long, default_value_t = 1000)]
-        paper_steps: u64,
-        /// Directory of the runs' inputs and outputs (default: a temporary one).
-        #[arg(long)]
-        dir: Option<PathBuf>,
+        /// What to time and how.
+        #[command(flatten)]
+        opts: bench::Options,
         /// Write the results as JSON (hyperfine-style) to this file.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -1224,50 +1178,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })
         }
         Command::Bench {
-            work,
-            codes,
-            widths,
-            steps,
-            shear_steps,
-            runs,
-            warmup_steps,
-            parity_steps,
-            case,
-            bed,
-            shear_state,
-            scaling_bed,
-            scaling_budget,
-            paper_state,
-            paper_steps,
-            dir,
+            opts,
             json,
             markdown,
         } => {
-            let opts = bench::Options {
-                work: work
-                    .iter()
-                    .map(|w| match w.as_str() {
-                        "bed" => Ok(bench::Work::Bed),
-                        "shear" => Ok(bench::Work::Shear),
-                        o => anyhow::bail!("--work: unknown work `{o}` (bed, shear)"),
-                    })
-                    .collect::<Result<_>>()?,
-                codes,
-                widths,
-                steps,
-                shear_steps,
-                runs,
-                warmup_steps,
-                parity_steps,
-                case,
-                bed,
-                shear_state,
-                scaling_bed,
-                scaling_budget,
-                paper_state,
-                paper_steps,
-                dir,
-            };
             let report = bench::run(&opts, &mut |m| eprintln!("{m}"))?;
             let md = bench::markdown::render(&report);
             println!("{md}");

@@ -184,7 +184,7 @@ pub fn bed_case(base: &Case, factor: f64) -> Result<Case> {
 }
 
 /// Which work a run does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Work {
     /// (a) The settled bed, dry.
@@ -1050,40 +1050,57 @@ pub const PAPER_VOLUMES_NL: [f64; 10] = [0.0, 1.0, 2.0, 4.2, 8.0, 14.0, 20.0, 75
 /// Simulated seconds per volume of the paper sweep.
 pub const PAPER_DURATION_S: f64 = 50.0;
 
-/// What `wetcell bench` was asked for.
-#[derive(Clone, Debug)]
+/// What `wetcell bench` was asked for (its command-line options).
+#[derive(Clone, Debug, clap::Args)]
 pub struct Options {
-    /// Works to time.
+    /// Works: bed (a), shear (b).
+    #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
     pub work: Vec<Work>,
-    /// Codes.
+    /// Codes (missing ones are skipped with the reason).
+    #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
     pub codes: Vec<String>,
-    /// Threads or ranks.
+    /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
     pub widths: Vec<usize>,
-    /// Bed steps.
+    /// Timed steps of the bed (a).
+    #[arg(long, default_value_t = 20000)]
     pub steps: u64,
-    /// Shear-cell steps.
+    /// Timed steps of the shear cell (b).
+    #[arg(long, default_value_t = 2000)]
     pub shear_steps: u64,
-    /// Runs per measurement.
+    /// Timed runs per code and width, after one warm-up run.
+    #[arg(long, default_value_t = 3)]
     pub runs: usize,
-    /// Warm-up steps.
+    /// Steps of the warm-up run (0: none).
+    #[arg(long, default_value_t = 500)]
     pub warmup_steps: u64,
-    /// Parity steps (0: no parity check).
+    /// Steps of the parity check of each peer against native (0: none).
+    #[arg(long, default_value_t = 200)]
     pub parity_steps: u64,
-    /// Bed case (profile or file).
+    /// The bed: a profile or case file with a periodic-box geometry.
+    #[arg(long, default_value = "bench-bed")]
     pub case: String,
-    /// Bed state cache.
+    /// State file of the settled bed: read if it exists, else written after settling.
+    #[arg(long)]
     pub bed: Option<PathBuf>,
-    /// Crosscode state.
+    /// State of the crosscode cell for (b) (`wetcell prepare --profile crosscode --out DIR` writes DIR/state.csv).
+    #[arg(long)]
     pub shear_state: Option<PathBuf>,
-    /// Seed bed of the scaling series (read or written).
+    /// Also time native beds of 2,500, 10,000, 40,000 and 160,000 particles
+    /// (tiles of a settled 2,500 bed; this state file is read or written).
+    #[arg(long)]
     pub scaling_bed: Option<PathBuf>,
-    /// Particle-steps per scaling size.
+    /// Particle-steps per size of the scaling series.
+    #[arg(long, default_value_t = 4e7)]
     pub scaling_budget: f64,
-    /// Paper state for the projection.
+    /// Also project the paper sweep from a prepared `paper` state (`wetcell prepare --profile paper`).
+    #[arg(long)]
     pub paper_state: Option<PathBuf>,
-    /// Steps per volume of the projection.
+    /// Steps timed per volume and thread count for the projection.
+    #[arg(long, default_value_t = 1000)]
     pub paper_steps: u64,
-    /// Run directory.
+    /// Directory of the runs' inputs and outputs (default: a temporary one).
+    #[arg(long)]
     pub dir: Option<PathBuf>,
 }
 
