@@ -296,6 +296,10 @@ pub struct Simulation {
     wrap: Vec<u8>,
     wall_spring: Vec<DVec3>,
     wall_flags: Vec<u8>,
+    /// Particles that can reach a wall before the next list build, ascending.
+    wall_near: Vec<u32>,
+    /// Which particles the wall stage visits.
+    wall_scan: WallScan,
     row_splits: Vec<usize>,
     scratch: PairScratch,
     pool: std::sync::Arc<rayon::ThreadPool>,
@@ -311,6 +315,26 @@ pub struct Simulation {
     bridge: PreparedBridge,
     /// Easo coefficients of each particle's radius (empty for other laws).
     easo: Vec<EasoCoefficients>,
+}
+
+/// Which particles the wall stage visits.
+///
+/// A particle whose distance `h` from every wall at the last list build was
+/// at least `r + range + skin` (`range`: the bridge's rupture distance) is
+/// still farther than `r + range` from it: it moves less than half the skin
+/// before the next build, and `h` changes by at most the displacement (planes
+/// and cylinders). For such a particle the wall stage only zeroes a spring
+/// and a bridge flag; once that has been done after a build, leaving the
+/// particle out changes nothing, so the stage visits all particles on the
+/// step after a build and only the near ones (`wall_near`) until the next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum WallScan {
+    /// Every particle, on every step (no candidate list yet).
+    All,
+    /// Every particle on this step, then the near ones.
+    AllThenNear,
+    /// The near ones.
+    Near,
 }
 
 /// Geometry of one interaction, ready for the laws.
@@ -762,6 +786,8 @@ impl Simulation {
             wrap: vec![0; n],
             wall_spring: vec![DVec3::ZERO; n * np],
             wall_flags: vec![0; n * np],
+            wall_near: Vec::new(),
+            wall_scan: WallScan::All,
             particles,
             list: NeighbourList::default(),
             spare: NeighbourList::default(),
@@ -809,6 +835,7 @@ impl Simulation {
         }
         self.cfg.laws = laws;
         self.prepare_laws();
+        self.find_wall_near();
     }
 
     /// Evaluate the constants of the bridge law (and easo's coefficients for
@@ -1036,6 +1063,8 @@ impl Simulation {
             wrap: vec![0; n],
             wall_spring: cp.wall_spring,
             wall_flags: cp.wall_flags,
+            wall_near: Vec::new(),
+            wall_scan: WallScan::All,
             row_splits: Vec::new(),
             scratch: PairScratch::default(),
             pool,
@@ -1053,6 +1082,7 @@ impl Simulation {
         };
         sim.prepare_laws();
         sim.balance_chunks();
+        sim.find_wall_near();
         Ok(sim)
     }
 
@@ -1119,7 +1149,25 @@ impl Simulation {
         self.list_extra = extra;
         self.timings.rebuilds += 1;
         self.balance_chunks();
+        self.find_wall_near();
         Ok(())
+    }
+
+    /// The particles that can reach a wall before the next list build (see
+    /// [`WallScan`]), from the positions at the last build; the next wall
+    /// stage visits every particle.
+    fn find_wall_near(&mut self) {
+        let walls = &self.cfg.walls;
+        let reach = self.cfg.laws.bridge.rupture_distance() + self.cfg.skin;
+        let p = &self.particles;
+        self.wall_near.clear();
+        for (i, x) in self.pos_at_build.iter().enumerate() {
+            let r = p.radius[i];
+            if walls.iter().any(|w| w.distance(*x).0 < r + reach) {
+                self.wall_near.push(i as u32);
+            }
+        }
+        self.wall_scan = WallScan::AllThenNear;
     }
 
     fn forces(&mut self, dt_hist: f64) {
@@ -1258,6 +1306,11 @@ impl Simulation {
         let none = EasoCoefficients::default();
         let p = &mut self.particles;
         let record = self.record;
+        let scan = self.wall_scan;
+        if scan == WallScan::AllThenNear {
+            self.wall_scan = WallScan::Near;
+        }
+        let near = &self.wall_near;
         let blocks: Vec<Vec<ContactRecord>> = p
             .force
             .par_chunks_mut(BLOCK)
@@ -1267,7 +1320,19 @@ impl Simulation {
             .enumerate()
             .map(|(b, (((fs, ts), springs), flags))| {
                 let mut local = Vec::new();
-                for ii in 0..fs.len() {
+                // The block's particles, all or the near ones, ascending.
+                let (lo, hi) = (b * BLOCK, b * BLOCK + fs.len());
+                let visit: &[u32] = if scan == WallScan::Near {
+                    let a = near.partition_point(|&i| (i as usize) < lo);
+                    let e = near.partition_point(|&i| (i as usize) < hi);
+                    &near[a..e]
+                } else {
+                    &[]
+                };
+                let all = scan != WallScan::Near;
+                let count = if all { fs.len() } else { visit.len() };
+                let ids = (0..count).map(|c| if all { c } else { visit[c] as usize - lo });
+                for ii in ids {
                     let i = b * BLOCK + ii;
                     if !p.motion[i].is_free() {
                         continue;
@@ -1444,5 +1509,127 @@ impl Simulation {
             }
         }
         e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::{
+        BridgeLaw, BridgeRadius, CoulombLimit, NormalLaw, TangentialLaw, WillettLaw,
+    };
+    use crate::particles::ParticleInit;
+
+    /// Wet spheres in a cylinder on a floor, thrown up and down so that some
+    /// leave the walls' reach, come back, form and rupture wall bridges.
+    fn wet_cup() -> Simulation {
+        let mut inits = Vec::new();
+        let mut h: u64 = 99;
+        let mut rnd = || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..4 {
+            for j in 0..9 {
+                for i in 0..9 {
+                    let (x, y) = (-0.0096 + 0.0024 * i as f64, -0.0096 + 0.0024 * j as f64);
+                    if x * x + y * y > 0.0105f64.powi(2) {
+                        continue;
+                    }
+                    inits.push(ParticleInit {
+                        id: inits.len() as u64,
+                        radius: 1.0e-3,
+                        density: 2000.0,
+                        position: DVec3::new(x, y, 1.05e-3 + 0.0024 * k as f64),
+                        velocity: DVec3::new(rnd() - 0.5, rnd() - 0.5, 2.0 * rnd() - 1.0) * 0.08,
+                        spin: DVec3::ZERO,
+                        motion: Motion::Free,
+                    });
+                }
+            }
+        }
+        let cfg = Config {
+            laws: ContactLaws {
+                normal: NormalLaw {
+                    stiffness: 120.0,
+                    damping: 0.5e-3,
+                    clip_at_zero: false,
+                },
+                tangential: TangentialLaw {
+                    stiffness: 34.29,
+                    damping: 0.5e-3,
+                    friction: 0.3,
+                    limit: CoulombLimit::Total,
+                },
+                bridge: BridgeLaw::Willett(WillettLaw {
+                    surface_tension: 0.02,
+                    contact_angle: 20f64.to_radians(),
+                    volume: 14e-12,
+                    radius: BridgeRadius::Harmonic,
+                }),
+            },
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            dt: 1.35e-5,
+            boundary: Boundary::Open,
+            walls: vec![
+                Wall::plane(DVec3::ZERO, DVec3::Z),
+                Wall::Cylinder {
+                    radius: 0.0125,
+                    inside: true,
+                },
+            ],
+            skin: 1.5e-4,
+            exclude_non_free_pairs: false,
+            threads: 1,
+            max_speed: 20.0,
+            bounds: None,
+        };
+        Simulation::new(cfg, Particles::from_inits(&inits)).unwrap()
+    }
+
+    fn bits(sim: &Simulation) -> Vec<u64> {
+        let p = &sim.particles;
+        let mut v = Vec::new();
+        for i in 0..p.len() {
+            for x in [p.pos[i], p.vel[i], p.spin[i], p.force[i], p.torque[i]] {
+                v.extend(x.to_array().iter().map(|f| f.to_bits()));
+            }
+        }
+        for s in &sim.wall_spring {
+            v.extend(s.to_array().iter().map(|f| f.to_bits()));
+        }
+        v.extend(sim.wall_flags.iter().map(|&f| f as u64));
+        v
+    }
+
+    /// The wall stage visiting only the particles near a wall between list
+    /// builds gives the bits of visiting every particle on every step.
+    #[test]
+    fn wall_stage_on_near_particles_gives_the_bits_of_all() {
+        let mut all = wet_cup();
+        let mut near = wet_cup();
+        let n = near.particles.len();
+        let (mut visited_fewer, mut wall_bridges, mut ruptures) = (false, 0usize, 0usize);
+        for _ in 0..4000 {
+            all.wall_scan = WallScan::All;
+            all.step().unwrap();
+            near.step().unwrap();
+            visited_fewer |= near.wall_scan == WallScan::Near && near.wall_near.len() < n;
+            let bridged = near.wall_flags.iter().filter(|&&f| f & BRIDGE != 0).count();
+            ruptures += wall_bridges.saturating_sub(bridged);
+            wall_bridges = bridged;
+        }
+        assert!(
+            visited_fewer,
+            "some particles must be out of the walls' reach"
+        );
+        assert!(near.timings().rebuilds > 3, "several list builds");
+        assert!(
+            wall_bridges > 0 && ruptures > 0,
+            "wall bridges formed ({wall_bridges}) and ruptured ({ruptures})"
+        );
+        assert_eq!(bits(&all), bits(&near));
     }
 }
