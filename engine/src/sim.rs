@@ -13,7 +13,8 @@
 //!    gathers its own row and the pairs it is second in, in a fixed order, so
 //!    the result does not depend on the thread count (bit for bit).
 //! 4. `wall_forces`: contacts of free particles with geometric walls (planes,
-//!    cylinders), in parallel over particles.
+//!    cylinders), in parallel over particles; between list builds only the
+//!    particles that can reach a wall (see `WallScan`).
 //! 5. `integrate_second`: `v += dt/2 a`, `w += dt/2 alpha`; a non-finite or
 //!    exploding state stops the run.
 //!
