@@ -103,6 +103,25 @@ fn bench_json_is_hyperfine_style_with_stages_and_memory() {
     }
     assert!(v["provenance"]["cpu"].is_string());
     assert!(v["provenance"]["cores"].as_u64().unwrap() >= 1);
+    // The measured clock, and the cycles per particle-step it gives: a
+    // processor of 0.3 to 10 GHz, and as many cycles as the clock over the
+    // per-core rate (the table rounds to whole cycles).
+    if cfg!(target_arch = "x86_64") {
+        let ghz = v["provenance"]["clock_ghz"].as_f64().unwrap();
+        assert!((0.3..10.0).contains(&ghz), "clock {ghz} GHz");
+        assert!(stdout.contains("core clock"), "{stdout}");
+        let row = stdout
+            .lines()
+            .find(|l| l.contains("| native 1 thread |"))
+            .unwrap();
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let per_core: f64 = cells[9].parse().unwrap();
+        let cycles: f64 = cells[10].parse().unwrap();
+        assert!(
+            (cycles - ghz * 1e9 / per_core).abs() <= 0.5 + 1e-3 * cycles,
+            "{row}"
+        );
+    }
     assert_eq!(v["speedup_2_over_1"].as_array().unwrap().len(), 1);
 }
 

@@ -19,16 +19,25 @@ pub fn render(r: &BenchReport) -> String {
         p.load_start[0], p.load_start[1], p.load_start[2], p.load_end[0], p.load_end[1], p.load_end[2],
         r.runs, r.warmup_steps
     );
+    if let Some(ghz) = p.clock_ghz {
+        let _ = writeln!(
+            s,
+            "- core clock: {ghz:.2} GHz (measured; cycles below are per core at this clock)"
+        );
+    }
     for (code, v) in &p.codes {
         let _ = writeln!(s, "- {code}: {v}");
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "| work | code | particles | steps | loop time median [s] | min..max [s] | particle-steps/s (median) | spread (MAD) | per core | process wall [s] | peak RSS [MiB] |");
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "| work | code | particles | steps | loop time median [s] | min..max [s] | particle-steps/s (median) | spread (MAD) | per core | cycles per particle-step | process wall [s] | peak RSS [MiB] |");
+    let _ = writeln!(
+        s,
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for m in &r.measurements {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} | {:.3}..{:.3} | {:.3e} | {:.2e} | {:.3e} | {:.2} | {:.0} |",
+            "| {} | {} | {} | {} | {:.3} | {:.3}..{:.3} | {:.3e} | {:.2e} | {:.3e} | {} | {:.2} | {:.0} |",
             m.spec.work.label(),
             m.label(),
             m.particles,
@@ -39,6 +48,8 @@ pub fn render(r: &BenchReport) -> String {
             m.rate.median,
             m.rate.mad,
             m.rate_per_core,
+            p.clock_ghz
+                .map_or("-".to_string(), |g| format!("{:.0}", g * 1e9 / m.rate_per_core)),
             m.wall_s.median,
             mib(m.max_rss_bytes as f64)
         );

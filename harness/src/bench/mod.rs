@@ -911,6 +911,10 @@ pub struct Provenance {
     pub cores: usize,
     /// Memory, bytes (from /proc/meminfo).
     pub memory_bytes: u64,
+    /// The clock the cores run at, GHz, measured at the start
+    /// ([`core_clock_ghz`]; `None` where it cannot be measured). Under boost
+    /// or in a VM it is not the nominal frequency of /proc/cpuinfo.
+    pub clock_ghz: Option<f64>,
     /// Load averages (1, 5, 15 min) at the start and at the end.
     pub load_start: [f64; 3],
     /// Load averages at the end.
@@ -929,6 +933,39 @@ fn sh(cmd: &str, args: &[&str]) -> String {
         .output()
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default()
+}
+
+/// The clock the current core runs at, GHz: a chain of dependent integer
+/// additions retires one addition per cycle, so 4 x 10^8 of them (about
+/// 0.15 s) give the cycles per second. x86_64 only (`None` elsewhere).
+/// `scripts/probes/clock.c` is the same measurement in C.
+pub fn core_clock_ghz() -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let n: u64 = 100_000_000;
+        let mut x: u64 = 0;
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            // SAFETY: four register additions; no memory, no flags read.
+            unsafe {
+                std::arch::asm!(
+                    "add {0}, 1",
+                    "add {0}, 1",
+                    "add {0}, 1",
+                    "add {0}, 1",
+                    inout(reg) x,
+                    options(nomem, nostack)
+                );
+            }
+        }
+        let s = t.elapsed().as_secs_f64();
+        std::hint::black_box(x);
+        (s > 0.0).then(|| 4.0 * n as f64 / s / 1e9)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        None
+    }
 }
 
 /// The load averages (1, 5, 15 min) from /proc/loadavg.
@@ -967,6 +1004,7 @@ impl Provenance {
             cpu,
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             memory_bytes,
+            clock_ghz: core_clock_ghz(),
             load_start: load_average(),
             load_end: [f64::NAN; 3],
             wetcell: format!("{} ({})", env!("CARGO_PKG_VERSION"), crate::COMMIT),
