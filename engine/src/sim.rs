@@ -1323,18 +1323,15 @@ impl Simulation {
                 let mut local = Vec::new();
                 // The block's particles, all or the near ones, ascending.
                 let (lo, hi) = (b * BLOCK, b * BLOCK + fs.len());
-                let visit: &[u32] = if scan == WallScan::Near {
+                let visit: Option<&[u32]> = (scan == WallScan::Near).then(|| {
                     let a = near.partition_point(|&i| (i as usize) < lo);
                     let e = near.partition_point(|&i| (i as usize) < hi);
                     &near[a..e]
-                } else {
-                    &[]
-                };
-                let all = scan != WallScan::Near;
-                let count = if all { fs.len() } else { visit.len() };
-                let ids = (0..count).map(|c| if all { c } else { visit[c] as usize - lo });
-                for ii in ids {
-                    let i = b * BLOCK + ii;
+                });
+                let count = visit.map_or(fs.len(), <[u32]>::len);
+                for c in 0..count {
+                    let ii = visit.map_or(c, |v| v[c] as usize - lo);
+                    let i = lo + ii;
                     if !p.motion[i].is_free() {
                         continue;
                     }
