@@ -14,7 +14,7 @@
 //!    the result does not depend on the thread count (bit for bit).
 //! 4. `wall_forces`: contacts of free particles with geometric walls (planes,
 //!    cylinders), in parallel over particles; between list builds only the
-//!    particles that can reach a wall (see `WallScan`).
+//!    particles that can reach a wall (see `wall_near`).
 //! 5. `integrate_second`: `v += dt/2 a`, `w += dt/2 alpha`; a non-finite or
 //!    exploding state stops the run.
 //!
@@ -298,9 +298,19 @@ pub struct Simulation {
     wall_spring: Vec<DVec3>,
     wall_flags: Vec<u8>,
     /// Particles that can reach a wall before the next list build, ascending.
+    ///
+    /// A particle whose distance `h` from every wall at the last list build
+    /// was at least `r + range + skin` (`range`: the bridge's rupture
+    /// distance) is still farther than `r + range` from it: it moves less
+    /// than half the skin before the next build, and `h` changes by at most
+    /// the displacement (planes and cylinders). For such a particle the wall
+    /// stage only zeroes a spring and a bridge flag; once that has been done
+    /// after a build, leaving the particle out changes nothing. So the stage
+    /// visits every particle on the step after a build (`wall_visit_all`)
+    /// and only these until the next.
     wall_near: Vec<u32>,
-    /// Which particles the wall stage visits.
-    wall_scan: WallScan,
+    /// Whether the next wall stage visits every particle.
+    wall_visit_all: bool,
     row_splits: Vec<usize>,
     scratch: PairScratch,
     pool: std::sync::Arc<rayon::ThreadPool>,
@@ -316,26 +326,6 @@ pub struct Simulation {
     bridge: PreparedBridge,
     /// Easo coefficients of each particle's radius (empty for other laws).
     easo: Vec<EasoCoefficients>,
-}
-
-/// Which particles the wall stage visits.
-///
-/// A particle whose distance `h` from every wall at the last list build was
-/// at least `r + range + skin` (`range`: the bridge's rupture distance) is
-/// still farther than `r + range` from it: it moves less than half the skin
-/// before the next build, and `h` changes by at most the displacement (planes
-/// and cylinders). For such a particle the wall stage only zeroes a spring
-/// and a bridge flag; once that has been done after a build, leaving the
-/// particle out changes nothing, so the stage visits all particles on the
-/// step after a build and only the near ones (`wall_near`) until the next.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum WallScan {
-    /// Every particle, on every step (no candidate list yet).
-    All,
-    /// Every particle on this step, then the near ones.
-    AllThenNear,
-    /// The near ones.
-    Near,
 }
 
 /// Geometry of one interaction, ready for the laws.
@@ -788,7 +778,7 @@ impl Simulation {
             wall_spring: vec![DVec3::ZERO; n * np],
             wall_flags: vec![0; n * np],
             wall_near: Vec::new(),
-            wall_scan: WallScan::All,
+            wall_visit_all: true,
             particles,
             list: NeighbourList::default(),
             spare: NeighbourList::default(),
@@ -1065,7 +1055,7 @@ impl Simulation {
             wall_spring: cp.wall_spring,
             wall_flags: cp.wall_flags,
             wall_near: Vec::new(),
-            wall_scan: WallScan::All,
+            wall_visit_all: true,
             row_splits: Vec::new(),
             scratch: PairScratch::default(),
             pool,
@@ -1155,7 +1145,7 @@ impl Simulation {
     }
 
     /// The particles that can reach a wall before the next list build (see
-    /// [`WallScan`]), from the positions at the last build; the next wall
+    /// `wall_near`), from the positions at the last build; the next wall
     /// stage visits every particle.
     fn find_wall_near(&mut self) {
         let walls = &self.cfg.walls;
@@ -1168,7 +1158,7 @@ impl Simulation {
                 self.wall_near.push(i as u32);
             }
         }
-        self.wall_scan = WallScan::AllThenNear;
+        self.wall_visit_all = true;
     }
 
     fn forces(&mut self, dt_hist: f64) {
@@ -1307,10 +1297,7 @@ impl Simulation {
         let none = EasoCoefficients::default();
         let p = &mut self.particles;
         let record = self.record;
-        let scan = self.wall_scan;
-        if scan == WallScan::AllThenNear {
-            self.wall_scan = WallScan::Near;
-        }
+        let all = std::mem::replace(&mut self.wall_visit_all, false);
         let near = &self.wall_near;
         let blocks: Vec<Vec<ContactRecord>> = p
             .force
@@ -1323,7 +1310,7 @@ impl Simulation {
                 let mut local = Vec::new();
                 // The block's particles, all or the near ones, ascending.
                 let (lo, hi) = (b * BLOCK, b * BLOCK + fs.len());
-                let visit: Option<&[u32]> = (scan == WallScan::Near).then(|| {
+                let visit: Option<&[u32]> = (!all).then(|| {
                     let a = near.partition_point(|&i| (i as usize) < lo);
                     let e = near.partition_point(|&i| (i as usize) < hi);
                     &near[a..e]
@@ -1611,10 +1598,10 @@ mod tests {
         let n = near.particles.len();
         let (mut visited_fewer, mut wall_bridges, mut ruptures) = (false, 0usize, 0usize);
         for _ in 0..4000 {
-            all.wall_scan = WallScan::All;
+            all.wall_visit_all = true;
             all.step().unwrap();
             near.step().unwrap();
-            visited_fewer |= near.wall_scan == WallScan::Near && near.wall_near.len() < n;
+            visited_fewer |= !near.wall_visit_all && near.wall_near.len() < n;
             let bridged = near.wall_flags.iter().filter(|&&f| f & BRIDGE != 0).count();
             ruptures += wall_bridges.saturating_sub(bridged);
             wall_bridges = bridged;
