@@ -5,8 +5,19 @@
 /// The git commit this build came from (`unknown` outside git).
 pub const COMMIT: &str = env!("WETCELL_COMMIT");
 
+/// The physics version of the native engine, its laws and the shear-cell
+/// preparation: it names the results, not the code. Every change of a
+/// result (a prepared state's bits, a run's positions, forces or torques)
+/// must bump it; commits that change no result keep it, so that run-store
+/// keys of native runs (which hold it instead of the commit) stay valid and
+/// a campaign of many hours survives them. The integration test
+/// `physics_version_pins_the_bits` holds the digest of a reference run and
+/// fails when the bits change without a bump here.
+pub const PHYSICS_VERSION: &str = "1";
+
 pub mod analysis;
 pub mod bench;
+pub mod campaign;
 pub mod case;
 pub mod checkpoint;
 pub mod figures;

@@ -52,20 +52,84 @@ enum Command {
     },
     /// Shear a prepared state with liquid bridges of one volume.
     Shear {
-        /// State file written by `wetcell prepare`.
-        #[arg(long, required_unless_present = "resume")]
-        state: Option<PathBuf>,
         /// Bridge volume with its unit, e.g. 14nl or 0nl (dry).
         #[arg(long, required_unless_present = "resume")]
         vb: Option<String>,
-        /// Run directory.
+        /// Run directory (new or empty: an existing run is never overwritten).
         #[arg(long, required_unless_present = "resume")]
         out: Option<PathBuf>,
         /// Continue the run in this directory from its last checkpoint.
-        #[arg(long, conflicts_with_all = ["state", "vb", "out"])]
+        #[arg(long, conflicts_with_all = ["vb", "out", "from", "state"])]
         resume: Option<PathBuf>,
+        /// Branch from the run in this directory: its last checkpoint (or the
+        /// kept one of --at), with bridges of --vb switched on as the paper
+        /// does (pairs in contact get a bridge, the rest on their next
+        /// contact); the time axis continues the parent's.
+        #[arg(long, conflicts_with = "state")]
+        from: Option<PathBuf>,
+        /// With --from: the time in s of the parent's kept checkpoint
+        /// (runs with --keep-checkpoints keep one per snapshot interval).
+        #[arg(long, requires = "from")]
+        at: Option<f64>,
+        #[command(flatten)]
+        steady: SteadyArgs,
         #[command(flatten)]
         args: ShearArgs,
+    },
+    /// The paper's protocol as one resumable campaign in a run store:
+    /// prepare, a dry pre-shear until steady, every volume branched from it
+    /// until steady and precise, then the report and gate. Killed and
+    /// started again, it continues each run from its last checkpoint.
+    Campaign {
+        /// Profile name or case file.
+        #[arg(long, default_value = "paper")]
+        profile: String,
+        /// The run store (keep it outside the working tree).
+        #[arg(long)]
+        store: PathBuf,
+        /// Bridge volumes with units (default: the profile's sweep); 0 nl is
+        /// the pre-shear itself.
+        #[arg(long, value_delimiter = ',')]
+        vb: Vec<String>,
+        /// Volumes also run directly from the settled packing, to check the
+        /// branch shortcut (0 nl: the pre-shear is that run).
+        #[arg(long, value_delimiter = ',')]
+        direct: Vec<String>,
+        /// Required standard error / mean of each run's torque (0.02: 2 %).
+        #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRECISION)]
+        precision: f64,
+        /// The pre-shear's precision: it only needs a steady state to branch
+        /// from (the 0 nl branch continues it until --precision).
+        #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRE_PRECISION)]
+        pre_precision: f64,
+        /// Minimum effective number of independent torque samples.
+        #[arg(long, default_value_t = 30.0)]
+        min_n_eff: f64,
+        /// Longest simulated time of any run, s.
+        #[arg(long, default_value_t = 200.0)]
+        max_duration: f64,
+        /// Cores the runs share (default: all).
+        #[arg(long)]
+        cores: Option<usize>,
+        /// Threads of each run.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Wall seconds between checkpoints (a kill loses at most this).
+        #[arg(long, default_value_t = 600.0)]
+        checkpoint_every: f64,
+        /// Seconds between progress lines.
+        #[arg(long, default_value_t = 60.0)]
+        progress_every: f64,
+        /// Do not write particle and contact snapshots.
+        #[arg(long)]
+        no_snapshots: bool,
+        /// Where campaign.json, campaign.md, the time series and the report
+        /// go (default: STORE/campaign).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run nothing: write the campaign's results as they stand.
+        #[arg(long)]
+        status: bool,
     },
     /// Prepare and shear for each bridge volume (the prepared state is shared).
     Run {
@@ -198,7 +262,8 @@ enum Command {
 
 #[derive(clap::Args, Clone)]
 struct ShearArgs {
-    /// Simulated shear time in s (default: the case's time.duration).
+    /// Simulated shear time in s (default: the case's time.duration; with
+    /// --from, the time added to the parent's).
     #[arg(long)]
     duration: Option<f64>,
     /// Worker threads (default: all cores; results do not depend on it).
@@ -207,9 +272,52 @@ struct ShearArgs {
     /// Do not write particle and contact snapshots.
     #[arg(long)]
     no_snapshots: bool,
-    /// `run` only: use this prepared state instead of preparing one.
+    /// The prepared state file (`shear`: the state to shear, needed unless
+    /// --resume or --from; `run`, `reproduce`: use it instead of preparing
+    /// one).
     #[arg(long)]
     state: Option<PathBuf>,
+}
+
+/// Runs that stop when steady.
+#[derive(clap::Args, Clone)]
+struct SteadyArgs {
+    /// Run until the full-cell torque is steady (MSER-5 start, no trend,
+    /// enough effective samples) and its standard error is below
+    /// --precision times its mean, checked at every snapshot interval; at
+    /// most --max-duration (then the summary says "not steady" and why).
+    #[arg(long)]
+    until_steady: bool,
+    /// With --until-steady: standard error / mean to reach (default 0.02).
+    #[arg(long, requires = "until_steady")]
+    precision: Option<f64>,
+    /// With --until-steady: minimum effective samples (default 30).
+    #[arg(long, requires = "until_steady")]
+    min_n_eff: Option<f64>,
+    /// With --until-steady: longest simulated time, s (default the case's
+    /// time.duration).
+    #[arg(long, requires = "until_steady")]
+    max_duration: Option<f64>,
+    /// Keep a checkpoint at every snapshot interval (branch points).
+    #[arg(long)]
+    keep_checkpoints: bool,
+    /// Wall seconds between checkpoints besides those at every snapshot
+    /// interval (default 600: a kill loses at most 10 minutes).
+    #[arg(long)]
+    checkpoint_every: Option<f64>,
+}
+
+impl SteadyArgs {
+    fn criteria(&self) -> Option<wetcell::analysis::plateau::Criteria> {
+        self.until_steady
+            .then(|| wetcell::analysis::plateau::Criteria {
+                precision: self
+                    .precision
+                    .unwrap_or(wetcell::campaign::DEFAULT_PRECISION),
+                min_n_eff: self.min_n_eff.unwrap_or(30.0),
+                ..Default::default()
+            })
+    }
 }
 
 #[derive(clap::Args, Clone)]
@@ -565,6 +673,154 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
     Ok(code)
 }
 
+struct CampaignArgs {
+    profile: String,
+    store: PathBuf,
+    vb: Vec<String>,
+    direct: Vec<String>,
+    precision: f64,
+    pre_precision: f64,
+    min_n_eff: f64,
+    max_duration: f64,
+    cores: Option<usize>,
+    threads: usize,
+    checkpoint_every: f64,
+    progress_every: f64,
+    no_snapshots: bool,
+    out: Option<PathBuf>,
+    status: bool,
+}
+
+fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
+    use wetcell::campaign;
+    let mut store = wetcell::store::Store::open(&a.store)?;
+    if !(a.checkpoint_every.is_finite() && a.checkpoint_every > 0.0) {
+        anyhow::bail!(
+            "--checkpoint-every {}: expected a positive number of seconds",
+            a.checkpoint_every
+        );
+    }
+    store.checkpoint_wall_s = a.checkpoint_every;
+    let case = profiles::load(&a.profile)?;
+    let vb = if a.vb.is_empty() {
+        default_volumes(&case.spec.name)
+    } else {
+        a.vb.clone()
+    };
+    let volumes_m3: Vec<f64> = if vb.is_empty() {
+        vec![case.bridge_volume]
+    } else {
+        vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+    };
+    let direct_m3: Vec<f64> = a
+        .direct
+        .iter()
+        .map(|v| parse_vb(v))
+        .collect::<Result<_>>()?;
+    let cores = threads(a.cores);
+    let opts = campaign::CampaignOptions {
+        profile: a.profile.clone(),
+        volumes_m3,
+        direct_m3,
+        criteria: wetcell::analysis::plateau::Criteria {
+            precision: a.precision,
+            min_n_eff: a.min_n_eff,
+            ..Default::default()
+        },
+        pre_precision: a.pre_precision,
+        max_duration_s: a.max_duration,
+        cores,
+        threads: a.threads.clamp(1, cores.max(1)),
+        snapshots: !a.no_snapshots,
+        checkpoint_wall_s: a.checkpoint_every,
+    };
+    let say = |s: String| {
+        use std::io::Write;
+        println!("{s}");
+        std::io::stdout().flush().ok();
+    };
+    let command: String = std::env::args().collect::<Vec<_>>().join(" ");
+    let out = a.out.clone().unwrap_or_else(|| store.root.join("campaign"));
+    let lock = if a.status {
+        None
+    } else {
+        let l = store.lock(&format!("wetcell campaign --profile {}", a.profile))?;
+        if let Some(m) = &l.replaced_stale {
+            say(m.clone());
+        }
+        Some(l)
+    };
+    let plan = campaign::plan(&store, &opts, &mut |s| say(s))?;
+    say(format!(
+        "campaign `{}` in {}: pre-shear [{}], {} branched volumes, {} direct runs; precision {} %, at most {} s each; {} cores, {} thread(s) per run; keys hold `{}` (commits that change no result keep them)",
+        plan.case.spec.name,
+        store.root.display(),
+        plan.pre.0,
+        plan.branches.len(),
+        plan.direct.len(),
+        100.0 * opts.criteria.precision,
+        opts.max_duration_s,
+        cores,
+        opts.threads,
+        wetcell::store::physics_id()
+    ));
+    say(campaign::progress_line(&store, &plan, cores));
+    let mut failures = Vec::new();
+    if !a.status {
+        failures = campaign::run_local(
+            &store,
+            &plan,
+            &opts,
+            std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
+            &say,
+        )?;
+    }
+    let summary = campaign::summary(&store, &plan, cores);
+    campaign::write(&out, &store, &plan, &summary, &command)?;
+    say(format!(
+        "campaign results: {}",
+        out.join("campaign.md").display()
+    ));
+    let keys: Vec<String> = plan.all().iter().map(|r| r.0.clone()).collect();
+    print!("{}", store.table_of(Some(&keys))?);
+    let dirs = campaign::report_dirs(&store, &plan)?;
+    let mut code = ExitCode::SUCCESS;
+    if dirs.len() >= 2 {
+        let rdir = out.join("report");
+        let gpath = golden_path(&plan.case.spec.name);
+        let golden = if gpath.exists() {
+            Some(wetcell::gate::read_golden(&gpath)?)
+        } else {
+            None
+        };
+        sweep::report(&dirs, &rdir, golden.as_ref(), None)?;
+        say(format!("report: {}", rdir.join("index.html").display()));
+        if golden.is_some() {
+            code = gate(
+                &rdir,
+                None,
+                Some(&out.join("gate.xml")),
+                None,
+                3.0,
+                Vec::new(),
+            )?;
+        }
+    } else {
+        say(format!(
+            "{} finished run(s) of the pre-shear and branches: no report yet",
+            dirs.len()
+        ));
+    }
+    if !failures.is_empty() {
+        for f in &failures {
+            say(format!("failed: {} [{}]: {}", f.run, f.key, f.reason));
+        }
+        return Ok(ExitCode::from(2));
+    }
+    drop(lock);
+    Ok(code)
+}
+
 fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
     pb.set_style(
@@ -640,34 +896,64 @@ fn prepare(profile: &str, out: &std::path::Path, threads: usize) -> Result<PathB
 }
 
 fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> {
-    let total = run.total_steps();
+    let first = run.opts.start_step;
+    let total = run.total_steps() - first;
     let pb = bar(total, label);
-    pb.set_position(run.sim.step_count());
+    let done0 = run.sim.step_count() - first;
+    pb.set_position(done0);
     let dt = run.case.dt;
     let mut log = LogTicker::new();
     let start = std::time::Instant::now();
-    let step0 = run.sim.step_count();
-    let s = run.run(None, &mut |step, total| {
-        pb.set_position(step);
-        pb.set_message(format!("t = {:.3} s", step as f64 * dt));
+    let until = run.opts.until_steady.is_some();
+    if let Some(p) = &run.opts.parent {
+        println!(
+            "{label}: branched from {} at t = {:.3} s (step {}, {} nl) with V_b = {} nl",
+            p.dir,
+            p.time_s,
+            p.step,
+            p.volume_nl,
+            run.opts.volume_m3 * 1e12
+        );
+    }
+    let dir = run.dir.clone();
+    let s = run.run(None, &mut |done, total| {
+        pb.set_position(done);
+        pb.set_message(format!("t = {:.3} s", (first + done) as f64 * dt));
         log.line(|| {
             let el = start.elapsed().as_secs_f64();
-            let rate = (step - step0) as f64 / el.max(1e-9);
+            let rate = (done - done0) as f64 / el.max(1e-9);
+            let steady = if until {
+                wetcell::campaign::latest_check(&dir)
+                    .map(|r| {
+                        format!(
+                            ", torque {:.4e} +- {:.1} % (needs about {:.1} s of window, has {:.1} s){}",
+                            r.check.mean,
+                            100.0 * r.check.rel_se,
+                            r.check.needed_window,
+                            r.check.window_end - r.check.window_start,
+                            if r.check.steady { ", steady" } else { ", not steady yet" }
+                        )
+                    })
+                    .unwrap_or_default()
+            } else {
+                String::new()
+            };
             format!(
-                "[{el:.0} s] {label}: t = {:.3} s, step {step}/{total}, {rate:.0} steps/s, ETA {:.0} s",
-                step as f64 * dt,
-                (total - step) as f64 / rate.max(1e-9)
+                "[{el:.0} s] {label}: t = {:.3} s, step {done}/{total} of this run, {rate:.0} steps/s, at most {:.0} s left{steady}",
+                (first + done) as f64 * dt,
+                (total - done) as f64 / rate.max(1e-9)
             )
         });
     })?;
     pb.finish_and_clear();
     println!(
-        "{label}: V_b = {} nl, {:.3} s simulated ({} steps) in {:.1} s wall, {:.0} steps/s, particles {} mobile / {} inner / {} outer",
-        s.volume_nl, s.simulated_s, s.steps, s.wall_s, s.steps_per_s, s.particles[0], s.particles[1], s.particles[2]
+        "{label}: V_b = {} nl, t = {:.3} s ({} steps) after {:.1} s wall, {:.0} steps/s, particles {} mobile / {} inner / {} outer; stopped: {}",
+        s.volume_nl, s.simulated_s, s.steps, s.wall_s, s.steps_per_s, s.particles[0], s.particles[1], s.particles[2], s.stopped
     );
+    let w = s.window_s.unwrap_or((f64::NAN, f64::NAN));
     println!(
-        "    full-cell torque (second half, {} samples): {:.5e} +- {:.1e} N m; contacts {:.0}, bridges {:.0}",
-        s.samples, s.torque_mean_nm, s.torque_se_nm, s.contacts_mean, s.bridges_mean
+        "    full-cell torque over the steady window {:.3} to {:.3} s ({} samples): {:.5e} +- {:.1e} N m; contacts {:.0}, bridges {:.0}",
+        w.0, w.1, s.samples, s.torque_mean_nm, s.torque_se_nm, s.contacts_mean, s.bridges_mean
     );
     println!("    wrote {}", run.dir.display());
     Ok(s)
@@ -684,30 +970,118 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Shear {
-            state,
             vb,
             out,
             resume,
+            from,
+            at,
+            steady,
             args,
         } => {
+            let crit = steady.criteria();
             let run = match resume {
-                Some(dir) => ShearRun::resume(&dir, args.threads, args.duration)?,
+                Some(dir) => {
+                    let d = if crit.is_some() {
+                        steady.max_duration.or(args.duration)
+                    } else {
+                        args.duration
+                    };
+                    let mut r = ShearRun::resume_with(&dir, args.threads, d, crit)?;
+                    if let Some(c) = steady.checkpoint_every {
+                        r.opts.checkpoint_wall_s = c;
+                    }
+                    r.opts.keep_checkpoints |= steady.keep_checkpoints;
+                    r.opts.validate()?;
+                    if r.sim.step_count() >= r.total_steps() {
+                        println!(
+                            "{}: finished at t = {:.3} s (step {}); nothing to do (give a longer --duration to extend it)",
+                            dir.display(),
+                            r.sim.time(),
+                            r.sim.step_count()
+                        );
+                        return Ok(ExitCode::SUCCESS);
+                    }
+                    r
+                }
                 None => {
-                    let state = state.expect("clap: required");
-                    let st_case = state::read(&state)?;
-                    let case = wetcell::case::parse("embedded case", &st_case.case_toml)?;
+                    let out = out.expect("clap: required");
+                    let case = match (&from, &args.state) {
+                        (Some(p), _) => {
+                            let st = state::read(&p.join("state.csv"))?;
+                            wetcell::case::parse("embedded case", &st.case_toml)?
+                        }
+                        (None, Some(s)) => {
+                            let st = state::read(s)?;
+                            wetcell::case::parse("embedded case", &st.case_toml)?
+                        }
+                        (None, None) => anyhow::bail!(
+                            "wetcell shear: give --state FILE (a prepared state), --from RUN (branch) or --resume RUN"
+                        ),
+                    };
+                    let duration = if crit.is_some() {
+                        steady.max_duration.or(args.duration)
+                    } else {
+                        args.duration
+                    }
+                    .unwrap_or(case.spec.time.duration);
                     let opts = ShearOptions {
                         volume_m3: parse_vb(&vb.expect("clap: required"))?,
-                        duration_s: args.duration.unwrap_or(case.spec.time.duration),
+                        duration_s: duration,
                         threads: threads(args.threads),
                         snapshots: !args.no_snapshots,
+                        until_steady: crit,
+                        keep_checkpoints: steady.keep_checkpoints,
+                        checkpoint_wall_s: steady
+                            .checkpoint_every
+                            .unwrap_or(shearcell::DEFAULT_CHECKPOINT_WALL_S),
+                        ..ShearOptions::default()
                     };
-                    ShearRun::start(&state, opts, &out.expect("clap: required"))?
+                    match from {
+                        Some(p) => ShearRun::branch(&p, at, opts, &out)?,
+                        None => ShearRun::start(
+                            args.state.as_ref().expect("checked above"),
+                            opts,
+                            &out,
+                        )?,
+                    }
                 }
             };
             shear_run(run, "shear")?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::Campaign {
+            profile,
+            store,
+            vb,
+            direct,
+            precision,
+            pre_precision,
+            min_n_eff,
+            max_duration,
+            cores,
+            threads: t,
+            checkpoint_every,
+            progress_every,
+            no_snapshots,
+            out,
+            status,
+        } => campaign_cmd(CampaignArgs {
+            profile,
+            store,
+            vb,
+            direct,
+            precision,
+            pre_precision,
+            min_n_eff,
+            max_duration,
+            cores,
+            threads: t,
+            checkpoint_every,
+            progress_every,
+            no_snapshots,
+            out,
+            status,
+        }),
         Command::Run {
             profile,
             vb,
@@ -846,6 +1220,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     duration_s: args.duration.unwrap_or(case.spec.time.duration),
                     threads: t,
                     snapshots: !args.no_snapshots,
+                    ..ShearOptions::default()
                 };
                 let dir = out.join(format!("vb-{}nl", v * 1e12));
                 if dir.join("checkpoint.bin").exists() {

@@ -564,11 +564,22 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
     };
     // Snapshots inside the steady window.
     let mut snaps = Vec::new();
-    for k in 1.. {
-        let p = dir.join(format!("snapshots/particles_{k:05}.csv"));
-        if !p.exists() {
-            break;
-        }
+    // Snapshot numbers count from the start of the time axis, so a run
+    // branched from another starts at the parent's next number.
+    let mut numbers: Vec<usize> = std::fs::read_dir(dir.join("snapshots"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            n.strip_prefix("particles_")?
+                .strip_suffix(".csv")?
+                .parse::<usize>()
+                .ok()
+        })
+        .collect();
+    numbers.sort_unstable();
+    for k in numbers {
         let tk = k as f64 * cell.snapshot_interval_s;
         if tk + 1e-9 >= st.start_time {
             snaps.push(read_snapshot(dir, k, &cell)?);

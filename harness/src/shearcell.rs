@@ -14,6 +14,7 @@
 //! R_i - t and R_o + t) stop any mobile particle that slips through a gap of
 //! the layer; they act on mobile particles only and are reported.
 
+use crate::analysis::plateau::{self, Check, Criteria};
 use crate::case::{Case, Geometry, ShearCell, SizeDistribution};
 use crate::checkpoint;
 use crate::output;
@@ -477,12 +478,151 @@ pub fn mobile_angular_momentum(sim: &Simulation, groups: &[Group]) -> f64 {
 pub struct ShearOptions {
     /// Bridge volume, m^3 (0 dry).
     pub volume_m3: f64,
-    /// Simulated shear time, s.
+    /// Simulated shear time of this run, s (with `until_steady`: the
+    /// longest it may run).
     pub duration_s: f64,
     /// Worker threads.
     pub threads: usize,
     /// Write snapshots (particles, contacts, VTU) at the case's interval.
     pub snapshots: bool,
+    /// Step the run starts at: 0 from a prepared state, the parent's step
+    /// for a branch (the time axis continues the parent's).
+    #[serde(default)]
+    pub start_step: u64,
+    /// The run this one branched from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<Parent>,
+    /// Stop as soon as the full-cell torque is steady and precise by this
+    /// rule (checked at every snapshot interval).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_steady: Option<Criteria>,
+    /// Keep the checkpoint of every snapshot interval in `checkpoints/`
+    /// (branch points for `wetcell shear --from RUN --at TIME`).
+    #[serde(default)]
+    pub keep_checkpoints: bool,
+    /// Wall seconds between checkpoints besides those at every snapshot
+    /// interval, so that a kill loses at most this much work.
+    #[serde(default = "default_checkpoint_wall_s")]
+    pub checkpoint_wall_s: f64,
+}
+
+fn default_checkpoint_wall_s() -> f64 {
+    DEFAULT_CHECKPOINT_WALL_S
+}
+
+/// Default wall-time checkpoint interval, s (10 minutes).
+pub const DEFAULT_CHECKPOINT_WALL_S: f64 = 600.0;
+
+impl Default for ShearOptions {
+    /// Dry, no time, one thread, snapshots, from a prepared state.
+    fn default() -> Self {
+        ShearOptions {
+            volume_m3: 0.0,
+            duration_s: 0.0,
+            threads: 1,
+            snapshots: true,
+            start_step: 0,
+            parent: None,
+            until_steady: None,
+            keep_checkpoints: false,
+            checkpoint_wall_s: DEFAULT_CHECKPOINT_WALL_S,
+        }
+    }
+}
+
+impl ShearOptions {
+    /// Check the values (a CLI flag goes through the same checks as the
+    /// case field it stands for).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.volume_m3.is_finite() && self.volume_m3 >= 0.0) {
+            bail!(
+                "--vb: bridge volume {} m^3 must be finite and not negative",
+                self.volume_m3
+            );
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            bail!(
+                "--duration / --max-duration: {} s must be a positive number of seconds",
+                self.duration_s
+            );
+        }
+        if self.threads == 0 {
+            bail!("--threads: at least 1");
+        }
+        if !(self.checkpoint_wall_s.is_finite() && self.checkpoint_wall_s > 0.0) {
+            bail!(
+                "--checkpoint-every: {} s must be a positive number of seconds",
+                self.checkpoint_wall_s
+            );
+        }
+        if let Some(c) = &self.until_steady {
+            c.validate()
+                .map_err(|e| anyhow::anyhow!("--precision: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a branched run comes from.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct Parent {
+    /// The parent's run directory, as given.
+    pub dir: String,
+    /// The parent's run identity ([`ShearSummary::run_id`]).
+    pub run_id: String,
+    /// The parent's bridge volume, nl.
+    pub volume_nl: f64,
+    /// Time of the branch point, s.
+    pub time_s: f64,
+    /// Step of the branch point.
+    pub step: u64,
+}
+
+/// The file a run writes its latest plateau check into.
+pub const STEADY_FILE: &str = "steady.json";
+
+/// A run's latest plateau check, as `steady.json` holds it.
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
+pub struct SteadyRecord {
+    /// The run's start (the branch time for a branch), s.
+    pub start_s: f64,
+    /// Simulated time at the check, s.
+    pub simulated_s: f64,
+    /// Wall seconds per simulated second so far in this invocation.
+    pub wall_per_sim_s: f64,
+    /// Threads of this invocation.
+    pub threads: usize,
+    /// The check.
+    pub check: Check,
+}
+
+/// The identity of a run: the first 16 hex digits of the SHA-256 of its
+/// starting state's hash, its bridge volume's bits, and for a branch the
+/// parent's identity and step. A checkpoint, time series or state of another
+/// run cannot be mistaken for this one's.
+pub fn run_identity(state_hash: &str, volume_m3: f64, parent: Option<&Parent>) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(state_hash.as_bytes());
+    h.update(volume_m3.to_bits().to_le_bytes());
+    if let Some(p) = parent {
+        h.update(p.run_id.as_bytes());
+        h.update(p.step.to_le_bytes());
+    }
+    h.finalize()
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The native engine's version line.
+pub fn native_version() -> String {
+    format!(
+        "wetcell native engine {} (physics {})",
+        env!("CARGO_PKG_VERSION"),
+        crate::PHYSICS_VERSION
+    )
 }
 
 /// Summary of a shear run.
@@ -535,6 +675,23 @@ pub struct ShearSummary {
     /// The cell and material, for the analysis (absent in old summaries).
     #[serde(default)]
     pub cell: Option<CellInfo>,
+    /// The run's identity ([`run_identity`]; empty for external codes and
+    /// old summaries).
+    #[serde(default)]
+    pub run_id: String,
+    /// The run it branched from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<Parent>,
+    /// The steady window of the torque mean: start and end, s (MSER-5).
+    #[serde(default)]
+    pub window_s: Option<(f64, f64)>,
+    /// The plateau check at the end (runs until steady; also the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady: Option<Check>,
+    /// Why the run stopped: `duration reached`, `steady and precise`, or
+    /// `not steady: ...` when an until-steady run ran out of time.
+    #[serde(default)]
+    pub stopped: String,
 }
 
 /// What the analysis needs to know of a run's cell and material.
@@ -632,7 +789,13 @@ pub fn write_crosscode_outputs(
     for (k, s) in outcome.outputs.snapshots.iter().enumerate() {
         output::write_snapshot(dir, k as u64 + 1, s, Some(&st.groups))?;
     }
-    let (mean, se, n) = full_torque_stats(table, cell.sector);
+    let full: Vec<f64> = table
+        .values
+        .iter()
+        .map(|row| f * (-row[0] + row[1]))
+        .collect();
+    let est = TorqueEstimate::of(&table.t, &full);
+    let (mean, se, n) = (est.mean, est.se, est.samples);
     let count = |g: Group| st.groups.iter().filter(|&&x| x == g).count();
     let steps = table
         .t
@@ -662,6 +825,11 @@ pub fn write_crosscode_outputs(
         stages: Vec::new(),
         stages_s: Default::default(),
         cell: Some(CellInfo::of(case)?),
+        run_id: String::new(),
+        parent: None,
+        window_s: Some(est.window),
+        steady: None,
+        stopped: "duration reached".into(),
     };
     output::write_atomic(
         &dir.join("summary.json"),
@@ -725,34 +893,69 @@ pub struct ShearRun {
     pub dir: PathBuf,
     /// The simulation.
     pub sim: Simulation,
+    /// The run's identity ([`run_identity`]).
+    pub run_id: String,
     /// The time series so far (`timeseries.csv` is rewritten from it, under
     /// a temporary name and renamed, at every checkpoint).
     ts_text: String,
 }
 
-impl ShearRun {
-    /// Start a new run in `dir` (created; an existing checkpoint is an error:
-    /// use [`ShearRun::resume`]).
-    pub fn start(state_path: &Path, opts: ShearOptions, dir: &Path) -> Result<ShearRun> {
-        let st = state::read(state_path)?;
-        let case = crate::case::parse(
-            &format!("{} (embedded case)", state_path.display()),
-            &st.case_toml,
-        )
-        .with_context(|| format!("{}: the embedded case is invalid", state_path.display()))?;
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        if dir.join("checkpoint.bin").exists() {
+/// What `run.json` holds: the options and the run's identity.
+#[derive(Serialize, serde::Deserialize)]
+struct RunFile {
+    #[serde(flatten)]
+    opts: ShearOptions,
+    #[serde(default)]
+    run_id: String,
+}
+
+fn read_case(st: &State, path: &Path) -> Result<Case> {
+    crate::case::parse(
+        &format!("{} (embedded case)", path.display()),
+        &st.case_toml,
+    )
+    .with_context(|| format!("{}: the embedded case is invalid", path.display()))
+}
+
+/// Refuse a run directory that holds another run (or any files): a new run
+/// never overwrites one.
+fn fresh_dir(dir: &Path) -> Result<()> {
+    if dir.join("checkpoint.bin").exists() {
+        bail!(
+            "{} already holds a run (checkpoint.bin): continue it with --resume {}",
+            dir.display(),
+            dir.display()
+        );
+    }
+    if dir.exists() {
+        let mut it =
+            std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
+        if let Some(e) = it.next() {
             bail!(
-                "{} already holds a run (checkpoint.bin): continue it with --resume {}",
+                "{} is not empty (it holds {}): a new run needs a new or empty directory; continue a run with --resume",
                 dir.display(),
-                dir.display()
+                e?.file_name().to_string_lossy()
             );
         }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))
+}
+
+impl ShearRun {
+    /// Start a new run in `dir` (created; a directory that holds anything is
+    /// refused: use [`ShearRun::resume`] to continue a run).
+    pub fn start(state_path: &Path, opts: ShearOptions, dir: &Path) -> Result<ShearRun> {
+        opts.validate()?;
+        let st = state::read(state_path)?;
+        let case = read_case(&st, state_path)?;
+        laws_with_volume(&case, opts.volume_m3)?;
+        fresh_dir(dir)?;
+        let run_id = run_identity(&st.hash(), opts.volume_m3, None);
+        let mut opts = opts;
+        opts.start_step = 0;
+        opts.parent = None;
         state::write(&dir.join("state.csv"), &st)?;
-        output::write_atomic(
-            &dir.join("run.json"),
-            serde_json::to_string_pretty(&opts)?.as_bytes(),
-        )?;
+        write_run_file(dir, &opts, &run_id)?;
         let sim = shear_simulation(&case, &st, opts.volume_m3, opts.threads)?;
         let mut run = ShearRun {
             case,
@@ -760,6 +963,7 @@ impl ShearRun {
             opts,
             dir: dir.to_path_buf(),
             sim,
+            run_id,
             ts_text: format!("{TIMESERIES_HEADER}\n"),
         };
         run.append_row()?;
@@ -767,28 +971,183 @@ impl ShearRun {
         Ok(run)
     }
 
+    /// Branch a new run in `dir` from a checkpoint of the run in `parent`:
+    /// its final checkpoint, or with `at` (s) the kept checkpoint of that
+    /// time (`checkpoints/`, written by runs with `keep_checkpoints`). The
+    /// bridges are switched on as the paper does: with a volume other than
+    /// the parent's every bridge flag is cleared, so the pairs in contact
+    /// get a bridge at the first force evaluation and the others on their
+    /// next contact; with the parent's own volume nothing changes and the
+    /// branch continues the parent bit for bit. The time axis continues the
+    /// parent's; `opts.duration_s` is the simulated time this run adds.
+    pub fn branch(
+        parent: &Path,
+        at: Option<f64>,
+        opts: ShearOptions,
+        dir: &Path,
+    ) -> Result<ShearRun> {
+        opts.validate()?;
+        let pstate = parent.join("state.csv");
+        let st = state::read(&pstate)?;
+        let case = read_case(&st, &pstate)?;
+        laws_with_volume(&case, opts.volume_m3)?;
+        let pfile = read_run_file(parent)?;
+        let prun_id = if pfile.run_id.is_empty() {
+            run_identity(&st.hash(), pfile.opts.volume_m3, pfile.opts.parent.as_ref())
+        } else {
+            pfile.run_id.clone()
+        };
+        let cp_path = match at {
+            None => parent.join("checkpoint.bin"),
+            Some(t) => {
+                if !t.is_finite() || t < 0.0 {
+                    bail!("--at {t}: expected a time in s at or after 0");
+                }
+                let step = (t / case.dt).round() as u64;
+                let kept = parent.join("checkpoints").join(checkpoint_name(step));
+                if kept.exists() {
+                    kept
+                } else {
+                    let last = checkpoint::read(&parent.join("checkpoint.bin"))
+                        .ok()
+                        .map(|c| c.step);
+                    if last == Some(step) {
+                        parent.join("checkpoint.bin")
+                    } else {
+                        let avail = kept_checkpoint_times(parent, case.dt);
+                        bail!(
+                            "--at {t}: {} has no checkpoint at {:.6} s (step {step}); it has: {}",
+                            parent.display(),
+                            step as f64 * case.dt,
+                            if avail.is_empty() && last.is_none() {
+                                "none".to_string()
+                            } else {
+                                avail
+                                    .iter()
+                                    .map(|t| format!("{t} s"))
+                                    .chain(
+                                        last.map(|s| {
+                                            format!("{} s (the last)", s as f64 * case.dt)
+                                        }),
+                                    )
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            }
+                        )
+                    }
+                }
+            }
+        };
+        let mut cp = checkpoint::read(&cp_path)?;
+        if cp.particles.len() != st.particles.len() {
+            bail!(
+                "{}: a checkpoint of {} particles, but the run's state has {}",
+                cp_path.display(),
+                cp.particles.len(),
+                st.particles.len()
+            );
+        }
+        if opts.volume_m3 != pfile.opts.volume_m3 {
+            switch_on_bridges(&mut cp);
+        }
+        fresh_dir(dir)?;
+        let parent_ref = Parent {
+            dir: parent.display().to_string(),
+            run_id: prun_id,
+            volume_nl: pfile.opts.volume_m3 * 1e12,
+            time_s: cp.step as f64 * case.dt,
+            step: cp.step,
+        };
+        let run_id = run_identity(&st.hash(), opts.volume_m3, Some(&parent_ref));
+        let mut opts = opts;
+        opts.start_step = cp.step;
+        opts.parent = Some(parent_ref);
+        state::write(&dir.join("state.csv"), &st)?;
+        write_run_file(dir, &opts, &run_id)?;
+        let cell = Cell::of(&case)?;
+        let cfg = cell_config(
+            &case,
+            &cell,
+            laws_with_volume(&case, opts.volume_m3)?,
+            opts.threads,
+        );
+        // The branch point is the new run's first checkpoint: a kill before
+        // its next one resumes from here.
+        checkpoint::write(&dir.join("checkpoint.bin"), &cp)?;
+        let sim = Simulation::restore(cfg, cp)?;
+        let mut run = ShearRun {
+            case,
+            groups: st.groups,
+            opts,
+            dir: dir.to_path_buf(),
+            sim,
+            run_id,
+            ts_text: format!("{TIMESERIES_HEADER}\n"),
+        };
+        // Rows lie on the output grid of the whole time axis: the branch
+        // point gets one only when it lies on that grid.
+        let every = ((run.case.spec.output.interval / run.case.dt).round() as u64).max(1);
+        if run.opts.start_step.is_multiple_of(every) {
+            run.append_row()?;
+        }
+        run.write_timeseries()?;
+        Ok(run)
+    }
+
     /// Continue the run in `dir` from its checkpoint (the time series is cut
     /// back to the checkpoint's time). `threads` overrides the recorded count
-    /// (the results do not depend on it).
+    /// (the results do not depend on it); `duration` replaces the run's
+    /// simulated time (counted from its start).
     pub fn resume(dir: &Path, threads: Option<usize>, duration: Option<f64>) -> Result<ShearRun> {
+        Self::resume_with(dir, threads, duration, None)
+    }
+
+    /// [`ShearRun::resume`], optionally switching the run to stop when
+    /// steady by `until` (its duration is then the longest it may run).
+    pub fn resume_with(
+        dir: &Path,
+        threads: Option<usize>,
+        duration: Option<f64>,
+        until: Option<Criteria>,
+    ) -> Result<ShearRun> {
         let st = state::read(&dir.join("state.csv"))?;
-        let case = crate::case::parse(
-            &format!("{} (embedded case)", dir.join("state.csv").display()),
-            &st.case_toml,
-        )?;
-        let run_json = dir.join("run.json");
-        let mut opts: ShearOptions = serde_json::from_str(
-            &std::fs::read_to_string(&run_json)
-                .with_context(|| format!("cannot read {}", run_json.display()))?,
-        )
-        .with_context(|| format!("{}: not a run description", run_json.display()))?;
+        let case = read_case(&st, &dir.join("state.csv"))?;
+        let rf = read_run_file(dir)?;
+        let mut opts = rf.opts;
         if let Some(t) = threads {
             opts.threads = t;
         }
         if let Some(d) = duration {
             opts.duration_s = d;
         }
+        if until.is_some() {
+            opts.until_steady = until;
+        }
+        opts.validate()
+            .with_context(|| format!("{}", dir.join("run.json").display()))?;
+        let run_id = if rf.run_id.is_empty() {
+            run_identity(&st.hash(), opts.volume_m3, opts.parent.as_ref())
+        } else {
+            rf.run_id
+        };
         let cp = checkpoint::read(&dir.join("checkpoint.bin"))?;
+        if cp.particles.len() != st.particles.len() {
+            bail!(
+                "{}: a checkpoint of {} particles, but {} holds {}: not this run's checkpoint",
+                dir.join("checkpoint.bin").display(),
+                cp.particles.len(),
+                dir.join("state.csv").display(),
+                st.particles.len()
+            );
+        }
+        if cp.step < opts.start_step {
+            bail!(
+                "{}: checkpoint at step {} is before the run's start (step {}): not this run's checkpoint",
+                dir.join("checkpoint.bin").display(),
+                cp.step,
+                opts.start_step
+            );
+        }
         let cell = Cell::of(&case)?;
         let cfg = cell_config(
             &case,
@@ -806,6 +1165,12 @@ impl ShearRun {
         let columns = TIMESERIES_HEADER.split(',').count();
         for (k, line) in text.lines().enumerate() {
             if k == 0 {
+                if line != TIMESERIES_HEADER {
+                    bail!(
+                        "{}:1: expected the header `{TIMESERIES_HEADER}`",
+                        ts.display()
+                    );
+                }
                 kept.push_str(line);
                 kept.push('\n');
                 continue;
@@ -827,13 +1192,14 @@ impl ShearRun {
             }
         }
         output::write_atomic(&ts, kept.as_bytes())?;
-        output::write_atomic(&run_json, serde_json::to_string_pretty(&opts)?.as_bytes())?;
+        write_run_file(dir, &opts, &run_id)?;
         Ok(ShearRun {
             case,
             groups: st.groups,
             opts,
             dir: dir.to_path_buf(),
             sim,
+            run_id,
             ts_text: kept,
         })
     }
@@ -881,15 +1247,29 @@ impl ShearRun {
         )
     }
 
-    /// Total steps of the run.
+    /// The last step of the run: its start plus its duration.
     pub fn total_steps(&self) -> u64 {
-        (self.opts.duration_s / self.case.dt).round() as u64
+        self.opts.start_step + (self.opts.duration_s / self.case.dt).round() as u64
     }
 
-    /// Run to the end (or until `stop_at_step`), writing the time series at the
-    /// case's output interval, snapshots at the snapshot interval and a
-    /// checkpoint at every snapshot and at the end. `progress(step, total)`
-    /// is called at each output.
+    /// The run's own torque series (from its start) and the plateau check
+    /// on it.
+    fn check(&self, c: &Criteria) -> Option<Check> {
+        let (t, x) = self.own_torque().ok()?;
+        plateau::check(&t, &x, c).ok()
+    }
+
+    fn own_torque(&self) -> Result<(Vec<f64>, Vec<f64>)> {
+        let ts = read_timeseries(&self.dir.join("timeseries.csv"))?;
+        Ok((ts.t, ts.torque_full))
+    }
+
+    /// Run to the end (or until `stop_at_step`, or, with `until_steady`,
+    /// until the torque is steady and precise), writing the time series at
+    /// the case's output interval, snapshots at the snapshot interval, a
+    /// checkpoint at every snapshot interval, every `checkpoint_wall_s` of
+    /// wall time and at the end. `progress(done, total)` is called at each
+    /// output with the steps of this run (from its start).
     pub fn run(
         &mut self,
         stop_at_step: Option<u64>,
@@ -902,9 +1282,23 @@ impl ShearRun {
         let every = ((self.case.spec.output.interval / dt).round() as u64).max(1);
         let snap_every = ((self.case.spec.output.snapshot_interval / dt).round() as u64).max(1);
         let total = self.total_steps();
+        let first = self.opts.start_step;
         let end = stop_at_step.map(|s| s.min(total)).unwrap_or(total);
+        let cp_wall = std::time::Duration::from_secs_f64(self.opts.checkpoint_wall_s);
+        let mut last_cp = Instant::now();
         let mut output_s = 0.0;
-        while self.sim.step_count() < end {
+        let mut stopped = "duration reached".to_string();
+        let mut last_check: Option<Check> = None;
+        if let Some(c) = self.opts.until_steady {
+            // A resumed run may be steady already.
+            if let Some(k) = self.check(&c) {
+                if k.precise {
+                    stopped = "steady and precise".into();
+                    last_check = Some(k);
+                }
+            }
+        }
+        while stopped != "steady and precise" && self.sim.step_count() < end {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
             // Snapshot steps need not lie on the output grid.
@@ -926,13 +1320,57 @@ impl ShearRun {
                 self.snapshot(next / snap_every)?;
                 self.sim.set_recording(false);
             }
-            if next.is_multiple_of(snap_every) || next == end {
+            let on_grid = next.is_multiple_of(snap_every);
+            if on_grid || next == end || last_cp.elapsed() >= cp_wall {
                 // The time series first: a checkpoint never runs ahead of it.
                 self.write_timeseries()?;
-                checkpoint::write(&self.dir.join("checkpoint.bin"), &self.sim.checkpoint())?;
+                let cp = self.sim.checkpoint();
+                checkpoint::write(&self.dir.join("checkpoint.bin"), &cp)?;
+                if on_grid && self.opts.keep_checkpoints {
+                    let d = self.dir.join("checkpoints");
+                    std::fs::create_dir_all(&d)
+                        .with_context(|| format!("cannot create {}", d.display()))?;
+                    checkpoint::write(&d.join(checkpoint_name(next)), &cp)?;
+                }
+                last_cp = Instant::now();
+            }
+            if on_grid || next == end {
+                let c = self.opts.until_steady.unwrap_or_default();
+                if let Some(k) = self.check(&c) {
+                    let sim_s = (self.sim.step_count() - step0) as f64 * dt;
+                    let rec = SteadyRecord {
+                        start_s: first as f64 * dt,
+                        simulated_s: self.sim.time(),
+                        wall_per_sim_s: start.elapsed().as_secs_f64() / sim_s.max(1e-12),
+                        threads: self.opts.threads,
+                        check: k.clone(),
+                    };
+                    output::write_atomic(
+                        &self.dir.join(STEADY_FILE),
+                        serde_json::to_string_pretty(&rec)?.as_bytes(),
+                    )?;
+                    if self.opts.until_steady.is_some() && k.precise {
+                        stopped = "steady and precise".into();
+                        if next != end {
+                            // Make sure the final state is the checkpoint.
+                            self.write_timeseries()?;
+                            checkpoint::write(
+                                &self.dir.join("checkpoint.bin"),
+                                &self.sim.checkpoint(),
+                            )?;
+                        }
+                    }
+                    last_check = Some(k);
+                }
             }
             output_s += t_out.elapsed().as_secs_f64();
-            progress(self.sim.step_count(), total);
+            progress(self.sim.step_count() - first, total - first);
+        }
+        if self.opts.until_steady.is_some() && stopped != "steady and precise" {
+            stopped = match &last_check {
+                Some(k) => format!("not steady: {}", k.reasons.join("; ")),
+                None => "not steady: too few samples for a check".into(),
+            };
         }
         let wall = start.elapsed().as_secs_f64();
         let mut summary = self.summary(wall, self.sim.step_count() - step0, timings0)?;
@@ -943,6 +1381,10 @@ impl ShearRun {
             .into_iter()
             .chain([("output".to_string(), output_s)])
             .collect();
+        summary.stopped = stopped;
+        if last_check.is_some() {
+            summary.steady = last_check;
+        }
         output::write_atomic(
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
@@ -957,14 +1399,16 @@ impl ShearRun {
         t0: wetcell_engine::StageTimings,
     ) -> Result<ShearSummary> {
         let ts = read_timeseries(&self.dir.join("timeseries.csv"))?;
-        let half = ts.t.last().copied().unwrap_or(0.0) * 0.5;
-        let idx: Vec<usize> = (0..ts.t.len()).filter(|&k| ts.t[k] > half).collect();
-        let torque: Vec<f64> = idx.iter().map(|&k| ts.torque_full[k]).collect();
+        let est = TorqueEstimate::of(&ts.t, &ts.torque_full);
+        let idx: Vec<usize> = (0..ts.t.len())
+            .filter(|&k| ts.t[k] >= est.window.0 - 1e-12)
+            .collect();
         let stages = self.sim.timings().shares_since(&t0, None);
         let count = |g: Group| self.groups.iter().filter(|&&x| x == g).count();
+        let crit = self.opts.until_steady.unwrap_or_default();
         Ok(ShearSummary {
             code: native_name(),
-            code_version: format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
+            code_version: native_version(),
             case: self.case.spec.name.clone(),
             volume_nl: self.opts.volume_m3 * 1e12,
             rupture_distance_m: laws_with_volume(&self.case, self.opts.volume_m3)?
@@ -979,13 +1423,9 @@ impl ShearRun {
                 count(Group::Inner),
                 count(Group::Outer),
             ],
-            torque_mean_nm: if torque.is_empty() {
-                f64::NAN
-            } else {
-                stats::mean(&torque)
-            },
-            torque_se_nm: stats::block_standard_error(&torque),
-            samples: torque.len(),
+            torque_mean_nm: est.mean,
+            torque_se_nm: est.se,
+            samples: est.samples,
             contacts_mean: if idx.is_empty() {
                 f64::NAN
             } else {
@@ -999,8 +1439,120 @@ impl ShearRun {
             stages,
             stages_s: Default::default(),
             cell: Some(CellInfo::of(&self.case)?),
+            run_id: self.run_id.clone(),
+            parent: self.opts.parent.clone(),
+            window_s: Some(est.window),
+            steady: plateau::check(&ts.t, &ts.torque_full, &crit).ok(),
+            stopped: String::new(),
         })
     }
+}
+
+/// The torque mean of a run and its error, the same way everywhere (the
+/// run's summary, the store, the report): the steady window by MSER-5 and
+/// the larger of the block and autocorrelation standard errors
+/// ([`plateau::check`]). A series too short for MSER (fewer than 20 rows)
+/// falls back to its second half with the block SE.
+#[derive(Clone, Copy, Debug)]
+pub struct TorqueEstimate {
+    /// Mean, N m.
+    pub mean: f64,
+    /// Standard error, N m.
+    pub se: f64,
+    /// Samples in the window.
+    pub samples: usize,
+    /// Window start and end, s.
+    pub window: (f64, f64),
+}
+
+impl TorqueEstimate {
+    /// The estimate for a series `x(t)`.
+    pub fn of(t: &[f64], x: &[f64]) -> TorqueEstimate {
+        if let Ok(c) = plateau::check(t, x, &Criteria::default()) {
+            return TorqueEstimate {
+                mean: c.mean,
+                se: c.se,
+                samples: c.n_samples,
+                window: (c.window_start, c.window_end),
+            };
+        }
+        let half = t.last().copied().unwrap_or(0.0) * 0.5;
+        let w: Vec<(f64, f64)> = t
+            .iter()
+            .zip(x)
+            .filter(|(ti, _)| **ti > half)
+            .map(|(a, b)| (*a, *b))
+            .collect();
+        let xs: Vec<f64> = w.iter().map(|p| p.1).collect();
+        TorqueEstimate {
+            mean: if xs.is_empty() {
+                f64::NAN
+            } else {
+                stats::mean(&xs)
+            },
+            se: stats::block_standard_error(&xs),
+            samples: xs.len(),
+            window: (
+                w.first().map(|p| p.0).unwrap_or(f64::NAN),
+                w.last().map(|p| p.0).unwrap_or(f64::NAN),
+            ),
+        }
+    }
+}
+
+/// File name of the kept checkpoint of `step`.
+pub fn checkpoint_name(step: u64) -> String {
+    format!("step-{step:012}.bin")
+}
+
+/// Times (s) of the checkpoints kept in `dir/checkpoints/`.
+pub fn kept_checkpoint_times(dir: &Path, dt: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = std::fs::read_dir(dir.join("checkpoints"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            n.strip_prefix("step-")?
+                .strip_suffix(".bin")?
+                .parse::<u64>()
+                .ok()
+        })
+        .map(|s| s as f64 * dt)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// Clear every bridge flag of a checkpoint (pairs and walls): the pairs in
+/// contact get a bridge at the next force evaluation, the others only on
+/// their next contact. Springs, positions and velocities are untouched.
+pub fn switch_on_bridges(cp: &mut wetcell_engine::Checkpoint) {
+    let b = wetcell_engine::neighbour::BRIDGE;
+    for f in cp.list.flags.iter_mut() {
+        *f &= !b;
+    }
+    for f in cp.wall_flags.iter_mut() {
+        *f &= !b;
+    }
+}
+
+fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str) -> Result<()> {
+    let rf = RunFile {
+        opts: opts.clone(),
+        run_id: run_id.to_string(),
+    };
+    output::write_atomic(
+        &dir.join("run.json"),
+        serde_json::to_string_pretty(&rf)?.as_bytes(),
+    )
+}
+
+fn read_run_file(dir: &Path) -> Result<RunFile> {
+    let p = dir.join("run.json");
+    let text =
+        std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a run description", p.display()))
 }
 
 /// A torque time series as read back from `timeseries.csv`.

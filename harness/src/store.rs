@@ -59,10 +59,27 @@ pub struct RunSpec {
     pub duration_s: f64,
     /// Particle and contact snapshots written.
     pub snapshots: bool,
-    /// wetcell version and commit.
+    /// What the results of the run's code depend on in wetcell: for native
+    /// runs the physics version ([`physics_id`]: commits that change no
+    /// result keep the key), for the others wetcell's version and commit
+    /// (their decks and scripts are written by wetcell).
     pub wetcell: String,
     /// The code's version line.
     pub code_version: String,
+    /// The key of the run this one branches from (at that run's final
+    /// checkpoint, once it is done).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<String>,
+    /// Run until the torque is steady and precise by this rule
+    /// (`duration_s` is then the longest it may run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_steady: Option<crate::analysis::plateau::Criteria>,
+    /// Keep a checkpoint at every snapshot interval (branch points).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub keep_checkpoints: bool,
+    /// The run's role in a campaign (`pre-shear`, `branch`, `direct`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub role: Option<String>,
 }
 
 impl RunSpec {
@@ -82,8 +99,12 @@ impl RunSpec {
         } else {
             ""
         };
+        let role = match &self.role {
+            Some(r) => format!("{r}-"),
+            None => String::new(),
+        };
         format!(
-            "{}{tag}-vb-{}nl-r{}",
+            "{role}{}{tag}-vb-{}nl-r{}",
             self.code, self.volume_nl, self.replica
         )
     }
@@ -91,8 +112,15 @@ impl RunSpec {
     /// A line for tables: code, laws, volume, replica.
     pub fn describe(&self) -> String {
         format!(
-            "{} ({} laws) {} nl r{}",
-            self.code, self.laws, self.volume_nl, self.replica
+            "{}{} ({} laws) {} nl r{}",
+            self.role
+                .as_ref()
+                .map(|r| format!("{r} "))
+                .unwrap_or_default(),
+            self.code,
+            self.laws,
+            self.volume_nl,
+            self.replica
         )
     }
 }
@@ -182,6 +210,9 @@ pub struct Entry {
 pub struct Store {
     /// Its root.
     pub root: PathBuf,
+    /// Wall seconds between checkpoints of the native runs it executes
+    /// (no part of any key: it changes no result).
+    pub checkpoint_wall_s: f64,
 }
 
 /// The store's lock, released (the lock file removed) when dropped.
@@ -240,6 +271,7 @@ impl Store {
         }
         Ok(Store {
             root: root.to_path_buf(),
+            checkpoint_wall_s: crate::shearcell::DEFAULT_CHECKPOINT_WALL_S,
         })
     }
 
@@ -536,7 +568,23 @@ pub fn utc_of(secs: u64) -> String {
     )
 }
 
-/// wetcell's version and commit, as run specs record them.
+/// The physics version, as native run specs record it: a commit that
+/// changes no result keeps every native key.
+pub fn physics_id() -> String {
+    format!("physics {}", crate::PHYSICS_VERSION)
+}
+
+/// What a run spec of `code` records of wetcell: [`physics_id`] for the
+/// native engine, [`wetcell_id`] for the codes whose input wetcell writes.
+pub fn wetcell_id_for(code: &str) -> String {
+    if code == "native" {
+        physics_id()
+    } else {
+        wetcell_id()
+    }
+}
+
+/// wetcell's version and commit, as run specs of external codes record them.
 pub fn wetcell_id() -> String {
     format!("{} {}", env!("CARGO_PKG_VERSION"), crate::COMMIT)
 }
@@ -652,23 +700,40 @@ fn execute_inner(
     let volume = spec.volume_nl * 1e-12;
     if spec.code == "native" && spec.laws == "profile" {
         let run = if dir.join("checkpoint.bin").exists() {
-            ShearRun::resume(&dir, Some(threads), None)?
+            let mut r = ShearRun::resume_with(&dir, Some(threads), None, spec.until_steady)?;
+            r.opts.checkpoint_wall_s = store.checkpoint_wall_s;
+            r
         } else {
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            let start_state = store.run_root(&spec.key()).join("initial-state.csv");
-            let st = state::read(&st_path)?;
-            state::write(&start_state, &replica_state(&st, spec.seed))?;
-            ShearRun::start(
-                &start_state,
-                ShearOptions {
-                    volume_m3: volume,
-                    duration_s: spec.duration_s,
-                    threads,
-                    snapshots: spec.snapshots,
-                },
-                &dir,
-            )?
+            let opts = ShearOptions {
+                volume_m3: volume,
+                duration_s: spec.duration_s,
+                threads,
+                snapshots: spec.snapshots,
+                until_steady: spec.until_steady,
+                keep_checkpoints: spec.keep_checkpoints,
+                checkpoint_wall_s: store.checkpoint_wall_s,
+                ..ShearOptions::default()
+            };
+            if dir.exists() {
+                // A start killed before its first checkpoint: begin again.
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("cannot remove {}", dir.display()))?;
+            }
+            match &spec.parent {
+                Some(pk) => {
+                    let pspec = store.spec(pk)?;
+                    if store.status(pk)?.state != RunState::Done {
+                        bail!("its parent run {pk} ({}) is not done", pspec.describe());
+                    }
+                    ShearRun::branch(&store.run_dir(&pspec), None, opts, &dir)?
+                }
+                None => {
+                    let start_state = store.run_root(&spec.key()).join("initial-state.csv");
+                    let st = state::read(&st_path)?;
+                    state::write(&start_state, &replica_state(&st, spec.seed))?;
+                    ShearRun::start(&start_state, opts, &dir)?
+                }
+            }
         };
         let mut run = run;
         return run.run(None, progress);
@@ -767,6 +832,10 @@ mod tests {
             snapshots: true,
             wetcell: "0.1.0 abc".into(),
             code_version: "native".into(),
+            parent: None,
+            until_steady: None,
+            keep_checkpoints: false,
+            role: None,
         }
     }
 

@@ -200,8 +200,12 @@ pub fn plan(
                         seed: store::replica_seed(&case_sha, r),
                         duration_s: duration,
                         snapshots: opts.snapshots,
-                        wetcell: store::wetcell_id(),
+                        wetcell: store::wetcell_id_for(code),
                         code_version: version.clone(),
+                        parent: None,
+                        until_steady: None,
+                        keep_checkpoints: false,
+                        role: None,
                     };
                     let key = store.add(&spec)?;
                     runs.push((key, spec));
@@ -234,8 +238,17 @@ pub fn todo(
     plan: &Plan,
     log: &mut dyn FnMut(String),
 ) -> Result<Vec<(String, RunSpec)>> {
+    todo_of(store, &plan.runs, log)
+}
+
+/// [`todo`] of any list of runs.
+pub fn todo_of(
+    store: &Store,
+    runs: &[(String, RunSpec)],
+    log: &mut dyn FnMut(String),
+) -> Result<Vec<(String, RunSpec)>> {
     let mut out = Vec::new();
-    for (key, spec) in &plan.runs {
+    for (key, spec) in runs {
         let s = store.status(key)?;
         match &s.state {
             RunState::Done => {}
@@ -275,6 +288,37 @@ pub fn run_local(
     every: Duration,
     log: &(dyn Fn(String) + Sync),
 ) -> Result<Vec<Failure>> {
+    let after = vec![None; runs.len()];
+    run_local_with(
+        store,
+        runs,
+        case,
+        cores,
+        native_threads,
+        every,
+        log,
+        &after,
+        None,
+    )
+}
+
+/// [`run_local`] with dependencies: run `k` starts only after run
+/// `after[k]` (an index into `runs`) has finished well, and fails at once
+/// when that one failed. `line`, when given, makes the progress line.
+#[allow(clippy::too_many_arguments)]
+pub fn run_local_with(
+    store: &Store,
+    runs: &[(String, RunSpec)],
+    case: &Case,
+    cores: usize,
+    native_threads: usize,
+    every: Duration,
+    log: &(dyn Fn(String) + Sync),
+    after: &[Option<usize>],
+    line: Option<&dyn Fn() -> String>,
+) -> Result<Vec<Failure>> {
+    // 0 waiting or running, 1 done, 2 failed.
+    let mut outcome = vec![0u8; runs.len()];
     let steps: Vec<u64> = runs
         .iter()
         .map(|(_, s)| run_steps(case, s.duration_s))
@@ -300,12 +344,36 @@ pub fn run_local(
     let (tx, rx) = mpsc::channel::<Msg>();
     std::thread::scope(|scope| -> Result<()> {
         loop {
-            while let Some(&k) = queue.front() {
+            // Runs whose prerequisite failed fail too.
+            while let Some(pos) = queue
+                .iter()
+                .position(|&k| after[k].is_some_and(|p| outcome[p] == 2))
+            {
+                let k = queue.remove(pos).expect("position is in the queue");
+                outcome[k] = 2;
+                finished += 1;
+                let (key, spec) = &runs[k];
+                let reason = format!(
+                    "its prerequisite {} failed",
+                    runs[after[k].expect("checked")].0
+                );
+                log(format!("FAILED {} [{key}]: {reason}", spec.describe()));
+                failures.push(Failure {
+                    key: key.clone(),
+                    run: spec.describe(),
+                    reason,
+                });
+            }
+            while let Some(pos) = queue
+                .iter()
+                .position(|&k| after[k].is_none_or(|p| outcome[p] == 1))
+            {
+                let k = queue[pos];
                 let c = run_cores(&runs[k].1, native_threads).min(cores.max(1));
                 if c > free && running > 0 {
                     break;
                 }
-                queue.pop_front();
+                queue.remove(pos);
                 free -= c.min(free);
                 running += 1;
                 let tx = tx.clone();
@@ -344,6 +412,7 @@ pub fn run_local(
                     finished += 1;
                     free += run_cores(&runs[k].1, native_threads).min(cores.max(1));
                     done_steps[k] = steps[k];
+                    outcome[k] = if r.is_ok() { 1 } else { 2 };
                     let (key, spec) = &runs[k];
                     match r {
                         Ok(wall) => log(format!(
@@ -363,6 +432,15 @@ pub fn run_local(
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => {}
+            }
+            if last_line.elapsed() >= every && line.is_some() {
+                last_line = Instant::now();
+                let el = t0.elapsed().as_secs_f64();
+                log(format!(
+                    "[{el:.0} s] {} ({running} running, {} failed)",
+                    line.expect("checked")(),
+                    failures.len()
+                ));
             }
             if last_line.elapsed() >= every {
                 last_line = Instant::now();

@@ -2,12 +2,14 @@
 //! of snapshots onto an axisymmetric (r, z) grid ([`cg`]), the shear band and
 //! the `tau = mu P + c` fit ([`band`]), straight-line fits of the paper's
 //! laws with confidence intervals ([`fit`]), steady-state detection and
-//! block-averaged errors of time series ([`steady`]), and equivalence
+//! block-averaged errors of time series ([`steady`]), the stop rule of runs
+//! until steady ([`plateau`]), and equivalence
 //! verdicts against the paper and between codes ([`verdict`]).
 
 pub mod band;
 pub mod cg;
 pub mod fit;
+pub mod plateau;
 pub mod steady;
 pub mod verdict;
 

@@ -1,0 +1,469 @@
+//! When is a run steady and its mean precise enough to stop? The rule that
+//! `wetcell shear --until-steady` and the paper campaign apply to the
+//! full-cell torque at every checkpoint.
+//!
+//! The torque of the split-bottom cell fluctuates by about 30 % of its mean
+//! with correlations of about a quarter of a second, so the rule has four
+//! parts, all of which must hold ([`check`]):
+//!
+//! 1. **Transient cut off.** MSER-5 (see [`super::steady`]) truncates the
+//!    start; a minimum at its search limit (half the series) means that the
+//!    series has not settled yet (a ramp, or a step in its second half).
+//!    A step change in the first half moves the truncation behind it: the
+//!    window restarts after the step.
+//! 2. **An honest error.** The standard error of the window mean is the
+//!    larger of the Flyvbjerg-Petersen block estimate (Lee et al. 2011
+//!    plateau rule, [`super::steady::block_average`]) and the estimate from
+//!    the integrated autocorrelation time, SE = s sqrt(tau_int / n)
+//!    ([`autocorrelation_time`]: A. D. Sokal, "Monte Carlo methods in
+//!    statistical mechanics: foundations and new algorithms", Cargese
+//!    lectures 1996, section 3, with his automatic window M >= c tau_int,
+//!    c = 5). Block averaging alone understates the error when the blocks it
+//!    can still form (at least a few dozen) are not much longer than the
+//!    slowest correlations; the autocorrelation estimate sees correlations up
+//!    to its window. The block plateau must be reached.
+//! 3. **Enough independent samples**: n_eff = s^2 / SE^2 >= `min_n_eff`
+//!    (default 30), so that the error itself is known to about 1/sqrt(2
+//!    n_eff) = 13 %.
+//! 4. **No trend in the window.** The least-squares slope of x(t) over the
+//!    window, with its standard error inflated by the correlation factor
+//!    n / n_eff, is within `trend_z` (default 2) standard errors of zero. A
+//!    ramp of any slope fails this once the window is long enough (the
+//!    slope's error falls as n^(-3/2)), so a slow ramp never passes.
+//!
+//! The run is *precise* when SE / |mean| <= `precision` as well.
+
+use super::steady::{self, PlateauRule, Truncation};
+use serde::{Deserialize, Serialize};
+
+/// Sokal's window constant c: the window M is the smallest with
+/// M >= c tau_int(M).
+pub const SOKAL_C: f64 = 5.0;
+
+/// The integrated autocorrelation time of a series.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AutocorrelationTime {
+    /// tau_int = 1 + 2 sum_{k=1}^{M} rho(k), in samples (the factor by which
+    /// correlations inflate the variance of the mean: SE^2 = s^2 tau_int / n).
+    pub tau_samples: f64,
+    /// The window M, samples.
+    pub window: usize,
+    /// Whether the window closed (M >= c tau_int) before a quarter of the
+    /// series; otherwise tau_int is a lower bound.
+    pub converged: bool,
+}
+
+/// The integrated autocorrelation time of `x` with Sokal's automatic window
+/// (see the module doc). Needs at least 8 finite values.
+pub fn autocorrelation_time(x: &[f64]) -> Result<AutocorrelationTime, String> {
+    let n = x.len();
+    if n < 8 {
+        return Err(format!(
+            "an autocorrelation time needs at least 8 values, got {n}"
+        ));
+    }
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return Err(format!("value {i} of the series ({}) is not finite", x[i]));
+    }
+    let m = x.iter().sum::<f64>() / n as f64;
+    let d: Vec<f64> = x.iter().map(|v| v - m).collect();
+    let c0 = d.iter().map(|v| v * v).sum::<f64>() / n as f64;
+    if c0 == 0.0 {
+        return Ok(AutocorrelationTime {
+            tau_samples: 1.0,
+            window: 0,
+            converged: true,
+        });
+    }
+    let limit = n / 4;
+    let mut tau = 1.0;
+    for k in 1..=limit {
+        let ck = d[..n - k]
+            .iter()
+            .zip(&d[k..])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / n as f64;
+        tau += 2.0 * ck / c0;
+        if k as f64 >= SOKAL_C * tau {
+            return Ok(AutocorrelationTime {
+                tau_samples: tau.max(1e-12),
+                window: k,
+                converged: true,
+            });
+        }
+    }
+    Ok(AutocorrelationTime {
+        tau_samples: tau.max(1.0),
+        window: limit,
+        converged: false,
+    })
+}
+
+/// The thresholds of the rule.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Criteria {
+    /// Required SE / |mean| (0.02: 2 %).
+    pub precision: f64,
+    /// Minimum effective number of independent samples in the window.
+    pub min_n_eff: f64,
+    /// Largest admissible |slope| / SE(slope) over the window.
+    pub trend_z: f64,
+}
+
+impl Default for Criteria {
+    fn default() -> Self {
+        Criteria {
+            precision: 0.02,
+            min_n_eff: 30.0,
+            trend_z: 2.0,
+        }
+    }
+}
+
+impl Criteria {
+    /// Check the thresholds themselves.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.precision.is_finite() && self.precision > 0.0 && self.precision < 1.0) {
+            return Err(format!(
+                "precision {} must be a fraction in (0, 1), e.g. 0.02 for 2 %",
+                self.precision
+            ));
+        }
+        if !(self.min_n_eff.is_finite() && self.min_n_eff >= 2.0) {
+            return Err(format!("min_n_eff {} must be at least 2", self.min_n_eff));
+        }
+        if !(self.trend_z.is_finite() && self.trend_z > 0.0) {
+            return Err(format!("trend_z {} must be positive", self.trend_z));
+        }
+        Ok(())
+    }
+}
+
+/// The outcome of the rule on one series.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Check {
+    /// Parts 1 to 4 of the rule hold.
+    pub steady: bool,
+    /// Steady, and SE / |mean| <= precision.
+    pub precise: bool,
+    /// Why not, one entry per failed part (empty when precise).
+    pub reasons: Vec<String>,
+    /// Start of the window (units of t, s).
+    pub window_start: f64,
+    /// End of the window.
+    pub window_end: f64,
+    /// Samples in the window.
+    pub n_samples: usize,
+    /// Window mean (units of x).
+    pub mean: f64,
+    /// Sample standard deviation in the window.
+    pub std_dev: f64,
+    /// The SE used: max(block SE, s sqrt(tau_int / n)).
+    pub se: f64,
+    /// The block (Flyvbjerg-Petersen, Lee 2011) SE.
+    pub se_block: f64,
+    /// The autocorrelation SE, s sqrt(tau_int / n).
+    pub se_tau: f64,
+    /// SE / |mean|.
+    pub rel_se: f64,
+    /// s^2 / SE^2.
+    pub n_eff: f64,
+    /// Integrated autocorrelation time (units of t, s).
+    pub tau_int: f64,
+    /// Whether Sokal's window closed.
+    pub tau_converged: bool,
+    /// Least-squares slope over the window (units of x per unit of t).
+    pub trend_slope: f64,
+    /// |slope| / SE(slope), the SE inflated by n / n_eff.
+    pub trend_z: f64,
+    /// MSER's minimum lies at its search limit.
+    pub mser_at_limit: bool,
+    /// The block-averaging plateau was reached.
+    pub block_plateau: bool,
+    /// Window length (units of t) this run needs for the precision at the
+    /// current estimates: max(min_n_eff, (s / (P |mean|))^2) tau_int.
+    pub needed_window: f64,
+}
+
+/// The least-squares slope of `x` against `t` and its naive standard error.
+fn slope(t: &[f64], x: &[f64]) -> (f64, f64) {
+    let n = t.len() as f64;
+    let mt = t.iter().sum::<f64>() / n;
+    let mx = x.iter().sum::<f64>() / n;
+    let sxx: f64 = t.iter().map(|v| (v - mt).powi(2)).sum();
+    let sxy: f64 = t.iter().zip(x).map(|(a, b)| (a - mt) * (b - mx)).sum();
+    let b = sxy / sxx;
+    let a = mx - b * mt;
+    let rss: f64 = t
+        .iter()
+        .zip(x)
+        .map(|(a0, b0)| (b0 - a - b * a0).powi(2))
+        .sum();
+    (b, (rss / (n - 2.0).max(1.0) / sxx).sqrt())
+}
+
+/// Apply the rule (module doc) to `x` sampled at the equally spaced times
+/// `t`. Errors for series too short to analyse (fewer than 20 samples) or
+/// unequal spacing.
+pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
+    c.validate()?;
+    let s = steady::steady_state(t, x, Truncation::default(), PlateauRule::Lee2011)?;
+    let w = &x[s.start_index..];
+    let tw = &t[s.start_index..];
+    let dt = if t.len() > 1 {
+        (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64
+    } else {
+        0.0
+    };
+    let n = w.len();
+    let tau = if n >= 8 {
+        autocorrelation_time(w)?
+    } else {
+        AutocorrelationTime {
+            tau_samples: f64::INFINITY,
+            window: 0,
+            converged: false,
+        }
+    };
+    let se_tau = s.std_dev * (tau.tau_samples / n as f64).sqrt();
+    let se = s.se.max(se_tau);
+    let n_eff = if se > 0.0 {
+        (s.std_dev / se).powi(2)
+    } else {
+        n as f64
+    };
+    let (b, se_b) = if n >= 3 {
+        slope(tw, w)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let inflate = (n as f64 / n_eff.max(1e-300)).max(1.0).sqrt();
+    let z = if se_b > 0.0 {
+        (b / (se_b * inflate)).abs()
+    } else if b == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    let mean = s.mean;
+    let rel_se = if mean != 0.0 {
+        se / mean.abs()
+    } else {
+        f64::INFINITY
+    };
+    let mser_at_limit = s.mser.is_some_and(|m| m.at_limit);
+    let mut reasons = Vec::new();
+    if mser_at_limit {
+        reasons.push(
+            "transient not over: MSER-5's minimum is at its limit (half the series)".to_string(),
+        );
+    }
+    if !s.block.plateau_reached {
+        reasons.push("no block-averaging plateau yet (window too short)".to_string());
+    }
+    if n_eff < c.min_n_eff {
+        reasons.push(format!(
+            "{n_eff:.1} effective samples, {:.0} needed",
+            c.min_n_eff
+        ));
+    }
+    if !(z < c.trend_z) {
+        reasons.push(format!(
+            "trend in the window: slope {b:.3e} per unit time is {z:.2} standard errors from 0 (limit {})",
+            c.trend_z
+        ));
+    }
+    let steady = reasons.is_empty();
+    if rel_se > c.precision {
+        reasons.push(format!(
+            "standard error {:.2} % of the mean, {:.2} % asked",
+            100.0 * rel_se,
+            100.0 * c.precision
+        ));
+    }
+    let tau_t = tau.tau_samples * dt;
+    let cv = if mean != 0.0 {
+        s.std_dev / mean.abs()
+    } else {
+        f64::INFINITY
+    };
+    let needed_window = (c.min_n_eff.max((cv / c.precision).powi(2))) * tau_t;
+    Ok(Check {
+        steady,
+        precise: steady && rel_se <= c.precision,
+        reasons,
+        window_start: s.start_time,
+        window_end: s.end_time,
+        n_samples: n,
+        mean,
+        std_dev: s.std_dev,
+        se,
+        se_block: s.se,
+        se_tau,
+        rel_se,
+        n_eff,
+        tau_int: tau_t,
+        tau_converged: tau.converged,
+        trend_slope: b,
+        trend_z: z,
+        mser_at_limit,
+        block_plateau: s.block.plateau_reached,
+        needed_window,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::testing::Rng;
+
+    fn times(n: usize, dt: f64) -> Vec<f64> {
+        (0..n).map(|i| i as f64 * dt).collect()
+    }
+
+    /// Stationary AR(1) with unit innovations around `mean`.
+    fn ar1(n: usize, phi: f64, mean: f64, seed: u64) -> Vec<f64> {
+        let mut r = Rng(seed);
+        let mut x = r.normal() / (1.0 - phi * phi).sqrt();
+        (0..n)
+            .map(|_| {
+                let v = x;
+                x = phi * x + r.normal();
+                mean + v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn autocorrelation_time_of_ar1_matches_analytic() {
+        // AR(1): tau_int = (1 + phi) / (1 - phi) = 19 for phi = 0.9. With
+        // n = 2^17 the estimate's relative error is about
+        // sqrt(2 (2M + 1) / n) = 0.06 (Sokal eq. 3.19, M ~ 5 tau = 95); the
+        // window cuts the tail sum phi^k beyond M ~ 95 (phi^95 = 5e-5,
+        // negligible). Tolerance 3 sigma = 18 %.
+        let x = ar1(1 << 17, 0.9, 0.0, 99);
+        let a = autocorrelation_time(&x).unwrap();
+        assert!(a.converged);
+        assert!((a.tau_samples / 19.0 - 1.0).abs() < 0.18, "{a:?}");
+        // White noise: tau_int = 1 within 3 sigma of sqrt(2 (2M+1)/n) with
+        // M ~ 5.
+        let mut r = Rng(3);
+        let w: Vec<f64> = (0..1 << 14).map(|_| r.normal()).collect();
+        let a = autocorrelation_time(&w).unwrap();
+        assert!((a.tau_samples - 1.0).abs() < 0.1, "{a:?}");
+        // Constant: tau 1 by convention; too short: refused.
+        assert_eq!(autocorrelation_time(&[1.0; 16]).unwrap().tau_samples, 1.0);
+        assert!(autocorrelation_time(&[1.0; 4]).is_err());
+    }
+
+    #[test]
+    fn slow_ramp_never_passes() {
+        // A ramp of 1 % of the mean per 100 correlation times under noise of
+        // 30 % of the mean (the torque's level), checked as a run grows:
+        // at no length does the rule call it steady.
+        let phi = 0.8; // tau_int = 9 samples
+        let full = ar1(200_000, phi, 0.0, 5);
+        let mut passes = 0;
+        for &n in &[2_000usize, 5_000, 10_000, 20_000, 50_000, 100_000, 200_000] {
+            let x: Vec<f64> = full[..n]
+                .iter()
+                .enumerate()
+                .map(|(i, e)| 1.0 + 0.3 * e * (1.0 - phi * phi).sqrt() + 1e-2 * i as f64 / 900.0)
+                .collect();
+            let c = check(&times(n, 0.01), &x, &Criteria::default()).unwrap();
+            if c.steady {
+                passes += 1;
+                eprintln!("ramp passed at n = {n}: {c:?}");
+            }
+        }
+        assert_eq!(passes, 0);
+    }
+
+    #[test]
+    fn stationary_ar1_passes_once_it_has_the_samples_its_correlation_time_needs() {
+        // AR(1) phi = 0.95 (tau_int = 39 samples), s = 3.2, mean 100:
+        // cv = 0.032; at P = 0.2 % the window needs (cv/P)^2 tau = 256 x 39
+        // = 10,000 samples (and 30 x 39 = 1,170 for n_eff). At a third of
+        // that the SE is sqrt(3) times too large: never precise. At three
+        // times it, the SE is 0.58 P on average and its estimate scatters by
+        // about 10 %: precise unless the trend test (5 % false alarms at
+        // z = 2) or an MSER cut disagrees; at least 8 of 10 seeds pass.
+        let phi = 0.95;
+        let crit = Criteria {
+            precision: 0.002,
+            ..Criteria::default()
+        };
+        let need = 10_000usize;
+        let mut passed = 0;
+        for seed in 0..10 {
+            let x = ar1(3 * need, phi, 100.0, 1000 + seed);
+            let short = check(&times(need / 3, 0.01), &x[..need / 3], &crit).unwrap();
+            assert!(!short.precise, "seed {seed}: {short:?}");
+            let long = check(&times(3 * need, 0.01), &x, &crit).unwrap();
+            // The needed window is estimated within a factor 1.5.
+            let want = need as f64 * 0.01;
+            assert!(
+                (long.needed_window / want).ln().abs() < 1.5f64.ln(),
+                "seed {seed}: needed {} s, want {want} s",
+                long.needed_window
+            );
+            assert!(
+                (long.tau_int / 0.39 - 1.0).abs() < 0.3,
+                "seed {seed}: tau {}",
+                long.tau_int
+            );
+            if long.precise {
+                passed += 1;
+            } else {
+                eprintln!("seed {seed} not precise: {:?}", long.reasons);
+            }
+        }
+        assert!(passed >= 8, "{passed} of 10 passed");
+    }
+
+    #[test]
+    fn step_change_restarts_the_window() {
+        // Noise of s.d. 1 around 10, then a step to 15 at sample 3,000.
+        let mut r = Rng(11);
+        let make = |n: usize, r: &mut Rng| -> Vec<f64> {
+            (0..n)
+                .map(|i| if i < 3_000 { 10.0 } else { 15.0 } + r.normal())
+                .collect()
+        };
+        // The step in the series' second half: not steady (MSER cannot cut
+        // past the middle).
+        let x = make(5_000, &mut r);
+        let c = check(&times(5_000, 0.01), &x, &Criteria::default()).unwrap();
+        assert!(!c.steady, "{c:?}");
+        // With enough data after it, the window starts at the step and the
+        // mean is the new level.
+        let x = make(12_000, &mut r);
+        let c = check(&times(12_000, 0.01), &x, &Criteria::default()).unwrap();
+        assert!(c.steady, "{c:?}");
+        assert!(
+            (29.9..=30.5).contains(&c.window_start),
+            "window starts at {} s",
+            c.window_start
+        );
+        assert!((c.mean - 15.0).abs() < 4.0 * c.se, "{c:?}");
+    }
+
+    #[test]
+    fn criteria_are_checked() {
+        let t = times(100, 0.01);
+        let x = vec![1.0; 100];
+        for bad in [0.0, -0.01, 1.5, f64::NAN] {
+            let c = Criteria {
+                precision: bad,
+                ..Criteria::default()
+            };
+            assert!(check(&t, &x, &c).unwrap_err().contains("precision"));
+        }
+        let c = Criteria {
+            min_n_eff: 1.0,
+            ..Criteria::default()
+        };
+        assert!(check(&t, &x, &c).unwrap_err().contains("min_n_eff"));
+    }
+}

@@ -1,0 +1,647 @@
+//! `wetcell campaign`: the paper's protocol as one resumable job in the run
+//! store.
+//!
+//! 1. the prepared state (shared with sweeps: `STORE/states/`);
+//! 2. a dry pre-shear from it, run until the full-cell torque is steady and
+//!    precise ([`crate::analysis::plateau`]), keeping a checkpoint at every
+//!    check;
+//! 3. every bridge volume branched from the pre-shear's final (steady)
+//!    checkpoint, as the paper switches the bridges on: pairs in contact at
+//!    that moment get a bridge, the others on their next contact; each until
+//!    steady and precise. The pre-shear only has to be steady (at a looser
+//!    precision, `--pre-precision`); the 0 nl branch continues it bit for
+//!    bit until precise;
+//! 4. optionally, runs of some volumes started directly from the settled
+//!    packing (`--direct`), to check that the branch shortcut reaches the
+//!    same plateau;
+//! 5. the report of the pre-shear and the branched runs, gated, and
+//!    `campaign.json` / `campaign.md`: each run's plateau check, the
+//!    shortcut comparison, and the measured and projected cost per precision.
+//!
+//! Every run is a store entry (key from its spec, [`crate::store::RunSpec`]);
+//! a killed campaign started again continues each run from its last
+//! checkpoint (written at every check and every `--checkpoint-every` seconds
+//! of wall time), so it loses at most that much work. Native keys hold the
+//! engine's physics version ([`crate::PHYSICS_VERSION`]) instead of
+//! wetcell's commit, so commits that change no result continue a campaign.
+
+use crate::analysis::plateau::{self, Criteria};
+use crate::case::Case;
+use crate::profiles;
+use crate::shearcell;
+use crate::state;
+use crate::store::{self, RunSpec, RunState, Store};
+use crate::sweep::{self, Failure};
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Default precision: SE / mean of the torque, 2 %.
+pub const DEFAULT_PRECISION: f64 = 0.02;
+/// Default precision of the pre-shear (steady, 5 %).
+pub const DEFAULT_PRE_PRECISION: f64 = 0.05;
+
+/// What the campaign does.
+#[derive(Clone, Debug)]
+pub struct CampaignOptions {
+    /// Profile name or case file.
+    pub profile: String,
+    /// Volumes of the sweep, m^3 (0: the pre-shear itself).
+    pub volumes_m3: Vec<f64>,
+    /// Volumes also run directly from the settled packing, m^3.
+    pub direct_m3: Vec<f64>,
+    /// The plateau rule's thresholds of the branched and direct runs.
+    pub criteria: Criteria,
+    /// The pre-shear's precision: it only has to reach a steady state to
+    /// branch from (its precise continuation is the 0 nl branch).
+    pub pre_precision: f64,
+    /// Longest simulated time of any run, s.
+    pub max_duration_s: f64,
+    /// Cores the workers share.
+    pub cores: usize,
+    /// Threads of each run.
+    pub threads: usize,
+    /// Write snapshots.
+    pub snapshots: bool,
+    /// Wall-time checkpoint interval, s.
+    pub checkpoint_wall_s: f64,
+}
+
+/// The campaign's runs in the store.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The case.
+    pub case: Case,
+    /// The prepared state.
+    pub state: PathBuf,
+    /// The dry pre-shear.
+    pub pre: (String, RunSpec),
+    /// The volumes branched from it.
+    pub branches: Vec<(String, RunSpec)>,
+    /// The runs started directly from the settled packing.
+    pub direct: Vec<(String, RunSpec)>,
+}
+
+impl Plan {
+    /// Every run, pre-shear first.
+    pub fn all(&self) -> Vec<(String, RunSpec)> {
+        let mut v = vec![self.pre.clone()];
+        v.extend(self.direct.iter().cloned());
+        v.extend(self.branches.iter().cloned());
+        v
+    }
+}
+
+fn spec_of(
+    opts: &CampaignOptions,
+    case: &Case,
+    state_sha: &str,
+    volume: f64,
+    parent: Option<&str>,
+    role: &str,
+) -> RunSpec {
+    RunSpec {
+        profile: opts.profile.clone(),
+        case: case.spec.name.clone(),
+        case_sha256: store::case_sha256(case),
+        state_sha256: state_sha.to_string(),
+        code: "native".into(),
+        laws: "profile".into(),
+        volume_nl: volume * 1e12,
+        replica: 0,
+        seed: 0,
+        duration_s: opts.max_duration_s,
+        snapshots: opts.snapshots,
+        wetcell: store::physics_id(),
+        code_version: shearcell::native_version(),
+        parent: parent.map(str::to_string),
+        until_steady: Some(if role == "pre-shear" {
+            Criteria {
+                precision: opts.pre_precision.max(opts.criteria.precision),
+                ..opts.criteria
+            }
+        } else {
+            opts.criteria
+        }),
+        keep_checkpoints: role == "pre-shear",
+        role: Some(role.to_string()),
+    }
+}
+
+/// Plan the campaign in `store` (preparing the state when missing).
+pub fn plan(store: &Store, opts: &CampaignOptions, log: &mut dyn FnMut(String)) -> Result<Plan> {
+    opts.criteria
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--precision / plateau rule: {e}"))?;
+    if !(opts.max_duration_s.is_finite() && opts.max_duration_s > 0.0) {
+        anyhow::bail!(
+            "--max-duration {}: expected a positive number of seconds",
+            opts.max_duration_s
+        );
+    }
+    let case = profiles::load(&opts.profile)?;
+    let state_path = sweep::prepared_state(store, &case, opts.cores, log)?;
+    let st = state::read(&state_path)?;
+    let sha = st.hash();
+    let pre = spec_of(opts, &case, &sha, 0.0, None, "pre-shear");
+    let pre_key = store.add(&pre)?;
+    let mut branches = Vec::new();
+    // The dry point and the largest volume first (they fix T0 and b and the
+    // shortcut check), then the rest from small to large.
+    let mut vols = opts.volumes_m3.clone();
+    vols.sort_by(f64::total_cmp);
+    vols.dedup();
+    if vols.len() > 2 {
+        let last = vols.pop().expect("len > 2");
+        vols.insert(usize::from(vols[0] == 0.0), last);
+    }
+    for &v in &vols {
+        shearcell::laws_with_volume(&case, v)?;
+        let s = spec_of(opts, &case, &sha, v, Some(&pre_key), "branch");
+        branches.push((store.add(&s)?, s));
+    }
+    let mut direct = Vec::new();
+    for &v in &opts.direct_m3 {
+        if v == 0.0 {
+            // The pre-shear is the direct dry run.
+            continue;
+        }
+        let s = spec_of(opts, &case, &sha, v, None, "direct");
+        direct.push((store.add(&s)?, s));
+    }
+    Ok(Plan {
+        case,
+        state: state_path,
+        pre: (pre_key, pre),
+        branches,
+        direct,
+    })
+}
+
+/// The latest plateau check a run wrote (`steady.json` in its directory).
+pub fn latest_check(dir: &Path) -> Option<shearcell::SteadyRecord> {
+    let text = std::fs::read_to_string(dir.join(shearcell::STEADY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Rough defaults for a run that has no check yet: the dry paper cell's
+/// measured torque fluctuation (s.d. / mean 0.31), correlation time (0.27
+/// s) and transient (2 s), from the runs in the campaign issue.
+const DEFAULT_CV: f64 = 0.31;
+const DEFAULT_TAU_S: f64 = 0.27;
+const DEFAULT_TRANSIENT_S: f64 = 2.0;
+
+/// Simulated time (s) a run still needs, from its latest check or the
+/// defaults, and the wall seconds per simulated second it measured (if it
+/// ran).
+fn remaining(store: &Store, key: &str, spec: &RunSpec, fallback: (f64, f64)) -> (f64, Option<f64>) {
+    let c = &spec.until_steady.unwrap_or_default();
+    let dir = store.run_dir(spec);
+    if matches!(store.status(key).map(|s| s.state), Ok(RunState::Done)) {
+        return (0.0, None);
+    }
+    match latest_check(&dir) {
+        Some(r) => {
+            let need = r.check.needed_window.max(0.0);
+            let have = r.check.window_end - r.check.window_start;
+            let left = (need - have).max(0.0).min(spec.duration_s - r.simulated_s);
+            (left.max(0.0), Some(r.wall_per_sim_s))
+        }
+        None => {
+            let (cv, tau) = fallback;
+            let need = c.min_n_eff.max((cv / c.precision).powi(2)) * tau + DEFAULT_TRANSIENT_S;
+            (need.min(spec.duration_s), None)
+        }
+    }
+}
+
+/// One progress line: runs done, the remaining simulated time, and the
+/// campaign's remaining wall time on `cores` (pre-shear first, then the
+/// branches shared out over the cores).
+pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
+    let pre_dir = store.run_dir(&plan.pre.1);
+    let fallback = latest_check(&pre_dir)
+        .map(|r| (r.check.std_dev / r.check.mean.abs(), r.check.tau_int))
+        .filter(|(cv, t)| cv.is_finite() && t.is_finite() && *t > 0.0)
+        .unwrap_or((DEFAULT_CV, DEFAULT_TAU_S));
+    let all = plan.all();
+    let mut rates = Vec::new();
+    let mut left = Vec::new();
+    let mut done = 0;
+    for (k, s) in &all {
+        let (l, r) = remaining(store, k, s, fallback);
+        if l == 0.0 {
+            done += 1;
+        }
+        if let Some(r) = r {
+            rates.push(r);
+        }
+        left.push(l);
+    }
+    // Wall seconds per simulated second: the runs' own, else the median.
+    let med = if rates.is_empty() {
+        None
+    } else {
+        rates.sort_by(f64::total_cmp);
+        Some(rates[rates.len() / 2])
+    };
+    let eta = med.map(|w| {
+        let pre = left[0] * w;
+        let rest: f64 = left[1..].iter().sum::<f64>() * w / cores.max(1) as f64;
+        pre + rest
+    });
+    format!(
+        "campaign `{}`: {done}/{} runs steady, {:.1} s of shear left (estimated from each run's measured correlation time and fluctuation), ETA {}",
+        plan.case.spec.name,
+        all.len(),
+        left.iter().sum::<f64>(),
+        match eta {
+            Some(s) => format!("{:.1} h", s / 3600.0),
+            None => "unknown until a run has measured its speed".into(),
+        }
+    )
+}
+
+/// Run what is left of the campaign with local workers: the pre-shear and
+/// the direct runs first, each branch once the pre-shear is done.
+pub fn run_local(
+    store: &Store,
+    plan: &Plan,
+    opts: &CampaignOptions,
+    every: Duration,
+    log: &(dyn Fn(String) + Sync),
+) -> Result<Vec<Failure>> {
+    let all = plan.all();
+    let todo = sweep::todo_of(store, &all, &mut |s| log(s))?;
+    let pre_idx = todo.iter().position(|(k, _)| k == &plan.pre.0);
+    let after: Vec<Option<usize>> = todo
+        .iter()
+        .map(|(_, s)| if s.parent.is_some() { pre_idx } else { None })
+        .collect();
+    let line = || progress_line(store, plan, opts.cores);
+    sweep::run_local_with(
+        store,
+        &todo,
+        &plan.case,
+        opts.cores,
+        opts.threads,
+        every,
+        log,
+        &after,
+        Some(&line),
+    )
+}
+
+/// One run's result in `campaign.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Store key.
+    pub key: String,
+    /// `pre-shear`, `branch` or `direct`.
+    pub role: String,
+    /// Bridge volume, nl.
+    pub volume_nl: f64,
+    /// Store state (`done`, `running`, ...).
+    pub state: String,
+    /// Simulated time at its end (or so far), s.
+    pub simulated_s: f64,
+    /// Its start (the branch time for a branch), s.
+    pub start_s: f64,
+    /// Wall seconds per simulated second (1 thread).
+    pub wall_per_sim_s: f64,
+    /// The latest plateau check.
+    pub check: Option<plateau::Check>,
+}
+
+/// The branch shortcut against a direct run of the same volume.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Shortcut {
+    /// Volume, nl.
+    pub volume_nl: f64,
+    /// Branched run: mean, SE (N m), transient length (s after its start).
+    pub branched: Option<(f64, f64, f64)>,
+    /// Direct run from the settled packing: mean, SE, transient (s).
+    pub direct: Option<(f64, f64, f64)>,
+    /// |difference| / combined SE.
+    pub z: Option<f64>,
+    /// Agree within two combined standard errors.
+    pub agree: Option<bool>,
+}
+
+/// Cost of the campaign at one precision.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Cost {
+    /// SE / mean asked.
+    pub precision: f64,
+    /// Simulated seconds of the whole campaign.
+    pub simulated_s: f64,
+    /// Hours on this machine's cores (pre-shear, then the branches shared
+    /// out over the cores).
+    pub hours_here: f64,
+    /// Hours on a Slurm cluster with a core per run (pre-shear, then all
+    /// branches at once).
+    pub hours_slurm: f64,
+}
+
+/// `campaign.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    /// Case.
+    pub case: String,
+    /// The store.
+    pub store: String,
+    /// The plateau rule's thresholds.
+    pub criteria: Criteria,
+    /// Each run.
+    pub runs: Vec<RunResult>,
+    /// The shortcut check per direct volume.
+    pub shortcut: Vec<Shortcut>,
+    /// Measured (so far) and projected cost per precision.
+    pub cost: Vec<Cost>,
+    /// How the cost was projected.
+    pub cost_basis: String,
+}
+
+fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
+    let dir = store.run_dir(spec);
+    let rec = latest_check(&dir);
+    let state = store
+        .status(key)
+        .map(|s| match s.state {
+            RunState::Done => "done".to_string(),
+            RunState::Pending => "pending".into(),
+            RunState::Running { .. } => "running".into(),
+            RunState::Failed { reason } => format!("failed: {reason}"),
+        })
+        .unwrap_or_else(|e| format!("unreadable: {e:#}"));
+    RunResult {
+        key: key.to_string(),
+        role: spec.role.clone().unwrap_or_default(),
+        volume_nl: spec.volume_nl,
+        state,
+        simulated_s: rec.as_ref().map(|r| r.simulated_s).unwrap_or(0.0),
+        start_s: rec.as_ref().map(|r| r.start_s).unwrap_or(0.0),
+        wall_per_sim_s: rec.as_ref().map(|r| r.wall_per_sim_s).unwrap_or(f64::NAN),
+        check: rec.map(|r| r.check),
+    }
+}
+
+/// Summarise the campaign as it stands (also while it runs).
+pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
+    let c = plan
+        .branches
+        .first()
+        .and_then(|b| b.1.until_steady)
+        .or(plan.pre.1.until_steady)
+        .unwrap_or_default();
+    let runs: Vec<RunResult> = plan
+        .all()
+        .iter()
+        .map(|(k, s)| result_of(store, k, s))
+        .collect();
+    let stat = |r: &RunResult| {
+        r.check
+            .as_ref()
+            .map(|c| (c.mean, c.se, c.window_start - r.start_s))
+    };
+    let mut shortcut = Vec::new();
+    let mut direct_vols: Vec<f64> = vec![0.0];
+    direct_vols.extend(plan.direct.iter().map(|d| d.1.volume_nl));
+    for v in direct_vols {
+        // Dry: the pre-shear is the direct run, and the 0 nl branch its
+        // continuation (the same trajectory): their plateaus are compared
+        // all the same, the pre-shear's at its looser precision.
+        let b = runs.iter().find(|r| r.role == "branch" && r.volume_nl == v);
+        let d = if v == 0.0 {
+            runs.iter().find(|r| r.role == "pre-shear")
+        } else {
+            runs.iter().find(|r| r.role == "direct" && r.volume_nl == v)
+        };
+        let (b, d) = (b.and_then(stat), d.and_then(stat));
+        let z = match (b, d) {
+            (Some(b), Some(d)) => Some((b.0 - d.0).abs() / (b.1 * b.1 + d.1 * d.1).sqrt()),
+            _ => None,
+        };
+        shortcut.push(Shortcut {
+            volume_nl: v,
+            branched: b,
+            direct: d,
+            z,
+            agree: z.map(|z| z <= 2.0),
+        });
+    }
+    // Cost: each run's needed window at precision P from its measured
+    // fluctuation and correlation time (the pre-shear's for runs without a
+    // check), plus its measured transient, times the measured wall per
+    // simulated second.
+    let pre = &runs[0];
+    let (cv0, tau0, tr0) = pre
+        .check
+        .as_ref()
+        .map(|c| {
+            (
+                c.std_dev / c.mean.abs(),
+                c.tau_int,
+                c.window_start - pre.start_s,
+            )
+        })
+        .unwrap_or((DEFAULT_CV, DEFAULT_TAU_S, DEFAULT_TRANSIENT_S));
+    let mut w: Vec<f64> = runs
+        .iter()
+        .map(|r| r.wall_per_sim_s)
+        .filter(|w| w.is_finite())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    let wps = w.get(w.len() / 2).copied().unwrap_or(f64::NAN);
+    let mut cost = Vec::new();
+    for p in [0.01, 0.02, 0.03] {
+        let need = |r: &RunResult| -> f64 {
+            let (cv, tau, tr) = r
+                .check
+                .as_ref()
+                .map(|c| {
+                    (
+                        c.std_dev / c.mean.abs(),
+                        c.tau_int,
+                        c.window_start - r.start_s,
+                    )
+                })
+                .unwrap_or((cv0, tau0, tr0));
+            c.min_n_eff.max((cv / p).powi(2)) * tau + tr.max(0.0)
+        };
+        let pre_t = need(pre);
+        let rest: Vec<f64> = runs
+            .iter()
+            .filter(|r| r.role == "branch")
+            .map(need)
+            .collect();
+        let total = pre_t + rest.iter().sum::<f64>();
+        let longest = rest.iter().copied().fold(0.0, f64::max);
+        cost.push(Cost {
+            precision: p,
+            simulated_s: total,
+            hours_here: (pre_t + rest.iter().sum::<f64>() / cores.max(1) as f64) * wps / 3600.0,
+            hours_slurm: (pre_t + longest) * wps / 3600.0,
+        });
+    }
+    Summary {
+        case: plan.case.spec.name.clone(),
+        store: store.root.display().to_string(),
+        criteria: c,
+        runs,
+        shortcut,
+        cost,
+        cost_basis: format!(
+            "needed window max(min_n_eff, (s/(P mean))^2) tau_int plus the measured transient, per run from its own latest check (runs without one: the pre-shear's, else s/mean {DEFAULT_CV}, tau {DEFAULT_TAU_S} s, transient {DEFAULT_TRANSIENT_S} s); {wps:.0} wall s per simulated s (median of the runs, 1 thread each, {cores} runs at once here); Slurm: one core per run, all branches at once after the pre-shear"
+        ),
+    }
+}
+
+/// `campaign.md`: the runs, the shortcut and the cost.
+pub fn markdown(s: &Summary, command: &str) -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let _ = writeln!(o, "# Campaign `{}`\n", s.case);
+    let _ = writeln!(o, "Made by `{command}` (store `{}`).\n", s.store);
+    let _ = writeln!(
+        o,
+        "Plateau rule (`harness/src/analysis/plateau.rs`): MSER-5 start, SE = max(block SE, s sqrt(tau_int/n)), n_eff >= {}, |trend| < {} SE, SE/mean <= {} %.\n",
+        s.criteria.min_n_eff,
+        s.criteria.trend_z,
+        100.0 * s.criteria.precision
+    );
+    let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s |");
+    let _ = writeln!(
+        o,
+        "|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---|---:|"
+    );
+    for r in &s.runs {
+        match &r.check {
+            Some(c) => {
+                let _ = writeln!(
+                    o,
+                    "| {} `{}` | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
+                    r.role,
+                    &r.key[..8.min(r.key.len())],
+                    r.volume_nl,
+                    r.state,
+                    r.start_s,
+                    r.simulated_s,
+                    c.window_start,
+                    c.window_end,
+                    c.mean,
+                    c.se,
+                    100.0 * c.rel_se,
+                    c.n_eff,
+                    c.tau_int,
+                    c.std_dev / c.mean.abs(),
+                    c.trend_z,
+                    if c.steady { "yes" } else { "no" },
+                    if c.precise { "yes" } else { "no" },
+                    r.wall_per_sim_s
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    o,
+                    "| {} `{}` | {} | {} | | | | | | | | | | | | | |",
+                    r.role,
+                    &r.key[..8.min(r.key.len())],
+                    r.volume_nl,
+                    r.state
+                );
+            }
+        }
+    }
+    let _ = writeln!(o, "\nWhy not yet precise (latest check):\n");
+    for r in &s.runs {
+        if let Some(c) = &r.check {
+            if !c.precise {
+                let _ = writeln!(
+                    o,
+                    "- {} {} nl: {}",
+                    r.role,
+                    r.volume_nl,
+                    c.reasons.join("; ")
+                );
+            }
+        }
+    }
+    let _ = writeln!(o, "\n## Branched against direct\n");
+    let _ = writeln!(o, "| V_b [nl] | branched: torque +- SE [N m], transient [s] | direct: torque +- SE, transient | z | within 2 SE |");
+    let _ = writeln!(o, "|---:|---|---|---:|---|");
+    let f = |x: &Option<(f64, f64, f64)>| match x {
+        Some((m, e, t)) => format!("{m:.5} +- {e:.5}, {t:.2}"),
+        None => "-".into(),
+    };
+    for c in &s.shortcut {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} |",
+            c.volume_nl,
+            f(&c.branched),
+            f(&c.direct),
+            c.z.map(|z| format!("{z:.2}")).unwrap_or("-".into()),
+            c.agree
+                .map(|a| if a { "yes" } else { "no" }.to_string())
+                .unwrap_or("-".into())
+        );
+    }
+    let _ = writeln!(o, "\n## Cost per precision\n");
+    let _ = writeln!(
+        o,
+        "| precision | simulated [s] | hours here | hours on Slurm (a core per run) |"
+    );
+    let _ = writeln!(o, "|---:|---:|---:|---:|");
+    for c in &s.cost {
+        let _ = writeln!(
+            o,
+            "| {:.0} % | {:.0} | {:.1} | {:.1} |",
+            100.0 * c.precision,
+            c.simulated_s,
+            c.hours_here,
+            c.hours_slurm
+        );
+    }
+    let _ = writeln!(o, "\n{}", s.cost_basis);
+    o
+}
+
+/// Write `campaign.json` and `campaign.md` into `out`, and each run's torque
+/// time series (`timeseries/<role>-<V>nl.csv`, the run's own rows).
+pub fn write(out: &Path, store: &Store, plan: &Plan, s: &Summary, command: &str) -> Result<()> {
+    std::fs::create_dir_all(out.join("timeseries"))
+        .with_context(|| format!("cannot create {}", out.display()))?;
+    crate::output::write_atomic(
+        &out.join("campaign.json"),
+        serde_json::to_string_pretty(s)?.as_bytes(),
+    )?;
+    crate::output::write_atomic(&out.join("campaign.md"), markdown(s, command).as_bytes())?;
+    for (_, spec) in plan.all() {
+        let src = store.run_dir(&spec).join("timeseries.csv");
+        if src.exists() {
+            let name = format!(
+                "{}-{}nl.csv",
+                spec.role.clone().unwrap_or_default(),
+                spec.volume_nl
+            );
+            let text =
+                std::fs::read(&src).with_context(|| format!("cannot read {}", src.display()))?;
+            crate::output::write_atomic(&out.join("timeseries").join(name), &text)?;
+        }
+    }
+    Ok(())
+}
+
+/// The run directories of the report: the branches (0 nl: the dry point),
+/// those that are done.
+pub fn report_dirs(store: &Store, plan: &Plan) -> Result<Vec<PathBuf>> {
+    let mut v = Vec::new();
+    for (k, s) in &plan.branches {
+        if store.status(k)?.state == RunState::Done {
+            v.push(store.run_dir(s));
+        }
+    }
+    Ok(v)
+}
