@@ -688,8 +688,9 @@ pub struct ShearSummary {
     /// The plateau check at the end (runs until steady; also the others).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steady: Option<Check>,
-    /// Why the run stopped: `duration reached`, `steady and precise`, or
-    /// `not steady: ...` when an until-steady run ran out of time.
+    /// Why the run stopped: `duration reached`, `steady and precise`, or,
+    /// when an until-steady run ran out of time, `not steady: ...` or
+    /// `steady, not precise: ...` with the reasons.
     #[serde(default)]
     pub stopped: String,
 }
@@ -1368,6 +1369,9 @@ impl ShearRun {
         }
         if self.opts.until_steady.is_some() && stopped != "steady and precise" {
             stopped = match &last_check {
+                Some(k) if k.steady => {
+                    format!("steady, not precise: {}", k.reasons.join("; "))
+                }
                 Some(k) => format!("not steady: {}", k.reasons.join("; ")),
                 None => "not steady: too few samples for a check".into(),
             };

@@ -161,6 +161,7 @@ fn checkpoint_continuation_is_bit_identical() {
         duration_s: 0.02,
         threads: 2,
         snapshots: true,
+        ..ShearOptions::default()
     };
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
@@ -200,6 +201,7 @@ fn branching_one_state_into_several_volumes_reuses_the_packing() {
             duration_s: 0.01,
             threads: 2,
             snapshots: false,
+            ..ShearOptions::default()
         };
         let mut run = ShearRun::start(path, opts, dir.path()).unwrap();
         let s = run.run(None, &mut |_, _| {}).unwrap();
@@ -330,6 +332,7 @@ fn snapshots_are_written_at_every_snapshot_interval_even_off_the_output_grid() {
         duration_s: 0.0215,
         threads: 1,
         snapshots: true,
+        ..ShearOptions::default()
     };
     let run_dir = dir.path().join("run");
     let mut run = ShearRun::start(&path, opts, &run_dir).unwrap();
@@ -347,4 +350,320 @@ fn snapshots_are_written_at_every_snapshot_interval_even_off_the_output_grid() {
         let k = t / c.dt / every;
         assert!((k - k.round()).abs() < 1e-6, "row at t = {t}");
     }
+}
+
+/// A parent run with a kept checkpoint at every snapshot interval (0.02 s).
+fn parent_run(volume: f64, duration: f64) -> (tempfile::TempDir, PathBuf) {
+    let (_, path, _) = prepared();
+    let dir = tempfile::tempdir().unwrap();
+    let run_dir = dir.path().join("parent");
+    let opts = ShearOptions {
+        volume_m3: volume,
+        duration_s: duration,
+        threads: 2,
+        snapshots: false,
+        keep_checkpoints: true,
+        ..ShearOptions::default()
+    };
+    let mut run = ShearRun::start(path, opts, &run_dir).unwrap();
+    run.run(None, &mut |_, _| {}).unwrap();
+    (dir, run_dir)
+}
+
+#[test]
+fn branch_with_the_parent_volume_continues_the_parent_bit_for_bit() {
+    let (tmp, parent) = parent_run(14e-12, 0.06);
+    let c = tiny();
+    let pcp = wetcell::checkpoint::read(&parent.join("checkpoint.bin")).unwrap();
+    let times = shearcell::kept_checkpoint_times(&parent, c.dt);
+    assert!(times.len() >= 2, "{times:?}");
+    let at = times[0];
+    let step = (at / c.dt).round() as u64;
+    let child = tmp.path().join("child");
+    let opts = ShearOptions {
+        volume_m3: 14e-12,
+        duration_s: (pcp.step - step) as f64 * c.dt,
+        threads: 1,
+        snapshots: false,
+        ..ShearOptions::default()
+    };
+    let mut run = ShearRun::branch(&parent, Some(at), opts, &child).unwrap();
+    assert_eq!(run.sim.step_count(), step);
+    assert_eq!(run.total_steps(), pcp.step);
+    let s = run.run(None, &mut |_, _| {}).unwrap();
+    let a = std::fs::read(parent.join("checkpoint.bin")).unwrap();
+    let b = std::fs::read(child.join("checkpoint.bin")).unwrap();
+    assert!(
+        a == b,
+        "the branch's final checkpoint differs from the parent's"
+    );
+    // The time axis continues the parent's: the child's rows are the
+    // parent's rows from the branch point on, to the last bit.
+    let rows = |p: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(p.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(str::to_string)
+            .collect()
+    };
+    let (pr, cr) = (rows(&parent), rows(&child));
+    let t0: f64 = cr[0].split(',').next().unwrap().parse().unwrap();
+    assert!(t0 >= at - 1e-12 && t0 < at + c.spec.output.interval, "{t0}");
+    let tail: Vec<String> = pr
+        .into_iter()
+        .filter(|r| r.split(',').next().unwrap().parse::<f64>().unwrap() >= t0)
+        .collect();
+    assert_eq!(cr, tail);
+    // The summary names the parent and the branch point.
+    let p = s.parent.expect("a branch records its parent");
+    assert_eq!(p.step, step);
+    assert!((p.time_s - at).abs() < 1e-12);
+    assert!(!p.run_id.is_empty() && p.run_id != s.run_id);
+    let stored: shearcell::ShearSummary =
+        serde_json::from_str(&std::fs::read_to_string(child.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(stored.parent.unwrap().step, step);
+}
+
+#[test]
+fn branch_with_another_volume_starts_from_the_same_positions_velocities_and_springs() {
+    let (tmp, parent) = parent_run(0.0, 0.04);
+    let c = tiny();
+    let times = shearcell::kept_checkpoint_times(&parent, c.dt);
+    let at = times[0];
+    let kept = wetcell::checkpoint::read(
+        &parent
+            .join("checkpoints")
+            .join(shearcell::checkpoint_name((at / c.dt).round() as u64)),
+    )
+    .unwrap();
+    let child = tmp.path().join("wet");
+    let opts = ShearOptions {
+        volume_m3: 200e-12,
+        duration_s: 0.01,
+        threads: 1,
+        snapshots: false,
+        ..ShearOptions::default()
+    };
+    let mut run = ShearRun::branch(&parent, Some(at), opts, &child).unwrap();
+    let cp = run.sim.checkpoint();
+    assert_eq!(cp.step, kept.step);
+    for i in 0..kept.particles.len() {
+        assert_eq!(cp.particles.pos[i], kept.particles.pos[i], "position {i}");
+        assert_eq!(cp.particles.vel[i], kept.particles.vel[i], "velocity {i}");
+        assert_eq!(cp.particles.spin[i], kept.particles.spin[i], "spin {i}");
+    }
+    // The list is rebuilt for the longer bridge range; every pair of the
+    // parent's list keeps its spring.
+    let find = |l: &wetcell_engine::neighbour::NeighbourList, i: usize, j: u32, img: u8| {
+        (l.offsets[i] as usize..l.offsets[i + 1] as usize)
+            .find(|&k| l.j[k] == j && l.image[k] == img)
+    };
+    let mut springs = 0;
+    run.sim.step().unwrap();
+    let after = run.sim.checkpoint();
+    for i in 0..kept.particles.len() {
+        for k in kept.list.offsets[i] as usize..kept.list.offsets[i + 1] as usize {
+            if kept.list.spring[k] != DVec3::ZERO {
+                springs += 1;
+                assert!(
+                    find(&after.list, i, kept.list.j[k], kept.list.image[k]).is_some(),
+                    "pair {i}-{} lost its history",
+                    kept.list.j[k]
+                );
+            }
+        }
+    }
+    assert!(springs > 0, "the parent has tangential springs");
+    // The pairs in contact got a bridge at the first evaluation, none other.
+    let (contacts, bridges) = run.sim.contact_counts();
+    assert!(contacts > 0);
+    assert!(
+        bridges >= contacts,
+        "{bridges} bridges, {contacts} contacts"
+    );
+    // A time without a kept checkpoint is refused with the times there are.
+    let err = ShearRun::branch(
+        &parent,
+        Some(at * 0.5),
+        ShearOptions {
+            volume_m3: 200e-12,
+            duration_s: 0.01,
+            ..ShearOptions::default()
+        },
+        &tmp.path().join("nowhere"),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        err.contains("has no checkpoint") && err.contains(" s"),
+        "{err}"
+    );
+    // A branch into an existing run directory is refused: nothing is lost.
+    let err = ShearRun::branch(
+        &parent,
+        None,
+        ShearOptions {
+            volume_m3: 200e-12,
+            duration_s: 0.01,
+            ..ShearOptions::default()
+        },
+        &child,
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(err.contains("--resume"), "{err}");
+}
+
+#[test]
+fn until_steady_stops_when_precise_and_says_why_not_otherwise() {
+    let (_, path, _) = prepared();
+    let c = tiny();
+    let loose = ShearOptions {
+        volume_m3: 0.0,
+        duration_s: 0.5,
+        threads: 2,
+        snapshots: false,
+        until_steady: Some(wetcell::analysis::plateau::Criteria {
+            precision: 0.5,
+            min_n_eff: 5.0,
+            trend_z: 100.0,
+        }),
+        ..ShearOptions::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut run = ShearRun::start(path, loose.clone(), dir.path()).unwrap();
+    let s = run.run(None, &mut |_, _| {}).unwrap();
+    assert_eq!(s.stopped, "steady and precise");
+    assert!(s.simulated_s < 0.5 - 1e-9, "stopped at {} s", s.simulated_s);
+    let k = s.steady.unwrap();
+    assert!(k.precise && k.rel_se <= 0.5);
+    // It stopped at a check (a snapshot interval) and its final state is
+    // the checkpoint.
+    let every = (c.spec.output.snapshot_interval / c.dt).round() as u64;
+    assert_eq!(s.steps % every, 0);
+    let cp = wetcell::checkpoint::read(&dir.path().join("checkpoint.bin")).unwrap();
+    assert_eq!(cp.step, s.steps);
+    // Resumed, it is already steady and does nothing more.
+    let mut again = ShearRun::resume(dir.path(), None, None).unwrap();
+    let s2 = again.run(None, &mut |_, _| {}).unwrap();
+    assert_eq!(s2.steps, s.steps);
+    // An unreachable precision runs to the longest duration and says why.
+    let strict = ShearOptions {
+        duration_s: 0.06,
+        until_steady: Some(wetcell::analysis::plateau::Criteria {
+            precision: 1e-6,
+            ..Default::default()
+        }),
+        ..loose
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut run = ShearRun::start(path, strict, dir.path()).unwrap();
+    let s = run.run(None, &mut |_, _| {}).unwrap();
+    assert_eq!(s.steps, run.total_steps());
+    assert!(s.stopped.starts_with("not steady") || s.stopped.starts_with("steady, not precise"));
+    assert!(s.stopped.contains("standard error"), "{}", s.stopped);
+}
+
+#[test]
+fn wall_time_checkpoints_are_written_between_snapshot_intervals() {
+    // Snapshot interval (0.02 s) longer than the part of the run watched:
+    // with the default 10 minute wall interval no checkpoint exists before
+    // the first snapshot step; with a tiny one, one exists after the first
+    // output and always holds a step on the output grid.
+    let (_, path, _) = prepared();
+    let c = tiny();
+    for (wall, expect) in [(shearcell::DEFAULT_CHECKPOINT_WALL_S, false), (1e-9, true)] {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = ShearOptions {
+            volume_m3: 14e-12,
+            duration_s: 0.01,
+            threads: 1,
+            snapshots: false,
+            checkpoint_wall_s: wall,
+            ..ShearOptions::default()
+        };
+        let mut run = ShearRun::start(path, opts, dir.path()).unwrap();
+        let cpf = dir.path().join("checkpoint.bin");
+        let mut seen = Vec::new();
+        run.run(None, &mut |done, total| {
+            if done < total {
+                seen.push(cpf.exists());
+            }
+        })
+        .unwrap();
+        assert!(!seen.is_empty());
+        assert!(seen.iter().all(|&s| s == expect), "wall {wall}: {seen:?}");
+        let _ = c.dt;
+    }
+    // Killed after a wall-time checkpoint, the resumed run ends with the
+    // bits of the uninterrupted one.
+    let whole = tempfile::tempdir().unwrap();
+    let cut = tempfile::tempdir().unwrap();
+    let opts = ShearOptions {
+        volume_m3: 14e-12,
+        duration_s: 0.015,
+        threads: 1,
+        snapshots: false,
+        checkpoint_wall_s: 1e-9,
+        ..ShearOptions::default()
+    };
+    ShearRun::start(path, opts.clone(), whole.path())
+        .unwrap()
+        .run(None, &mut |_, _| {})
+        .unwrap();
+    let mut first = ShearRun::start(path, opts, cut.path()).unwrap();
+    let total = first.total_steps();
+    let every = (c.spec.output.interval / c.dt).round() as u64;
+    first
+        .run(Some((total / 2 / every) * every + 3), &mut |_, _| {})
+        .unwrap();
+    drop(first);
+    ShearRun::resume(cut.path(), None, None)
+        .unwrap()
+        .run(None, &mut |_, _| {})
+        .unwrap();
+    assert!(
+        std::fs::read(whole.path().join("checkpoint.bin")).unwrap()
+            == std::fs::read(cut.path().join("checkpoint.bin")).unwrap()
+    );
+}
+
+/// The digest of a reference run: the tiny cell prepared, then sheared wet
+/// (14 nl) for 0.02 s. When this test fails, a change altered results:
+/// bump `wetcell::PHYSICS_VERSION` (so that the run store's native keys
+/// change with the results) and put the new digest here.
+const PHYSICS_DIGEST: (&str, &str) = (
+    "1",
+    "a1eb4283d8e3bd4a7839f494b07876a684d736d7a067b1ed4fd6957e1aaf376c",
+);
+
+#[test]
+fn physics_version_pins_the_bits() {
+    use sha2::{Digest, Sha256};
+    let (_, path, st) = prepared();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = ShearOptions {
+        volume_m3: 14e-12,
+        duration_s: 0.02,
+        threads: 2,
+        snapshots: false,
+        ..ShearOptions::default()
+    };
+    let mut run = ShearRun::start(path, opts, dir.path()).unwrap();
+    run.run(None, &mut |_, _| {}).unwrap();
+    let mut h = Sha256::new();
+    h.update(st.hash().as_bytes());
+    h.update(std::fs::read(dir.path().join("checkpoint.bin")).unwrap());
+    h.update(std::fs::read(dir.path().join("timeseries.csv")).unwrap());
+    let digest: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    assert_eq!(
+        (wetcell::PHYSICS_VERSION, digest.as_str()),
+        PHYSICS_DIGEST,
+        "the results changed: bump wetcell::PHYSICS_VERSION and set PHYSICS_DIGEST to ({:?}, {digest:?})",
+        wetcell::PHYSICS_VERSION
+    );
 }

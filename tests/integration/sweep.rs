@@ -540,3 +540,110 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
         "{t}"
     );
 }
+
+fn campaign_args(store: &Path) -> Vec<String> {
+    [
+        "campaign",
+        "--profile",
+        &tiny(),
+        "--store",
+        &store.display().to_string(),
+        "--vb",
+        "0nl,14nl,200nl",
+        "--direct",
+        "200nl",
+        "--precision",
+        "0.1",
+        "--min-n-eff",
+        "5",
+        "--max-duration",
+        "0.3",
+        "--checkpoint-every",
+        "0.05",
+        "--progress-every",
+        "0.5",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+#[test]
+fn campaign_killed_and_started_again_ends_with_the_bits_of_an_uninterrupted_one() {
+    let base = tempfile::tempdir().unwrap();
+    let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
+    let t0 = Instant::now();
+    let o = run(&campaign_args(&reference));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let t_full = t0.elapsed().as_secs_f64();
+    // The plan: a pre-shear, three branches (0 nl continues the pre-shear),
+    // a direct run; every key holds the physics version, not the commit.
+    assert!(out.contains("pre-shear ["), "{out}");
+    assert!(out.contains("3 branched volumes, 1 direct runs"), "{out}");
+    assert!(out.contains("campaign `tiny-cell`: "), "{out}");
+    let rows = ls(&reference);
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    for (key, _) in &rows {
+        let spec: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(reference.join("runs").join(key).join("spec.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            spec["wetcell"],
+            format!("physics {}", wetcell::PHYSICS_VERSION),
+            "{key}"
+        );
+    }
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(reference.join("campaign/campaign.json")).unwrap(),
+    )
+    .unwrap();
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 5);
+    for r in runs {
+        assert_eq!(r["state"], "done", "{r}");
+        assert!(r["check"]["steady"].as_bool().unwrap(), "{r}");
+    }
+    // The branches start where the pre-shear ended.
+    let pre_end = runs[0]["simulated_s"].as_f64().unwrap();
+    for r in runs.iter().filter(|r| r["role"] == "branch") {
+        assert!(
+            (r["start_s"].as_f64().unwrap() - pre_end).abs() < 1e-9,
+            "{r}"
+        );
+    }
+    assert_eq!(summary["cost"].as_array().unwrap().len(), 3);
+    assert!(reference.join("campaign/campaign.md").exists());
+    assert!(reference
+        .join("campaign/timeseries/branch-200nl.csv")
+        .exists());
+    // Killed (SIGKILL) twice at random points, then started again.
+    for k in 0..2 {
+        let mut child = Command::new(exe())
+            .args(campaign_args(&killed))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let at = (0.15 + 0.5 * clock_fraction(&format!("campaign kill {k}"))) * t_full;
+        std::thread::sleep(Duration::from_secs_f64(at));
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    let o = run(&campaign_args(&killed));
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (run_dirs(&reference), run_dirs(&killed));
+    assert_eq!(
+        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for ((key, da), (_, db)) in a.iter().zip(&b) {
+        for f in ["timeseries.csv", "checkpoint.bin"] {
+            assert!(
+                std::fs::read(da.join(f)).unwrap() == std::fs::read(db.join(f)).unwrap(),
+                "{key}: {f} differs from the uninterrupted campaign"
+            );
+        }
+    }
+}

@@ -29,7 +29,11 @@
 //!    window, with its standard error inflated by the correlation factor
 //!    n / n_eff, is within `trend_z` (default 2) standard errors of zero. A
 //!    ramp of any slope fails this once the window is long enough (the
-//!    slope's error falls as n^(-3/2)), so a slow ramp never passes.
+//!    slope's error falls as n^(-3/2)). The limit of any such test: the
+//!    drift across the window, slope x length, is known to about
+//!    sqrt(12) SE, so a drift below about sqrt(12) z SE = 7 SE (14 % of the
+//!    mean at 2 % precision, at the shortest window that reaches it) cannot
+//!    be told from noise and passes; larger drifts never do.
 //!
 //! The run is *precise* when SE / |mean| <= `precision` as well.
 
@@ -359,20 +363,26 @@ mod tests {
 
     #[test]
     fn slow_ramp_never_passes() {
-        // A ramp of 1 % of the mean per 100 correlation times under noise of
-        // 30 % of the mean (the torque's level), checked as a run grows:
-        // at no length does the rule call it steady.
+        // A ramp of 20 % of the mean per 1,000 samples (per 110 correlation
+        // times) under noise of 30 % of the mean (the torque's level), with
+        // the default 2 % precision, checked every 2,500 samples as a run
+        // grows. The SE first falls below 2 % near 1,000 samples, where the
+        // drift over the window is about 10 SE (trend z about 3 > 2); later
+        // the drift only grows against the error. At no length may the rule
+        // stop the run.
+        // (The test's limit: a drift below about sqrt(12) z = 7 SE over the
+        // window cannot be told from noise; see the module doc.)
         let phi = 0.8; // tau_int = 9 samples
-        let full = ar1(200_000, phi, 0.0, 5);
+        let full = ar1(100_000, phi, 0.0, 5);
         let mut passes = 0;
-        for &n in &[2_000usize, 5_000, 10_000, 20_000, 50_000, 100_000, 200_000] {
+        for n in (500..=100_000).step_by(2_500) {
             let x: Vec<f64> = full[..n]
                 .iter()
                 .enumerate()
-                .map(|(i, e)| 1.0 + 0.3 * e * (1.0 - phi * phi).sqrt() + 1e-2 * i as f64 / 900.0)
+                .map(|(i, e)| 1.0 + 0.3 * e * (1.0 - phi * phi).sqrt() + 0.2 * i as f64 / 1000.0)
                 .collect();
             let c = check(&times(n, 0.01), &x, &Criteria::default()).unwrap();
-            if c.steady {
+            if c.precise {
                 passes += 1;
                 eprintln!("ramp passed at n = {n}: {c:?}");
             }
