@@ -383,7 +383,14 @@ fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
         simulated_s: rec.as_ref().map(|r| r.simulated_s).unwrap_or(0.0),
         start_s: rec.as_ref().map(|r| r.start_s).unwrap_or(0.0),
         wall_per_sim_s: rec.as_ref().map(|r| r.wall_per_sim_s).unwrap_or(f64::NAN),
-        check: rec.map(|r| r.check),
+        // The check redone on the time series as it stands now (the run's
+        // own `steady.json` is as of its last snapshot interval).
+        check: shearcell::read_timeseries(&dir.join("timeseries.csv"))
+            .ok()
+            .and_then(|ts| {
+                plateau::check(&ts.t, &ts.torque_full, &spec.until_steady.unwrap_or_default()).ok()
+            })
+            .or(rec.map(|r| r.check)),
     }
 }
 
@@ -511,17 +518,17 @@ pub fn markdown(s: &Summary, command: &str) -> String {
         s.criteria.trend_z,
         100.0 * s.criteria.precision
     );
-    let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s |");
+    let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | SE from k window means (k) | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s |");
     let _ = writeln!(
         o,
-        "|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---|---:|"
+        "|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---:|"
     );
     for r in &s.runs {
         match &r.check {
             Some(c) => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}` | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
+                    "| {} `{}` | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {} | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
                     r.volume_nl,
@@ -533,6 +540,11 @@ pub fn markdown(s: &Summary, command: &str) -> String {
                     c.mean,
                     c.se,
                     100.0 * c.rel_se,
+                    if c.n_windows > 0 {
+                        format!("{:.5} ({})", c.se_windows, c.n_windows)
+                    } else {
+                        "-".into()
+                    },
                     c.n_eff,
                     c.tau_int,
                     c.std_dev / c.mean.abs(),
@@ -545,7 +557,7 @@ pub fn markdown(s: &Summary, command: &str) -> String {
             None => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}` | {} | {} | | | | | | | | | | | | | |",
+                    "| {} `{}` | {} | {} | | | | | | | | | | | | | | |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
                     r.volume_nl,

@@ -188,6 +188,29 @@ pub struct Check {
     /// Window length (units of t) this run needs for the precision at the
     /// current estimates: max(min_n_eff, (s / (P |mean|))^2) tau_int.
     pub needed_window: f64,
+    /// A cross-check of the SE from the spread of independent windows: the
+    /// window cut into k equal parts, each at least 5 tau_int long (k at
+    /// most 8, at least 3, else 0), SE = s.d.(part means) / sqrt(k). Its
+    /// own relative uncertainty is 1/sqrt(2 (k - 1)) (27 % at k = 8).
+    #[serde(default)]
+    pub se_windows: f64,
+    /// That k (0: the window is too short for three parts).
+    #[serde(default)]
+    pub n_windows: usize,
+}
+
+/// The SE of the mean of `w` from the spread of `k` equal parts' means.
+pub fn window_spread_se(w: &[f64], k: usize) -> f64 {
+    if k < 2 || w.len() < k {
+        return f64::NAN;
+    }
+    let len = w.len() / k;
+    let means: Vec<f64> = (0..k)
+        .map(|i| w[i * len..(i + 1) * len].iter().sum::<f64>() / len as f64)
+        .collect();
+    let m = means.iter().sum::<f64>() / k as f64;
+    let var = means.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (k as f64 - 1.0);
+    (var / k as f64).sqrt()
 }
 
 /// The least-squares slope of `x` against `t` and its naive standard error.
@@ -293,6 +316,17 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
         f64::INFINITY
     };
     let needed_window = (c.min_n_eff.max((cv / c.precision).powi(2))) * tau_t;
+    let n_windows = if tau.tau_samples.is_finite() {
+        ((n as f64 / (5.0 * tau.tau_samples)).floor() as usize).min(8)
+    } else {
+        0
+    };
+    let n_windows = if n_windows >= 3 { n_windows } else { 0 };
+    let se_windows = if n_windows > 0 {
+        window_spread_se(w, n_windows)
+    } else {
+        f64::NAN
+    };
     Ok(Check {
         steady,
         precise: steady && rel_se <= c.precision,
@@ -314,6 +348,8 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
         mser_at_limit,
         block_plateau: s.block.plateau_reached,
         needed_window,
+        se_windows,
+        n_windows,
     })
 }
 
@@ -457,6 +493,25 @@ mod tests {
             c.window_start
         );
         assert!((c.mean - 15.0).abs() < 4.0 * c.se, "{c:?}");
+    }
+
+    #[test]
+    fn window_spread_agrees_with_the_reported_error_on_ar1() {
+        // Mean over 40 seeds of se_windows / se (AR(1), phi = 0.95, 40,000
+        // samples: 8 windows of 5,000 = 128 tau each). Each ratio scatters
+        // by 1/sqrt(14) = 27 %; their mean by 4 %; tolerance 15 % (3 sigma
+        // plus the small-sample bias of a standard deviation from 8 values,
+        // c4(8) = 0.965).
+        let mut sum = 0.0;
+        for seed in 0..40 {
+            let x = ar1(40_000, 0.95, 100.0, 500 + seed);
+            let c = check(&times(40_000, 0.01), &x, &Criteria::default()).unwrap();
+            assert_eq!(c.n_windows, 8);
+            sum += c.se_windows / c.se;
+        }
+        let r = sum / 40.0;
+        assert!((r - 1.0).abs() < 0.15, "mean se_windows / se = {r}");
+        assert!(window_spread_se(&[1.0, 2.0], 3).is_nan());
     }
 
     #[test]
