@@ -388,7 +388,12 @@ fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
         check: shearcell::read_timeseries(&dir.join("timeseries.csv"))
             .ok()
             .and_then(|ts| {
-                plateau::check(&ts.t, &ts.torque_full, &spec.until_steady.unwrap_or_default()).ok()
+                plateau::check(
+                    &ts.t,
+                    &ts.torque_full,
+                    &spec.until_steady.unwrap_or_default(),
+                )
+                .ok()
             })
             .or(rec.map(|r| r.check)),
     }

@@ -142,7 +142,8 @@ pub fn sensitivity(dirs: &[PathBuf], base: &Options) -> Result<Vec<SensitivityRo
 pub struct TorqueResult {
     /// Mean full-cell torque (eq. 8), N m.
     pub mean_nm: f64,
-    /// Block-averaged standard error, N m.
+    /// Standard error, N m: the larger of the block-averaged and the
+    /// autocorrelation-time estimates ([`crate::shearcell::TorqueEstimate`]).
     pub se_nm: f64,
     /// Start of the steady window (MSER-5), s.
     pub window_start_s: f64,
@@ -552,6 +553,20 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         } else {
             xs.len() as f64
         };
+    }
+    if opts.window_start_fraction.is_none() {
+        // The one torque estimator of run summaries, the store and the
+        // campaign: MSER-5's window, the larger of the block and the
+        // autocorrelation standard errors.
+        let est = crate::shearcell::TorqueEstimate::of(&t, &x);
+        if est.se.is_finite() {
+            st.se = est.se;
+            st.n_eff = if est.se > 0.0 {
+                (st.std_dev / est.se).powi(2)
+            } else {
+                st.n_samples as f64
+            };
+        }
     }
     let torque = TorqueResult {
         mean_nm: st.mean,

@@ -433,12 +433,12 @@ pub fn run_local_with(
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => {}
             }
-            if last_line.elapsed() >= every && line.is_some() {
+            if let Some(line) = line.filter(|_| last_line.elapsed() >= every) {
                 last_line = Instant::now();
                 let el = t0.elapsed().as_secs_f64();
                 log(format!(
                     "[{el:.0} s] {} ({running} running, {} failed)",
-                    line.expect("checked")(),
+                    line(),
                     failures.len()
                 ));
             }

@@ -295,7 +295,7 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
             c.min_n_eff
         ));
     }
-    if !(z < c.trend_z) {
+    if z.is_nan() || z >= c.trend_z {
         reasons.push(format!(
             "trend in the window: slope {b:.3e} per unit time is {z:.2} standard errors from 0 (limit {})",
             c.trend_z
