@@ -19,6 +19,7 @@
 
 pub mod dump;
 pub mod liggghts;
+pub mod quote;
 pub mod yade;
 
 use std::path::{Path, PathBuf};

@@ -281,7 +281,11 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         None => x,
     };
     let mut data = String::new();
-    let _ = writeln!(data, "wetcell job {} (generated)\n", job.name);
+    let _ = writeln!(
+        data,
+        "wetcell job {} (generated)\n",
+        crate::quote::comment(&job.name)
+    );
     let _ = writeln!(data, "{} atoms\n1 atom types\n", job.particles.len());
     let _ = writeln!(
         data,
@@ -360,7 +364,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     let _ = writeln!(
         d,
         "# wetcell job `{}`: generated deck (atom k+1 is particle k of the job)",
-        job.name
+        crate::quote::comment(&job.name)
     );
     for line in [
         "atom_style    granular",

@@ -325,7 +325,7 @@ pub fn script(job: &Job) -> Result<String, AdapterError> {
     let _ = writeln!(
         s,
         "# wetcell job `{}`: generated YADE script. Exit 0 on success.",
-        job.name
+        crate::quote::comment(&job.name)
     );
     let _ = writeln!(s, "import math, os, sys, time");
     if let Boundary::PeriodicXY { lx, ly } = c.boundary {

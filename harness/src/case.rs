@@ -863,6 +863,15 @@ fn validate(spec: CaseFile, loc: &Locator) -> Result<Case, CaseError> {
             ));
         }
     };
+    if !wetcell_adapters::quote::is_safe_name(&spec.name) {
+        errs.push(loc.diag(
+            &[key("name")],
+            format!(
+                "name {:?} must be 1 to 64 ASCII letters, digits, spaces and `_ - . +`, not starting with `.` or `-` (it becomes file names and a comment of other codes' inputs)",
+                spec.name
+            ),
+        ));
+    }
     let check_sector = |errs: &mut Vec<Diagnostic>, path: Vec<Seg>, deg: f64| {
         let n = 360.0 / deg;
         if !(deg.is_finite() && deg > 0.0 && deg <= 360.0 && (n - n.round()).abs() < 1e-9) {

@@ -181,7 +181,69 @@ pub fn golden_from_replicas(
 pub fn read_golden(path: &Path) -> Result<Golden> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read golden file {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: not a golden file", path.display()))
+    let g: Golden = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a golden file", path.display()))?;
+    g.validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(g)
+}
+
+impl Golden {
+    /// A golden file that can fail: at least one value, every value and
+    /// tolerance finite, every tolerance positive, no key twice.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.values.is_empty() {
+            return Err(
+                "field `values`: no values, so the gate could never fail; expected at least one {key, value, tolerance, unit}"
+                    .into(),
+            );
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, v) in self.values.iter().enumerate() {
+            if !v.value.is_finite() {
+                return Err(format!(
+                    "values[{i}] (`{}`): field `value` is {}, expected a finite number",
+                    v.key, v.value
+                ));
+            }
+            if !(v.tolerance.is_finite() && v.tolerance > 0.0) {
+                return Err(format!(
+                    "values[{i}] (`{}`): field `tolerance` is {}, expected a positive finite number",
+                    v.key, v.tolerance
+                ));
+            }
+            if !seen.insert(v.key.as_str()) {
+                return Err(format!("values[{i}]: key `{}` appears twice", v.key));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether a golden file applies to a report of `profile`: the same
+/// profile, and at least one of its keys among the report's values (a
+/// golden file that matches nothing could never fail).
+pub fn applies(
+    report: &serde_json::Value,
+    g: &Golden,
+    profile: &str,
+) -> std::result::Result<(), String> {
+    if g.profile != profile {
+        return Err(format!(
+            "field `profile` is `{}`, but the report is of profile `{profile}`: give the golden file of that profile with --golden",
+            g.profile
+        ));
+    }
+    let have = report_values(report);
+    if !g.values.iter().any(|v| have.iter().any(|h| h.0 == v.key)) {
+        return Err(format!(
+            "none of its {} keys (for example `{}`) is a value of the report (which has, for example, `{}`)",
+            g.values.len(),
+            g.values[0].key,
+            have.first().map(|h| h.0.as_str()).unwrap_or("nothing")
+        ));
+    }
+    Ok(())
 }
 
 /// Run every check of the gate.
@@ -345,5 +407,60 @@ mod replica_tests {
         // Identical replicas: the standard error sets the tolerance.
         let g = golden_from_replicas(&[report(1.0, 0.2), report(1.0, 0.2)], "p", 3.0, "t");
         assert!((g.values[0].tolerance - 0.6).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod golden_checks {
+    use super::*;
+
+    fn golden(values: Vec<GoldenValue>) -> Golden {
+        Golden {
+            profile: "smoke".into(),
+            source: "test".into(),
+            tolerance_rule: "test".into(),
+            values,
+        }
+    }
+
+    fn value(key: &str, v: f64, tol: f64) -> GoldenValue {
+        GoldenValue {
+            key: key.into(),
+            value: v,
+            tolerance: tol,
+            unit: "N m".into(),
+            replica_sd: None,
+            replicas: None,
+        }
+    }
+
+    #[test]
+    fn a_golden_file_that_cannot_fail_is_refused() {
+        let k = "native/profile/20nl/torque_nm";
+        assert!(golden(vec![]).validate().unwrap_err().contains("`values`"));
+        for tol in [-1e-3, 0.0, f64::NAN, f64::INFINITY] {
+            let e = golden(vec![value(k, 1.0, tol)]).validate().unwrap_err();
+            assert!(e.contains("`tolerance`"), "{tol}: {e}");
+        }
+        let e = golden(vec![value(k, f64::NAN, 1.0)])
+            .validate()
+            .unwrap_err();
+        assert!(e.contains("`value`"), "{e}");
+        let e = golden(vec![value(k, 1.0, 1.0), value(k, 1.0, 1.0)])
+            .validate()
+            .unwrap_err();
+        assert!(e.contains("twice"), "{e}");
+        assert!(golden(vec![value(k, 1.0, 1.0)]).validate().is_ok());
+        // A golden file of another profile, or whose keys match nothing.
+        let report = serde_json::json!({"runs": [{"code": "native", "laws": "profile",
+            "volume_nl": 20.0, "case": "smoke", "torque": {"mean_nm": 1.0, "se_nm": 0.1}}]});
+        let g = golden(vec![value(k, 1.0, 1.0)]);
+        assert!(applies(&report, &g, "paper")
+            .unwrap_err()
+            .contains("`profile`"));
+        let other = golden(vec![value("native/profile/99nl/torque_nm", 1.0, 1.0)]);
+        assert!(applies(&report, &other, "smoke")
+            .unwrap_err()
+            .contains("none of its"));
     }
 }

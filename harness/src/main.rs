@@ -499,7 +499,12 @@ fn gate(
     }
     let gpath = golden.or_else(|| Some(golden_path(&profile)).filter(|p| p.exists()));
     let g = match &gpath {
-        Some(p) => Some(wetcell::gate::read_golden(p)?),
+        Some(p) => {
+            let g = wetcell::gate::read_golden(p)?;
+            wetcell::gate::applies(&r, &g, &profile)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+            Some(g)
+        }
         None => {
             println!("no golden file for profile `{profile}` (reference/golden/{profile}.json): only the verdicts are checked");
             None

@@ -828,7 +828,7 @@ pub fn write_crosscode_outputs(
         cell: Some(CellInfo::of(case)?),
         run_id: String::new(),
         parent: None,
-        window_s: Some(est.window),
+        window_s: Some(est.window).filter(|w| w.0.is_finite() && w.1.is_finite()),
         steady: None,
         stopped: "duration reached".into(),
     };
@@ -1445,7 +1445,7 @@ impl ShearRun {
             cell: Some(CellInfo::of(&self.case)?),
             run_id: self.run_id.clone(),
             parent: self.opts.parent.clone(),
-            window_s: Some(est.window),
+            window_s: Some(est.window).filter(|w| w.0.is_finite() && w.1.is_finite()),
             steady: plateau::check(&ts.t, &ts.torque_full, &crit).ok(),
             stopped: String::new(),
         })

@@ -128,7 +128,10 @@ fn minutes(s: u64) -> u64 {
     s.div_ceil(60).max(1)
 }
 
-/// The batch script of an array over the keys in `keys_file`.
+/// The batch script of an array over the keys in `keys_file`. Every path
+/// goes through one quoting function: a shell word on the shell lines
+/// (`wetcell_adapters::quote::shell`), a checked path on the `#SBATCH` lines
+/// (`quote::slurm_path`); a path that neither can hold is refused.
 pub fn array_script(
     name: &str,
     n: usize,
@@ -137,8 +140,19 @@ pub fn array_script(
     logs: &Path,
     store: &Path,
     exe: &Path,
-) -> String {
-    format!(
+) -> Result<String> {
+    use wetcell_adapters::quote;
+    let word = |p: &Path, what: &str| -> Result<String> {
+        let s = p
+            .to_str()
+            .with_context(|| format!("{what} {}: not UTF-8", p.display()))?;
+        quote::shell(s).map_err(|e| anyhow::anyhow!("{what}: {e}"))
+    };
+    let logs = quote::slurm_path(logs).map_err(|e| anyhow::anyhow!("--store: {e}"))?;
+    if !quote::is_safe_name(name) || name.contains(' ') {
+        bail!("Slurm job name {name:?}: only letters, digits and `_ - . +`");
+    }
+    Ok(format!(
         "#!/bin/bash\n\
          #SBATCH --job-name={name}\n\
          #SBATCH --array=0-{last}\n\
@@ -146,22 +160,21 @@ pub fn array_script(
          #SBATCH --mem={mem}M\n\
          #SBATCH --time={min}\n\
          #SBATCH --output={logs}/%A_%a.out\n\
-         # Written by wetcell {ver}: array task k runs line k+1 of {keys}.\n\
+         # Written by wetcell {ver}: array task k runs line k+1 of the keys file.\n\
          # Estimate per task: {src}; limit twice that plus 5 min.\n\
          set -eu\n\
-         KEY=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" '{keys}')\n\
-         exec '{exe}' store exec --store '{store}' --key \"$KEY\" --threads {c} --executor \"slurm ${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}\"\n",
+         KEY=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" {keys})\n\
+         exec {exe} store exec --store {store} --key \"$KEY\" --threads {c} --executor \"slurm ${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}\"\n",
         last = n.saturating_sub(1),
         c = res.cores,
         mem = res.mem_mb,
         min = minutes(res.time_s),
-        logs = logs.display(),
-        ver = store::wetcell_id(),
-        keys = keys_file.display(),
-        src = res.rate_source,
-        store = store.display(),
-        exe = exe.display(),
-    )
+        ver = wetcell_adapters::quote::comment(&store::wetcell_id()),
+        keys = word(keys_file, "the keys file")?,
+        src = wetcell_adapters::quote::comment(&res.rate_source),
+        store = word(store, "--store")?,
+        exe = word(exe, "the wetcell binary")?,
+    ))
 }
 
 fn sbatch(script: &Path) -> Result<String> {
@@ -263,11 +276,14 @@ pub fn prepare(
 ) -> Result<()> {
     let dir = batch_dir(store, "prepare")?;
     let script = dir.join("prepare.sh");
+    use wetcell_adapters::quote;
+    let q = |s: &str, what: &str| quote::shell(s).map_err(|e| anyhow::anyhow!("{what}: {e}"));
     let text = format!(
-        "#!/bin/bash\n#SBATCH --job-name=wetcell-prepare\n#SBATCH --cpus-per-task={cores}\n#SBATCH --output={}/prepare_%j.out\nset -eu\nexec '{}' store prepare --store '{}' --profile '{profile}' --threads {cores}\n",
-        dir.join("logs").display(),
-        exe()?.display(),
-        store.root.display()
+        "#!/bin/bash\n#SBATCH --job-name=wetcell-prepare\n#SBATCH --cpus-per-task={cores}\n#SBATCH --output={}/prepare_%j.out\nset -eu\nexec {} store prepare --store {} --profile {} --threads {cores}\n",
+        quote::slurm_path(&dir.join("logs")).map_err(|e| anyhow::anyhow!("--store: {e}"))?,
+        q(&exe()?.display().to_string(), "the wetcell binary")?,
+        q(&store.root.display().to_string(), "--store")?,
+        q(profile, "--profile")?
     );
     crate::output::write_atomic(&script, text.as_bytes())?;
     if dry_run {
@@ -333,14 +349,14 @@ pub fn run(
         crate::output::write_atomic(&keys_file, format!("{}\n", keys.join("\n")).as_bytes())?;
         let script = dir.join(format!("array-{class}.sh"));
         let text = array_script(
-            &format!("wetcell-{}-{class}", case.spec.name),
+            &format!("wetcell-{}-{class}", case.spec.name.replace(' ', "_")),
             keys.len(),
             &res,
             &keys_file,
             &dir.join("logs"),
             &store.root,
             &exe,
-        );
+        )?;
         crate::output::write_atomic(&script, text.as_bytes())?;
         say(format!(
             "{}: {} tasks of {} cores, {} MB, {} min ({})",
@@ -478,7 +494,8 @@ mod tests {
             Path::new("/s/logs"),
             Path::new("/s"),
             Path::new("/bin/wetcell"),
-        );
+        )
+        .unwrap();
         for want in [
             "#SBATCH --array=0-2\n",
             "#SBATCH --cpus-per-task=2\n",
@@ -490,6 +507,58 @@ mod tests {
         ] {
             assert!(s.contains(want), "missing {want:?} in\n{s}");
         }
+    }
+
+    #[test]
+    fn hostile_store_paths_stay_one_shell_word_or_are_refused() {
+        let r = Resources {
+            cores: 1,
+            mem_mb: 200,
+            time_s: 60,
+            rate_source: "test".into(),
+        };
+        let store = "/tmp/it's $(touch /tmp/pwned) `id`; x";
+        let s = array_script(
+            "wetcell-x-native",
+            1,
+            &r,
+            &Path::new(store).join("keys.txt"),
+            &Path::new(store).join("logs"),
+            Path::new(store),
+            Path::new("/bin/wetcell"),
+        )
+        .unwrap();
+        // Run the exec line's words through a real shell with `exec`
+        // replaced by printf: the store comes back as one word, unexpanded.
+        let line = s.lines().find(|l| l.starts_with("exec ")).unwrap();
+        let probe = line.replacen("exec ", "printf '%s\\n' ", 1);
+        let out = std::process::Command::new("bash")
+            .arg("-c")
+            .arg(format!(
+                "KEY=k SLURM_ARRAY_JOB_ID=1 SLURM_ARRAY_TASK_ID=0; {probe}"
+            ))
+            .output()
+            .unwrap();
+        let words: Vec<String> = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(str::to_string)
+            .collect();
+        assert!(words.contains(&store.to_string()), "{words:?}");
+        assert!(!Path::new("/tmp/pwned").exists());
+        // A newline would start a #SBATCH directive of its own: refused.
+        let bad = Path::new("/tmp/a\n#SBATCH --uid=0");
+        let err = array_script(
+            "w",
+            1,
+            &r,
+            &bad.join("k"),
+            &bad.join("logs"),
+            bad,
+            Path::new("/x"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("--store"), "{err}");
     }
 
     #[test]

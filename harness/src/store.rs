@@ -390,6 +390,7 @@ impl Store {
 
     /// The spec of run `key`.
     pub fn spec(&self, key: &str) -> Result<RunSpec> {
+        check_key(key)?;
         let p = self.run_root(key).join("spec.json");
         let text =
             std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
@@ -398,6 +399,7 @@ impl Store {
 
     /// The status of run `key`.
     pub fn status(&self, key: &str) -> Result<Status> {
+        check_key(key)?;
         let p = self.run_root(key).join("status.json");
         let text =
             std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
@@ -406,6 +408,7 @@ impl Store {
 
     /// Write the status of run `key`.
     pub fn set_status(&self, key: &str, status: &Status) -> Result<()> {
+        check_key(key)?;
         let mut s = status.clone();
         s.updated_utc = utc_now();
         crate::output::write_atomic(
@@ -566,6 +569,20 @@ pub fn utc_of(secs: u64) -> String {
         (rem % 3600) / 60,
         rem % 60
     )
+}
+
+/// A run key is 16 lowercase hexadecimal digits ([`RunSpec::key`]); any
+/// other text (say `../../x`) is refused before it becomes a path.
+pub fn check_key(key: &str) -> Result<()> {
+    if key.len() == 16
+        && key
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    {
+        Ok(())
+    } else {
+        bail!("run key {key:?}: expected 16 lowercase hexadecimal digits (see `wetcell store ls`)")
+    }
 }
 
 /// The physics version, as native run specs record it: a commit that

@@ -110,6 +110,9 @@ id = 2
 diameter = -2.2e-3
 position = [0.01, 0.0, 0.0]'''), "diameter must be a positive number", "diameter = -2.2e-3"),
  ("explicit-without-list", sub('kind = "uniform"\nd_min = 1.5e-3\nd_max = 3.0e-3', 'kind = "explicit"'), "needs at least one [[particles.list]] entry", "[particles]"),
+ ("name-with-newline", sub('name = "base"', 'name = "a\\nshell touch FILE"'), "must be 1 to 64 ASCII letters", 'name = "a\\nshell'),
+ ("name-with-path", sub('name = "base"', 'name = "../../etc/x"'), "must be 1 to 64 ASCII letters", 'name = "../../etc/x"'),
+ ("name-with-quote", sub('name = "base"', 'name = "x\'; rm -rf ~"'), "must be 1 to 64 ASCII letters", 'name = "x\';'),
  ("omega-without-prescribed", sub('kind = "uniform"\nd_min = 1.5e-3\nd_max = 3.0e-3', '''kind = "explicit"
 
 [[particles.list]]

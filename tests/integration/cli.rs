@@ -131,3 +131,130 @@ fn reproduce_smoke_passes_its_gate_and_a_perturbed_golden_fails() {
     let o = wetcell(&["gate", dir.path().join("nothing").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+fn text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn shear_refuses_bad_flags_and_never_overwrites_a_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let prep = dir.path().join("prep");
+    let case = crate::root().join("tests/data/tiny-cell.toml");
+    let o = wetcell(&[
+        "prepare",
+        "--profile",
+        case.to_str().unwrap(),
+        "--out",
+        prep.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let state = prep.join("state.csv");
+    let st = state.to_str().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    // A CLI value goes through the checks of the case field it stands for.
+    for (flags, want) in [
+        (vec!["--vb=-3nl"], "--vb"),
+        (vec!["--vb", "0nl", "--duration", "nan"], "--duration"),
+        (vec!["--vb", "0nl", "--duration=-1"], "--duration"),
+        (vec!["--vb", "0nl", "--threads", "0"], "--threads"),
+    ] {
+        let mut args = vec!["shear", "--state", st, "--out", r];
+        args.extend(flags.iter().copied());
+        let o = wetcell(&args);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {}", text(&o));
+        assert!(text(&o).contains(want), "{flags:?}: {}", text(&o));
+        assert!(!run.join("run.json").exists(), "{flags:?} started a run");
+    }
+    let o = wetcell(&[
+        "shear",
+        "--state",
+        st,
+        "--vb",
+        "14nl",
+        "--out",
+        r,
+        "--duration",
+        "0.01",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let before: Vec<(String, Vec<u8>)> = ["timeseries.csv", "summary.json", "checkpoint.bin"]
+        .iter()
+        .map(|f| (f.to_string(), std::fs::read(run.join(f)).unwrap()))
+        .collect();
+    // A second start into the same directory is refused; nothing changes.
+    let o = wetcell(&[
+        "shear",
+        "--state",
+        st,
+        "--vb",
+        "0nl",
+        "--out",
+        r,
+        "--duration",
+        "0.002",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--resume"), "{}", text(&o));
+    // A resume of the finished run says so and changes nothing.
+    let o = wetcell(&["shear", "--resume", r]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("nothing to do"), "{}", text(&o));
+    for (f, b) in &before {
+        assert!(&std::fs::read(run.join(f)).unwrap() == b, "{f} changed");
+    }
+    // A branch of it: the time axis goes on, the parent is named.
+    let child = dir.path().join("child");
+    let o = wetcell(&[
+        "shear",
+        "--from",
+        r,
+        "--vb",
+        "200nl",
+        "--out",
+        child.to_str().unwrap(),
+        "--duration",
+        "0.005",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("branched from"), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(child.join("summary.json")).unwrap())
+            .unwrap();
+    assert!(s["parent"]["time_s"].as_f64().unwrap() > 0.009, "{s}");
+    assert!(s["simulated_s"].as_f64().unwrap() > 0.014, "{s}");
+}
+
+#[test]
+fn store_keys_that_are_not_keys_are_refused_before_they_become_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("store");
+    for key in ["../../x", "0123456789abcdeg", "0123", "/etc/passwd"] {
+        let o = wetcell(&[
+            "store",
+            "exec",
+            "--store",
+            store.to_str().unwrap(),
+            "--key",
+            key,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{key}: {}", text(&o));
+        assert!(
+            text(&o).contains("16 lowercase hexadecimal"),
+            "{key}: {}",
+            text(&o)
+        );
+    }
+    assert!(!dir.path().join("x").exists());
+}
