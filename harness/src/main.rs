@@ -81,55 +81,8 @@ enum Command {
     /// until steady and precise, then the report and gate. Killed and
     /// started again, it continues each run from its last checkpoint.
     Campaign {
-        /// Profile name or case file.
-        #[arg(long, default_value = "paper")]
-        profile: String,
-        /// The run store (keep it outside the working tree).
-        #[arg(long)]
-        store: PathBuf,
-        /// Bridge volumes with units (default: the profile's sweep); 0 nl is
-        /// the pre-shear itself.
-        #[arg(long, value_delimiter = ',')]
-        vb: Vec<String>,
-        /// Volumes also run directly from the settled packing, to check the
-        /// branch shortcut (0 nl: the pre-shear is that run).
-        #[arg(long, value_delimiter = ',')]
-        direct: Vec<String>,
-        /// Required standard error / mean of each run's torque (0.02: 2 %).
-        #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRECISION)]
-        precision: f64,
-        /// The pre-shear's precision: it only needs a steady state to branch
-        /// from (the 0 nl branch continues it until --precision).
-        #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRE_PRECISION)]
-        pre_precision: f64,
-        /// Minimum effective number of independent torque samples.
-        #[arg(long, default_value_t = 30.0)]
-        min_n_eff: f64,
-        /// Longest simulated time of any run, s.
-        #[arg(long, default_value_t = 200.0)]
-        max_duration: f64,
-        /// Cores the runs share (default: all).
-        #[arg(long)]
-        cores: Option<usize>,
-        /// Threads of each run.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// Wall seconds between checkpoints (a kill loses at most this).
-        #[arg(long, default_value_t = 600.0)]
-        checkpoint_every: f64,
-        /// Seconds between progress lines.
-        #[arg(long, default_value_t = 60.0)]
-        progress_every: f64,
-        /// Do not write particle and contact snapshots.
-        #[arg(long)]
-        no_snapshots: bool,
-        /// Where campaign.json, campaign.md, the time series and the report
-        /// go (default: STORE/campaign).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Run nothing: write the campaign's results as they stand.
-        #[arg(long)]
-        status: bool,
+        #[command(flatten)]
+        args: CampaignArgs,
     },
     /// Prepare and shear for each bridge volume (the prepared state is shared).
     Run {
@@ -678,21 +631,57 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
     Ok(code)
 }
 
+/// The options of `wetcell campaign`.
+#[derive(clap::Args, Clone)]
 struct CampaignArgs {
+    /// Profile name or case file.
+    #[arg(long, default_value = "paper")]
     profile: String,
+    /// The run store (keep it outside the working tree).
+    #[arg(long)]
     store: PathBuf,
+    /// Bridge volumes with units (default: the profile's sweep); 0 nl is
+    /// the pre-shear's continuation.
+    #[arg(long, value_delimiter = ',')]
     vb: Vec<String>,
+    /// Volumes also run directly from the settled packing, to check the
+    /// branch shortcut (0 nl: the pre-shear is that run).
+    #[arg(long, value_delimiter = ',')]
     direct: Vec<String>,
+    /// Required standard error / mean of each run's torque (0.02: 2 %).
+    #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRECISION)]
     precision: f64,
+    /// The pre-shear's precision: it only needs a steady state to branch
+    /// from (the 0 nl branch continues it until --precision).
+    #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRE_PRECISION)]
     pre_precision: f64,
+    /// Minimum effective number of independent torque samples.
+    #[arg(long, default_value_t = 30.0)]
     min_n_eff: f64,
+    /// Longest simulated time of any run, s.
+    #[arg(long, default_value_t = 200.0)]
     max_duration: f64,
+    /// Cores the runs share (default: all).
+    #[arg(long)]
     cores: Option<usize>,
+    /// Threads of each run.
+    #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// Wall seconds between checkpoints (a kill loses at most this).
+    #[arg(long, default_value_t = 600.0)]
     checkpoint_every: f64,
+    /// Seconds between progress lines.
+    #[arg(long, default_value_t = 60.0)]
     progress_every: f64,
+    /// Do not write particle and contact snapshots.
+    #[arg(long)]
     no_snapshots: bool,
+    /// Where campaign.json, campaign.md, the time series and the report
+    /// go (default: STORE/campaign).
+    #[arg(long)]
     out: Option<PathBuf>,
+    /// Run nothing: write the campaign's results as they stand.
+    #[arg(long)]
     status: bool,
 }
 
@@ -1054,39 +1043,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             shear_run(run, "shear")?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Campaign {
-            profile,
-            store,
-            vb,
-            direct,
-            precision,
-            pre_precision,
-            min_n_eff,
-            max_duration,
-            cores,
-            threads: t,
-            checkpoint_every,
-            progress_every,
-            no_snapshots,
-            out,
-            status,
-        } => campaign_cmd(CampaignArgs {
-            profile,
-            store,
-            vb,
-            direct,
-            precision,
-            pre_precision,
-            min_n_eff,
-            max_duration,
-            cores,
-            threads: t,
-            checkpoint_every,
-            progress_every,
-            no_snapshots,
-            out,
-            status,
-        }),
+        Command::Campaign { args } => campaign_cmd(args),
         Command::Run {
             profile,
             vb,

@@ -943,6 +943,25 @@ fn fresh_dir(dir: &Path) -> Result<()> {
 }
 
 impl ShearRun {
+    fn fresh(
+        case: Case,
+        groups: Vec<Group>,
+        opts: ShearOptions,
+        dir: &Path,
+        sim: Simulation,
+        run_id: String,
+    ) -> ShearRun {
+        ShearRun {
+            case,
+            groups,
+            opts,
+            dir: dir.to_path_buf(),
+            sim,
+            run_id,
+            ts_text: format!("{TIMESERIES_HEADER}\n"),
+        }
+    }
+
     /// Start a new run in `dir` (created; a directory that holds anything is
     /// refused: use [`ShearRun::resume`] to continue a run).
     pub fn start(state_path: &Path, opts: ShearOptions, dir: &Path) -> Result<ShearRun> {
@@ -958,15 +977,7 @@ impl ShearRun {
         state::write(&dir.join("state.csv"), &st)?;
         write_run_file(dir, &opts, &run_id)?;
         let sim = shear_simulation(&case, &st, opts.volume_m3, opts.threads)?;
-        let mut run = ShearRun {
-            case,
-            groups: st.groups,
-            opts,
-            dir: dir.to_path_buf(),
-            sim,
-            run_id,
-            ts_text: format!("{TIMESERIES_HEADER}\n"),
-        };
+        let mut run = ShearRun::fresh(case, st.groups, opts, dir, sim, run_id);
         run.append_row()?;
         run.write_timeseries()?;
         Ok(run)
@@ -1076,15 +1087,7 @@ impl ShearRun {
         // its next one resumes from here.
         checkpoint::write(&dir.join("checkpoint.bin"), &cp)?;
         let sim = Simulation::restore(cfg, cp)?;
-        let mut run = ShearRun {
-            case,
-            groups: st.groups,
-            opts,
-            dir: dir.to_path_buf(),
-            sim,
-            run_id,
-            ts_text: format!("{TIMESERIES_HEADER}\n"),
-        };
+        let mut run = ShearRun::fresh(case, st.groups, opts, dir, sim, run_id);
         // Rows lie on the output grid of the whole time axis: the branch
         // point gets one only when it lies on that grid.
         let every = ((run.case.spec.output.interval / run.case.dt).round() as u64).max(1);

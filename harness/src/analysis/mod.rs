@@ -44,4 +44,18 @@ pub(crate) mod testing {
             (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
         }
     }
+
+    /// A stationary AR(1) series x_{k+1} = phi x_k + N(0, 1) around
+    /// `mean`, started in its stationary distribution.
+    pub(crate) fn ar1(n: usize, phi: f64, mean: f64, seed: u64) -> Vec<f64> {
+        let mut r = Rng(seed);
+        let mut x = r.normal() / (1.0 - phi * phi).sqrt();
+        (0..n)
+            .map(|_| {
+                let v = x;
+                x = phi * x + r.normal();
+                mean + v
+            })
+            .collect()
+    }
 }

@@ -379,23 +379,10 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::testing::Rng;
+    use crate::analysis::testing::{ar1, Rng};
 
     fn times(n: usize, dt: f64) -> Vec<f64> {
         (0..n).map(|i| i as f64 * dt).collect()
-    }
-
-    /// Stationary AR(1) with unit innovations around `mean`.
-    fn ar1(n: usize, phi: f64, mean: f64, seed: u64) -> Vec<f64> {
-        let mut r = Rng(seed);
-        let mut x = r.normal() / (1.0 - phi * phi).sqrt();
-        (0..n)
-            .map(|_| {
-                let v = x;
-                x = phi * x + r.normal();
-                mean + v
-            })
-            .collect()
     }
 
     #[test]

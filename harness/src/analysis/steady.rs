@@ -393,16 +393,7 @@ mod tests {
     }
 
     fn ar1(n: usize, phi: f64, seed: u64) -> Vec<f64> {
-        let mut r = Rng(seed);
-        // Start in the stationary distribution: x0 ~ N(0, 1/(1 - phi^2)).
-        let mut x = r.normal() / (1.0 - phi * phi).sqrt();
-        (0..n)
-            .map(|_| {
-                let v = x;
-                x = phi * x + r.normal();
-                v
-            })
-            .collect()
+        crate::analysis::testing::ar1(n, phi, 0.0, seed)
     }
 
     /// Exact SE of the mean of n samples of a stationary AR(1) with unit
