@@ -252,7 +252,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         pre + rest
     });
     format!(
-        "campaign `{}`: {done}/{} runs steady, {:.1} s of shear left (estimated from each run's measured correlation time and fluctuation), ETA {}",
+        "campaign `{}`: {done}/{} runs done or at their needed window, {:.1} s of shear left (estimated from each run's measured correlation time and fluctuation), ETA {}",
         plan.case.spec.name,
         all.len(),
         left.iter().sum::<f64>(),
