@@ -241,7 +241,7 @@ pub fn todo(
     todo_of(store, &plan.runs, log)
 }
 
-/// [`todo`] of any list of runs.
+/// [`todo()`] of any list of runs.
 pub fn todo_of(
     store: &Store,
     runs: &[(String, RunSpec)],
