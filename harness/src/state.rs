@@ -186,6 +186,7 @@ pub fn read(path: &Path) -> Result<State> {
     let mut hash: Option<String> = None;
     let mut header_seen = false;
     let mut first = true;
+    let mut ids: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
     for (k, line) in std::io::BufReader::new(f).lines().enumerate() {
         let n = k + 1;
         let at = || format!("{}:{n}", path.display());
@@ -245,14 +246,23 @@ pub fn read(path: &Path) -> Result<State> {
             bail!("{}: expected 15 columns, found {}", at(), cols.len());
         }
         let num = |c: usize| -> Result<f64> {
-            cols[c].parse::<f64>().with_context(|| {
+            let v = cols[c].parse::<f64>().with_context(|| {
                 format!(
                     "{}: column `{}` (`{}`) is not a number",
                     at(),
                     HEADER.split(',').nth(c).unwrap(),
                     cols[c]
                 )
-            })
+            })?;
+            if !v.is_finite() {
+                bail!(
+                    "{}: column `{}` is {}, expected a finite number",
+                    at(),
+                    HEADER.split(',').nth(c).unwrap(),
+                    cols[c]
+                );
+            }
+            Ok(v)
         };
         let id: u64 = cols[0]
             .parse()
@@ -279,10 +289,22 @@ pub fn read(path: &Path) -> Result<State> {
                 at()
             ),
         };
+        let (radius, density) = (num(4)?, num(5)?);
+        for (name, v) in [("radius_m", radius), ("density_kg_m3", density)] {
+            if v <= 0.0 {
+                bail!(
+                    "{}: column `{name}` is {v}, expected a positive number",
+                    at()
+                );
+            }
+        }
+        if let Some(first) = ids.insert(id, n) {
+            bail!("{}: id {id} is used twice (first on line {first})", at());
+        }
         st.particles.push(ParticleInit {
             id,
-            radius: num(4)?,
-            density: num(5)?,
+            radius,
+            density,
             position,
             velocity,
             spin: DVec3::new(num(12)?, num(13)?, num(14)?),
@@ -305,11 +327,17 @@ pub fn read(path: &Path) -> Result<State> {
             );
         }
     }
-    if let Some(h) = hash {
-        let got = st.hash();
-        if got != h {
-            bail!("{}: content hash {got} differs from the recorded {h}: the file was changed or damaged", path.display());
+    match hash {
+        Some(h) => {
+            let got = st.hash();
+            if got != h {
+                bail!("{}: content hash {got} differs from the recorded {h}: the file was changed or damaged", path.display());
+            }
         }
+        None => bail!(
+            "{}: no `# sha256 = ` line, so its rows cannot be checked; wetcell writes one into every state file (prepare it again, or write it with wetcell::state::write)",
+            path.display()
+        ),
     }
     Ok(st)
 }

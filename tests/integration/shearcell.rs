@@ -667,3 +667,67 @@ fn physics_version_pins_the_bits() {
         wetcell::PHYSICS_VERSION
     );
 }
+
+#[test]
+fn state_rows_are_checked_when_read_and_a_missing_hash_is_refused() {
+    let (_, path, _) = prepared();
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let first_row = lines
+        .iter()
+        .position(|l| *l == wetcell::state::HEADER)
+        .unwrap()
+        + 1;
+    let dir = tempfile::tempdir().unwrap();
+    let with_row = |edit: &dyn Fn(&mut Vec<String>)| -> String {
+        let mut cols: Vec<String> = lines[first_row].split(',').map(str::to_string).collect();
+        edit(&mut cols);
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[first_row] = cols.join(",");
+        l.join("\n") + "\n"
+    };
+    let second_id = lines[first_row + 1].split(',').next().unwrap().to_string();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "nan-position",
+            with_row(&|c| c[6] = "NaN".into()),
+            "`x_m` is NaN",
+        ),
+        (
+            "inf-velocity",
+            with_row(&|c| c[9] = "inf".into()),
+            "`vx_m_s` is inf",
+        ),
+        (
+            "zero-radius",
+            with_row(&|c| c[4] = "0".into()),
+            "`radius_m` is 0",
+        ),
+        (
+            "negative-radius",
+            with_row(&|c| c[4] = "-1e-3".into()),
+            "`radius_m` is -0.001",
+        ),
+        (
+            "duplicate-id",
+            with_row(&|c| c[0] = second_id.clone()),
+            "is used twice",
+        ),
+        (
+            "no-hash",
+            lines
+                .iter()
+                .filter(|l| !l.starts_with("# sha256 = "))
+                .map(|l| format!("{l}\n"))
+                .collect(),
+            "no `# sha256 = ` line",
+        ),
+    ];
+    for (name, body, want) in cases {
+        let p = dir.path().join(format!("{name}.csv"));
+        std::fs::write(&p, body).unwrap();
+        let err = format!("{:#}", state::read(&p).unwrap_err());
+        assert!(err.contains(want), "{name}: {err}");
+        assert!(err.contains(&format!("{name}.csv")), "{name}: {err}");
+    }
+}
