@@ -400,6 +400,21 @@ fn parse_vb(text: &str) -> Result<f64> {
         .map_err(|e| anyhow::anyhow!("--vb {text}: {e} (for example --vb 14nl)"))
 }
 
+/// The volumes of a sweep or campaign, m^3: `--vb`, else the profile's
+/// default sweep, else the case's own volume.
+fn sweep_volumes(case: &wetcell::case::Case, vb: &[String]) -> Result<Vec<f64>> {
+    let vb = if vb.is_empty() {
+        default_volumes(&case.spec.name)
+    } else {
+        vb.to_vec()
+    };
+    if vb.is_empty() {
+        Ok(vec![case.bridge_volume])
+    } else {
+        vb.iter().map(|v| parse_vb(v)).collect()
+    }
+}
+
 /// The bridge volumes a profile's sweep runs by default: the paper's ten
 /// for `paper`, three for the smoke profiles (enough for a line with one
 /// degree of freedom), the case's own otherwise.
@@ -502,16 +517,7 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
         println!("{m}");
     }
     let case = profiles::load(&a.profile)?;
-    let vb = if a.vb.is_empty() {
-        default_volumes(&case.spec.name)
-    } else {
-        a.vb.clone()
-    };
-    let volumes_m3: Vec<f64> = if vb.is_empty() {
-        vec![case.bridge_volume]
-    } else {
-        vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
-    };
+    let volumes_m3 = sweep_volumes(&case, &a.vb)?;
     let cores = threads(a.cores);
     let opts = sweep::SweepOptions {
         profile: a.profile.clone(),
@@ -696,16 +702,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     }
     store.checkpoint_wall_s = a.checkpoint_every;
     let case = profiles::load(&a.profile)?;
-    let vb = if a.vb.is_empty() {
-        default_volumes(&case.spec.name)
-    } else {
-        a.vb.clone()
-    };
-    let volumes_m3: Vec<f64> = if vb.is_empty() {
-        vec![case.bridge_volume]
-    } else {
-        vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
-    };
+    let volumes_m3 = sweep_volumes(&case, &a.vb)?;
     let direct_m3: Vec<f64> = a
         .direct
         .iter()

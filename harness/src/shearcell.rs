@@ -1076,13 +1076,7 @@ impl ShearRun {
         opts.parent = Some(parent_ref);
         state::write(&dir.join("state.csv"), &st)?;
         write_run_file(dir, &opts, &run_id)?;
-        let cell = Cell::of(&case)?;
-        let cfg = cell_config(
-            &case,
-            &cell,
-            laws_with_volume(&case, opts.volume_m3)?,
-            opts.threads,
-        );
+        let cfg = run_config(&case, &opts)?;
         // The branch point is the new run's first checkpoint: a kill before
         // its next one resumes from here.
         checkpoint::write(&dir.join("checkpoint.bin"), &cp)?;
@@ -1152,13 +1146,7 @@ impl ShearRun {
                 opts.start_step
             );
         }
-        let cell = Cell::of(&case)?;
-        let cfg = cell_config(
-            &case,
-            &cell,
-            laws_with_volume(&case, opts.volume_m3)?,
-            opts.threads,
-        );
+        let cfg = run_config(&case, &opts)?;
         let sim = Simulation::restore(cfg, cp)?;
         // Cut the time series back to the checkpoint.
         let ts = dir.join("timeseries.csv");
@@ -1406,13 +1394,14 @@ impl ShearRun {
         t0: wetcell_engine::StageTimings,
     ) -> Result<ShearSummary> {
         let ts = read_timeseries(&self.dir.join("timeseries.csv"))?;
-        let est = TorqueEstimate::of(&ts.t, &ts.torque_full);
+        let crit = self.opts.until_steady.unwrap_or_default();
+        let check = plateau::check(&ts.t, &ts.torque_full, &crit).ok();
+        let est = TorqueEstimate::from_check(check.as_ref(), &ts.t, &ts.torque_full);
         let idx: Vec<usize> = (0..ts.t.len())
             .filter(|&k| ts.t[k] >= est.window.0 - 1e-12)
             .collect();
         let stages = self.sim.timings().shares_since(&t0, None);
         let count = |g: Group| self.groups.iter().filter(|&&x| x == g).count();
-        let crit = self.opts.until_steady.unwrap_or_default();
         Ok(ShearSummary {
             code: native_name(),
             code_version: native_version(),
@@ -1449,7 +1438,7 @@ impl ShearRun {
             run_id: self.run_id.clone(),
             parent: self.opts.parent.clone(),
             window_s: Some(est.window).filter(|w| w.0.is_finite() && w.1.is_finite()),
-            steady: plateau::check(&ts.t, &ts.torque_full, &crit).ok(),
+            steady: check,
             stopped: String::new(),
         })
     }
@@ -1475,7 +1464,18 @@ pub struct TorqueEstimate {
 impl TorqueEstimate {
     /// The estimate for a series `x(t)`.
     pub fn of(t: &[f64], x: &[f64]) -> TorqueEstimate {
-        if let Ok(c) = plateau::check(t, x, &Criteria::default()) {
+        Self::from_check(
+            plateau::check(t, x, &Criteria::default()).ok().as_ref(),
+            t,
+            x,
+        )
+    }
+
+    /// The estimate from a plateau check of `x(t)` already made (its mean,
+    /// SE and window do not depend on the thresholds), or, without one, the
+    /// second-half fallback.
+    pub fn from_check(check: Option<&Check>, t: &[f64], x: &[f64]) -> TorqueEstimate {
+        if let Some(c) = check {
             return TorqueEstimate {
                 mean: c.mean,
                 se: c.se,
@@ -1542,6 +1542,18 @@ pub fn switch_on_bridges(cp: &mut wetcell_engine::Checkpoint) {
     for f in cp.wall_flags.iter_mut() {
         *f &= !b;
     }
+}
+
+/// The engine configuration of a run: the case's cell with the run's volume
+/// and threads.
+fn run_config(case: &Case, opts: &ShearOptions) -> Result<Config> {
+    let cell = Cell::of(case)?;
+    Ok(cell_config(
+        case,
+        &cell,
+        laws_with_volume(case, opts.volume_m3)?,
+        opts.threads,
+    ))
 }
 
 fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str) -> Result<()> {
