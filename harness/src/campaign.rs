@@ -129,8 +129,31 @@ fn spec_of(
     }
 }
 
-/// Plan the campaign in `store` (preparing the state when missing).
-pub fn plan(store: &Store, opts: &CampaignOptions, log: &mut dyn FnMut(String)) -> Result<Plan> {
+/// Add a run to the store (`write`), or, only looking, take its stored
+/// spec (with the goal it was last given) where the store has it.
+fn enter(store: &Store, spec: RunSpec, write: bool) -> Result<(String, RunSpec)> {
+    if write {
+        return Ok((store.add(&spec)?, spec));
+    }
+    let key = spec.key();
+    match store.spec(&key) {
+        Ok(s) => Ok((key, s)),
+        Err(_) => Ok((key, spec)),
+    }
+}
+
+/// Plan the campaign in `store` (preparing the state when missing). With
+/// `write`, its runs are added and given this goal (a finished run whose
+/// goal changed goes on, [`Store::add`]); without, the store's runs are
+/// only looked at (`--status`). Holding the store's lock with `write`,
+/// runs of a session-6 store are moved to their keys of today first
+/// ([`Store::rekey_goals`]).
+pub fn plan(
+    store: &Store,
+    opts: &CampaignOptions,
+    write: bool,
+    log: &mut dyn FnMut(String),
+) -> Result<Plan> {
     opts.criteria
         .validate()
         .map_err(|e| anyhow::anyhow!("--precision / plateau rule: {e}"))?;
@@ -144,8 +167,30 @@ pub fn plan(store: &Store, opts: &CampaignOptions, log: &mut dyn FnMut(String)) 
     let state_path = sweep::prepared_state(store, &case, opts.cores, log)?;
     let st = state::read(&state_path)?;
     let sha = st.hash();
+    if write {
+        for (old, new) in store.rekey_goals()? {
+            log(format!(
+                "run {old} moved to {new} (keys no longer hold a run's goal)"
+            ));
+        }
+    }
     let pre = spec_of(opts, &case, &sha, 0.0, None, "pre-shear");
-    let pre_key = store.add(&pre)?;
+    // The branches start from the pre-shear's end: once it is done, its
+    // goal stays the one it was run to.
+    let mut pre = pre;
+    if let (Ok(old), Ok(st)) = (store.spec(&pre.key()), store.status(&pre.key())) {
+        if st.state == RunState::Done && old.until_steady != pre.until_steady {
+            let p = old.until_steady.unwrap_or_default();
+            log(format!(
+                "the pre-shear {} is done at {} % (n_eff >= {}): kept as it is, since the branches start from its end (another --pre-precision needs another --store)",
+                pre.key(),
+                100.0 * p.precision,
+                p.min_n_eff
+            ));
+            pre = old;
+        }
+    }
+    let (pre_key, pre) = enter(store, pre, write)?;
     let mut branches = Vec::new();
     // The dry point and the largest volume first (they fix T0 and b and the
     // shortcut check), then the rest from small to large.
@@ -159,7 +204,7 @@ pub fn plan(store: &Store, opts: &CampaignOptions, log: &mut dyn FnMut(String)) 
     for &v in &vols {
         shearcell::laws_with_volume(&case, v)?;
         let s = spec_of(opts, &case, &sha, v, Some(&pre_key), "branch");
-        branches.push((store.add(&s)?, s));
+        branches.push(enter(store, s, write)?);
     }
     let mut direct = Vec::new();
     for &v in &opts.direct_m3 {
@@ -168,7 +213,7 @@ pub fn plan(store: &Store, opts: &CampaignOptions, log: &mut dyn FnMut(String)) 
             continue;
         }
         let s = spec_of(opts, &case, &sha, v, None, "direct");
-        direct.push((store.add(&s)?, s));
+        direct.push(enter(store, s, write)?);
     }
     Ok(Plan {
         case,

@@ -741,7 +741,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         }
         Some(l)
     };
-    let plan = campaign::plan(&store, &opts, &mut |s| say(s))?;
+    let plan = campaign::plan(&store, &opts, !a.status, &mut |s| say(s))?;
     say(format!(
         "campaign `{}` in {}: pre-shear [{}], {} branched volumes, {} direct runs; precision {} %, at most {} s each; {} cores, {} thread(s) per run; keys hold `{}` (commits that change no result keep them)",
         plan.case.spec.name,

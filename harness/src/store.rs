@@ -85,10 +85,44 @@ pub struct RunSpec {
 impl RunSpec {
     /// The run's key: the first 16 hex digits of the SHA-256 of the spec's
     /// JSON (fields in declaration order).
+    ///
+    /// A run that stops when steady ([`RunSpec::until_steady`]) is keyed
+    /// without its goal: the precision, the plateau rule's thresholds and
+    /// the longest duration only say when to stop, and a longer run is the
+    /// same trajectory continued (bit for bit, by the resume tests). So a
+    /// campaign asked for 2 % after it reached 4 % continues its runs
+    /// ([`Store::add`] updates the goal).
     pub fn key(&self) -> String {
+        let json = if self.until_steady.is_some() {
+            serde_json::to_string(&self.identity()).expect("a spec serialises")
+        } else {
+            serde_json::to_string(self).expect("a spec serialises")
+        };
+        let h = Sha256::digest(json.as_bytes());
+        h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The spec without its stopping goal (the key's input for runs that
+    /// stop when steady): `duration_s` and `until_steady` replaced by the
+    /// marker `"until_steady": true`.
+    fn identity(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("a spec serialises");
+        let m = v.as_object_mut().expect("a spec is an object");
+        m.remove("duration_s");
+        m.insert("until_steady".into(), serde_json::Value::Bool(true));
+        v
+    }
+
+    /// The key it had before goals were left out of it (session-6 stores).
+    fn legacy_key(&self) -> String {
         let json = serde_json::to_string(self).expect("a spec serialises");
         let h = Sha256::digest(json.as_bytes());
         h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The same run, with another stopping goal.
+    pub fn same_run(&self, other: &RunSpec) -> bool {
+        self.until_steady.is_some() && other.until_steady.is_some() && self.key() == other.key()
     }
 
     /// The run directory's name: `<code>[-yadelaws]-vb-<V>nl-r<k>` (the
@@ -370,11 +404,26 @@ impl Store {
         let spec_path = dir.join("spec.json");
         if spec_path.exists() {
             let old = self.spec(&key)?;
-            if &old != spec {
+            if &old == spec {
+                return Ok(key);
+            }
+            if !old.same_run(spec) {
                 bail!(
                     "{}: holds another run under the same key (hash collision?)",
                     spec_path.display()
                 );
+            }
+            // Another goal for the same run: record it, and let a finished
+            // run go on from its checkpoint (it stops at once if the new
+            // goal is met already).
+            crate::output::write_atomic(
+                &spec_path,
+                serde_json::to_string_pretty(spec)?.as_bytes(),
+            )?;
+            let mut st = self.status(&key)?;
+            if st.state == RunState::Done {
+                st.state = RunState::Pending;
+                self.set_status(&key, &st)?;
             }
             return Ok(key);
         }
@@ -424,6 +473,59 @@ impl Store {
             reason: reason.to_string(),
         };
         self.set_status(key, &s)
+    }
+
+    /// Move the runs of a store written before goals were left out of the
+    /// keys ([`RunSpec::key`]) to their keys of today: parents first, each
+    /// child's `parent` rewritten to its parent's new key. Returns the moves
+    /// (old key, new key). A run whose new key is taken already is left
+    /// where it is and reported. Call it holding the store's lock.
+    pub fn rekey_goals(&self) -> Result<Vec<(String, String)>> {
+        let mut specs: Vec<(String, RunSpec)> = Vec::new();
+        for e in self.list()? {
+            if e.spec.until_steady.is_some() && e.spec.legacy_key() == e.key {
+                specs.push((e.key, e.spec));
+            }
+        }
+        if specs.is_empty() {
+            return Ok(Vec::new());
+        }
+        specs.sort_by_key(|(_, s)| s.parent.is_some());
+        let mut moves: Vec<(String, String)> = Vec::new();
+        for (old, mut spec) in specs {
+            if let Some(p) = &spec.parent {
+                if let Some((_, new)) = moves.iter().find(|(o, _)| o == p) {
+                    spec.parent = Some(new.clone());
+                }
+            }
+            let new = spec.key();
+            if new == old {
+                continue;
+            }
+            let (from, to) = (self.run_root(&old), self.run_root(&new));
+            if to.exists() {
+                bail!(
+                    "{}: a run of an older store layout, but its key of today {new} is taken; move one of them away",
+                    from.display()
+                );
+            }
+            if let RunState::Running { pid, host, .. } = self.status(&old)?.state {
+                if host != hostname() || pid_alive(pid) {
+                    bail!(
+                        "{}: a run of an older store layout, running in pid {pid} on {host}; stop it before this store is used",
+                        from.display()
+                    );
+                }
+            }
+            std::fs::rename(&from, &to)
+                .with_context(|| format!("cannot move {} to {}", from.display(), to.display()))?;
+            crate::output::write_atomic(
+                &to.join("spec.json"),
+                serde_json::to_string_pretty(&spec)?.as_bytes(),
+            )?;
+            moves.push((old, new));
+        }
+        Ok(moves)
     }
 
     /// Every run in the store, sorted by case, code, laws, volume, replica.
@@ -717,7 +819,12 @@ fn execute_inner(
     let volume = spec.volume_nl * 1e-12;
     if spec.code == "native" && spec.laws == "profile" {
         let run = if dir.join("checkpoint.bin").exists() {
-            let mut r = ShearRun::resume_with(&dir, Some(threads), None, spec.until_steady)?;
+            let mut r = ShearRun::resume_with(
+                &dir,
+                Some(threads),
+                spec.until_steady.map(|_| spec.duration_s),
+                spec.until_steady,
+            )?;
             r.opts.checkpoint_wall_s = store.checkpoint_wall_s;
             r
         } else {
@@ -854,6 +961,102 @@ mod tests {
             keep_checkpoints: false,
             role: None,
         }
+    }
+
+    fn steady_spec(precision: f64, max_s: f64) -> RunSpec {
+        RunSpec {
+            duration_s: max_s,
+            until_steady: Some(crate::analysis::plateau::Criteria {
+                precision,
+                ..Default::default()
+            }),
+            role: Some("branch".into()),
+            ..spec()
+        }
+    }
+
+    #[test]
+    fn key_of_a_run_until_steady_leaves_out_its_goal() {
+        let a = steady_spec(0.04, 200.0);
+        assert_eq!(a.key(), steady_spec(0.02, 300.0).key());
+        assert!(a.same_run(&steady_spec(0.02, 300.0)));
+        // Everything else still changes it, and a fixed-duration run is
+        // another run.
+        let mut b = steady_spec(0.04, 200.0);
+        b.volume_nl = 21.0;
+        assert_ne!(b.key(), a.key());
+        let mut b = steady_spec(0.04, 200.0);
+        b.parent = Some("0123456789abcdef".into());
+        assert_ne!(b.key(), a.key());
+        assert_ne!(spec().key(), a.key());
+        assert!(!spec().same_run(&a));
+    }
+
+    #[test]
+    fn a_new_goal_updates_the_spec_and_lets_a_finished_run_go_on() {
+        let d = tempfile::tempdir().unwrap();
+        let s = Store::open(d.path()).unwrap();
+        let k = s.add(&steady_spec(0.04, 200.0)).unwrap();
+        let mut st = s.status(&k).unwrap();
+        st.state = RunState::Done;
+        s.set_status(&k, &st).unwrap();
+        // The same goal: nothing changes.
+        assert_eq!(s.add(&steady_spec(0.04, 200.0)).unwrap(), k);
+        assert_eq!(s.status(&k).unwrap().state, RunState::Done);
+        // A tighter one: the same key, the new goal, pending again.
+        assert_eq!(s.add(&steady_spec(0.02, 200.0)).unwrap(), k);
+        assert_eq!(s.spec(&k).unwrap(), steady_spec(0.02, 200.0));
+        assert_eq!(s.status(&k).unwrap().state, RunState::Pending);
+    }
+
+    #[test]
+    fn rekey_goals_moves_a_session_6_store_with_its_parents() {
+        let d = tempfile::tempdir().unwrap();
+        let s = Store::open(d.path()).unwrap();
+        // Write a parent and a child as session 6 did: keyed with the goal.
+        let mut pre = steady_spec(0.05, 200.0);
+        pre.role = Some("pre-shear".into());
+        pre.volume_nl = 0.0;
+        let old_pre = pre.legacy_key();
+        let mut child = steady_spec(0.02, 200.0);
+        child.parent = Some(old_pre.clone());
+        let old_child = child.legacy_key();
+        for (k, sp) in [(&old_pre, &pre), (&old_child, &child)] {
+            let dir = s.run_root(k);
+            std::fs::create_dir_all(dir.join("run")).unwrap();
+            std::fs::write(dir.join("run/marker"), k.as_bytes()).unwrap();
+            std::fs::write(dir.join("spec.json"), serde_json::to_string(sp).unwrap()).unwrap();
+            std::fs::write(
+                dir.join("status.json"),
+                serde_json::to_string(&Status::pending()).unwrap(),
+            )
+            .unwrap();
+        }
+        let moves = s.rekey_goals().unwrap();
+        assert_eq!(moves.len(), 2, "{moves:?}");
+        let new_pre = pre.key();
+        child.parent = Some(new_pre.clone());
+        let new_child = child.key();
+        assert_eq!(
+            moves,
+            vec![
+                (old_pre.clone(), new_pre.clone()),
+                (old_child.clone(), new_child.clone())
+            ]
+        );
+        assert!(!s.run_root(&old_pre).exists());
+        assert_eq!(
+            s.spec(&new_child).unwrap().parent.as_deref(),
+            Some(new_pre.as_str())
+        );
+        assert_eq!(
+            std::fs::read_to_string(s.run_root(&new_child).join("run/marker")).unwrap(),
+            old_child
+        );
+        // Once moved, adding the same specs finds them.
+        assert_eq!(s.add(&pre).unwrap(), new_pre);
+        assert_eq!(s.add(&child).unwrap(), new_child);
+        assert!(s.rekey_goals().unwrap().is_empty());
     }
 
     #[test]

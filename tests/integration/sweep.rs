@@ -542,7 +542,11 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
 }
 
 fn campaign_args(store: &Path) -> Vec<String> {
-    [
+    campaign_args_at(store, "0.1", "0.05")
+}
+
+fn campaign_args_at(store: &Path, precision: &str, pre_precision: &str) -> Vec<String> {
+    let mut a: Vec<String> = [
         "campaign",
         "--profile",
         &tiny(),
@@ -565,7 +569,70 @@ fn campaign_args(store: &Path) -> Vec<String> {
     ]
     .iter()
     .map(|s| s.to_string())
-    .collect()
+    .collect();
+    let at = a.iter().position(|x| x == "--precision").unwrap();
+    a[at + 1] = precision.to_string();
+    a.extend(["--pre-precision".to_string(), pre_precision.to_string()]);
+    a
+}
+
+#[test]
+fn campaign_tightened_later_continues_its_runs_bit_for_bit() {
+    let base = tempfile::tempdir().unwrap();
+    let (direct, staged) = (base.path().join("direct"), base.path().join("staged"));
+    // One campaign at 3 %; another first at 30 %, then asked for 3 %
+    // (the pre-shear at 30 % in both).
+    let o = run(&campaign_args_at(&direct, "0.03", "0.3"));
+    assert!(o.status.success(), "{}", text(&o));
+    let o = run(&campaign_args_at(&staged, "0.3", "0.3"));
+    assert!(o.status.success(), "{}", text(&o));
+    let loose: Vec<(String, f64)> = ls(&staged)
+        .iter()
+        .map(|(k, _)| {
+            let c: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(staged.join("runs").join(k).join("spec.json")).unwrap(),
+            )
+            .unwrap();
+            (k.clone(), c["until_steady"]["precision"].as_f64().unwrap())
+        })
+        .collect();
+    let rows_of = |dirs: &[(String, PathBuf)]| -> Vec<usize> {
+        dirs.iter()
+            .map(|(_, d)| {
+                std::fs::read_to_string(d.join("timeseries.csv"))
+                    .unwrap()
+                    .lines()
+                    .count()
+            })
+            .collect()
+    };
+    let rows_loose = rows_of(&run_dirs(&staged));
+    let o = run(&campaign_args_at(&staged, "0.03", "0.3"));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    // The same keys: the goal is not part of them; every run's spec now
+    // holds the new goal, the pre-shear's its own.
+    assert_eq!(
+        ls(&direct).iter().map(|x| &x.0).collect::<Vec<_>>(),
+        ls(&staged).iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for (k, p) in &loose {
+        assert!(*p == 0.3, "{k}: first stage asked {p}");
+    }
+    let (a, b) = (run_dirs(&direct), run_dirs(&staged));
+    let rows_tight = rows_of(&b);
+    assert!(
+        rows_loose.iter().zip(&rows_tight).any(|(l, t)| t > l),
+        "the second stage continued no run: {rows_loose:?} -> {rows_tight:?}"
+    );
+    for ((key, da), (_, db)) in a.iter().zip(&b) {
+        for f in ["timeseries.csv", "checkpoint.bin"] {
+            assert!(
+                std::fs::read(da.join(f)).unwrap() == std::fs::read(db.join(f)).unwrap(),
+                "{key}: {f} differs from the campaign asked for 3 % at once"
+            );
+        }
+    }
 }
 
 #[test]
