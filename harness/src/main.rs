@@ -400,6 +400,28 @@ fn parse_vb(text: &str) -> Result<f64> {
         .map_err(|e| anyhow::anyhow!("--vb {text}: {e} (for example --vb 14nl)"))
 }
 
+/// `--vb` values through the checks of the case field they override
+/// (`contact.bridge.volume`), with the case's duration or `duration_s`.
+fn case_volumes(
+    case: &wetcell::case::Case,
+    vb: &[String],
+    flag: &str,
+    duration_s: Option<f64>,
+) -> Result<Vec<f64>> {
+    vb.iter()
+        .map(|text| {
+            let v = units::parse_volume(text)
+                .map_err(|e| anyhow::anyhow!("{flag} {text}: {e} (for example {flag} 14nl)"))?;
+            case.with_run(
+                v,
+                duration_s.unwrap_or(case.spec.time.duration),
+                &format!("{flag} {text}"),
+            )?;
+            Ok(v)
+        })
+        .collect()
+}
+
 /// The volumes of a sweep or campaign, m^3: `--vb`, else the profile's
 /// default sweep, else the case's own volume.
 fn sweep_volumes(case: &wetcell::case::Case, vb: &[String]) -> Result<Vec<f64>> {
@@ -411,7 +433,7 @@ fn sweep_volumes(case: &wetcell::case::Case, vb: &[String]) -> Result<Vec<f64>> 
     if vb.is_empty() {
         Ok(vec![case.bridge_volume])
     } else {
-        vb.iter().map(|v| parse_vb(v)).collect()
+        case_volumes(case, &vb, "--vb", None)
     }
 }
 
@@ -703,11 +725,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     store.checkpoint_wall_s = a.checkpoint_every;
     let case = profiles::load(&a.profile)?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
-    let direct_m3: Vec<f64> = a
-        .direct
-        .iter()
-        .map(|v| parse_vb(v))
-        .collect::<Result<_>>()?;
+    let direct_m3 = case_volumes(&case, &a.direct, "--direct", None)?;
     let cores = threads(a.cores);
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
@@ -855,6 +873,10 @@ fn prepare(profile: &str, out: &std::path::Path, threads: usize) -> Result<PathB
     let spinner = ProgressBar::new_spinner();
     let mut log = LogTicker::new();
     let start = std::time::Instant::now();
+    println!(
+        "{}",
+        shearcell::Estimate::of_preparation(&case)?.line(threads)
+    );
     let (st, rep) = shearcell::prepare(&case, threads, &mut |stage, t, ratio| {
         let msg = format!("{stage}: {t:.2} s simulated, kinetic/elastic = {ratio:.2e}");
         log.line(|| format!("[{:.0} s] {msg}", start.elapsed().as_secs_f64()));
@@ -982,7 +1004,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         r.opts.checkpoint_wall_s = c;
                     }
                     r.opts.keep_checkpoints |= steady.keep_checkpoints;
-                    r.opts.validate()?;
+                    r.opts.check_with(&r.case)?;
                     if r.sim.step_count() >= r.total_steps() {
                         println!(
                             "{}: finished at t = {:.3} s (step {}); nothing to do (give a longer --duration to extend it)",
@@ -1052,7 +1074,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let vols: Vec<f64> = if vb.is_empty() {
                 vec![case.bridge_volume]
             } else {
-                vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+                case_volumes(&case, &vb, "--vb", args.duration)?
             };
             let t = threads(args.threads);
             let duration = args.duration.unwrap_or(case.spec.time.duration);
@@ -1079,6 +1101,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 None => prepare(&profile, &out.join("prepare"), t)?,
             };
             let st = state::read(&state)?;
+            shearcell::check_state(&st, &case, &state)?;
             let mut table = Vec::new();
             let mut skipped = Vec::new();
             for v in vols {
@@ -1164,7 +1187,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let vols: Vec<f64> = if vb.is_empty() {
                 vec![case.bridge_volume]
             } else {
-                vb.iter().map(|v| parse_vb(v)).collect::<Result<_>>()?
+                case_volumes(&case, &vb, "--vb", args.duration)?
             };
             let t = threads(args.threads);
             println!("native engine only; LIGGGHTS and YADE: not asked (`--code native,liggghts,yade` runs them too, on full 360 degree profiles such as crosscode-smoke)");
@@ -1430,12 +1453,22 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 let mut bad = 0;
                 for f in &files {
                     match profiles::load(f) {
-                        Ok(c) => println!(
-                            "{f}: ok (case `{}`, dt = {:e} s, {} steps)",
-                            c.spec.name,
-                            c.dt,
-                            c.steps()
-                        ),
+                        Ok(c) => {
+                            println!(
+                                "{f}: ok (case `{}`, dt = {:e} s, {} steps)",
+                                c.spec.name,
+                                c.dt,
+                                c.steps()
+                            );
+                            // A shear cell: what its preparation will need.
+                            if let Ok(est) = shearcell::Estimate::of_preparation(&c) {
+                                println!("  preparation {}", est.line(1));
+                                if let Err(e) = est.check_memory() {
+                                    bad += 1;
+                                    eprintln!("{f}: {e}");
+                                }
+                            }
+                        }
                         Err(e) => {
                             bad += 1;
                             eprintln!("{e}");

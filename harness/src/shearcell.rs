@@ -241,9 +241,99 @@ fn settle(
     }
 }
 
+/// Memory of the engine per particle, bytes: 1.8 KiB measured (smoke
+/// preparation, peak resident size against the mould's particle count:
+/// 13.9 MB at 1,234 and 20.0 MB at 4,616 particles), doubled for the
+/// neighbour lists of denser packings.
+pub const BYTES_PER_PARTICLE: f64 = 4096.0;
+/// Memory of the program without particles, bytes (12 MB measured).
+pub const BASE_BYTES: f64 = 16.0 * 1024.0 * 1024.0;
+/// Particle-steps per second and thread assumed by the time estimate
+/// (measured on the smoke and paper cells: 4e6 to 7e6).
+pub const PARTICLE_STEPS_PER_S: f64 = 5e6;
+
+/// What a preparation will need, estimated before it starts.
+#[derive(Clone, Debug)]
+pub struct Estimate {
+    /// Particles of the wall mould.
+    pub mould: usize,
+    /// Mobile particles.
+    pub mobile: usize,
+    /// Peak memory, bytes.
+    pub memory_bytes: f64,
+    /// Particle-steps of the relaxations (1 s of the mould, 1.5 s of the
+    /// bed: typical lengths; each stops when settled).
+    pub particle_steps: f64,
+}
+
+impl Estimate {
+    /// The particle counts `prepare` will use, and what they cost.
+    pub fn of_preparation(case: &Case) -> Result<Estimate> {
+        let cell = Cell::of(case)?;
+        let c = &cell.spec;
+        let vbar = mean_volume(&case.spec.particles.size);
+        let t = c.wall_thickness;
+        let wall_top = c.fill_height + 2.0 * case.d_max;
+        let mould_volume = 0.5
+            * cell.sector
+            * ((c.outer_radius + t).powi(2) - (c.inner_radius - t).powi(2))
+            * (wall_top + t);
+        let mould = 0.6 * mould_volume / vbar;
+        let mobile = c.insert_packing_fraction * cell.area() * c.insert_layer_height / vbar;
+        let steps = |s: f64| s / case.dt;
+        Ok(Estimate {
+            mould: mould.ceil().min(usize::MAX as f64) as usize,
+            mobile: mobile.round().min(usize::MAX as f64) as usize,
+            memory_bytes: BASE_BYTES + BYTES_PER_PARTICLE * mould.max(2.0 * mobile),
+            particle_steps: mould * steps(1.0) + 2.0 * mobile * steps(1.5),
+        })
+    }
+
+    /// One line for the user: counts, memory, time.
+    pub fn line(&self, threads: usize) -> String {
+        format!(
+            "estimate: {} particles in the wall mould, {} mobile; about {:.0} MiB of memory; about {:.0} s of wall time on {threads} thread(s) (at {:.0e} particle-steps/s per thread)",
+            self.mould,
+            self.mobile,
+            self.memory_bytes / 1048576.0,
+            self.particle_steps / (PARTICLE_STEPS_PER_S * threads.max(1) as f64),
+            PARTICLE_STEPS_PER_S
+        )
+    }
+
+    /// Refuse, with the estimate, when the memory exceeds what the machine
+    /// has available (`MemAvailable` of /proc/meminfo; no check where it
+    /// cannot be read).
+    pub fn check_memory(&self) -> Result<()> {
+        if let Some(avail) = available_memory() {
+            if self.memory_bytes > avail {
+                bail!(
+                    "this preparation needs about {:.1} GiB ({} mould and {} mobile particles at {} bytes each), but the machine has {:.1} GiB available: use a smaller cell (geometry.outer_radius, fill_height, sector_angle_deg) or larger particles",
+                    self.memory_bytes / 1073741824.0,
+                    self.mould,
+                    self.mobile,
+                    BYTES_PER_PARTICLE,
+                    avail / 1073741824.0
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Available memory, bytes (Linux: `MemAvailable` of /proc/meminfo).
+pub fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
 /// Prepare a settled packing: relax a mould, cut the wall layers, insert the
 /// mobile particles and let them settle. `progress(stage, simulated time,
 /// kinetic/elastic)` is called every 0.01 s of simulated time.
+/// Refused up front, with the estimate, when it needs more memory than the
+/// machine has.
 pub fn prepare(
     case: &Case,
     threads: usize,
@@ -256,20 +346,17 @@ pub fn prepare(
     let mut particle_steps = 0.0f64;
     let dist = &case.spec.particles.size;
     let density = case.spec.particles.density;
-    let vbar = mean_volume(dist);
     let t = c.wall_thickness;
     let mut rng = ChaCha8Rng::seed_from_u64(case.spec.run.seed);
     let laws = case.laws();
     let mut settle_laws = dry(laws);
     settle_laws.normal.damping *= SETTLE_DAMPING_FACTOR;
 
+    let estimate = Estimate::of_preparation(case)?;
+    estimate.check_memory()?;
     // 1. The mould: R_i - t .. R_o + t, from z = -t up to the wall top.
     let wall_top = c.fill_height + 2.0 * case.d_max;
-    let mould_volume = 0.5
-        * cell.sector
-        * ((c.outer_radius + t).powi(2) - (c.inner_radius - t).powi(2))
-        * (wall_top + t);
-    let n_mould = (0.6 * mould_volume / vbar).ceil() as usize;
+    let n_mould = estimate.mould;
     let a = 1.05 * case.d_max;
     let sites = annulus_sites(
         c.inner_radius - t,
@@ -320,8 +407,7 @@ pub fn prepare(
     let n_outer = walls.len() - n_inner;
 
     // 3. Mobile particles: the solid volume of the insertion layer.
-    let n_mobile =
-        (c.insert_packing_fraction * cell.area() * c.insert_layer_height / vbar).round() as usize;
+    let n_mobile = estimate.mobile;
     let wall_r: f64 = walls.iter().map(|w| w.0.radius).fold(0.0, f64::max);
     // Candidate sites clear of the wall particles.
     let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> =
@@ -559,6 +645,21 @@ impl ShearOptions {
             c.validate()
                 .map_err(|e| anyhow::anyhow!("--precision: {e}"))?;
         }
+        Ok(())
+    }
+
+    /// [`ShearOptions::validate`], and the volume and duration through the
+    /// checks of the case fields they override (`contact.bridge.volume`,
+    /// `time.duration`): a volume the case file could not hold is refused
+    /// from the flag as well.
+    pub fn check_with(&self, case: &Case) -> Result<()> {
+        self.validate()?;
+        let flags = format!(
+            "--vb {} / --duration {} s",
+            crate::units::format_volume_nl(self.volume_m3),
+            crate::units::fmt_num(self.duration_s)
+        );
+        case.with_run(self.volume_m3, self.duration_s, &flags)?;
         Ok(())
     }
 }
@@ -911,11 +1012,130 @@ struct RunFile {
 }
 
 fn read_case(st: &State, path: &Path) -> Result<Case> {
-    crate::case::parse(
+    let case = crate::case::parse(
         &format!("{} (embedded case)", path.display()),
         &st.case_toml,
     )
-    .with_context(|| format!("{}: the embedded case is invalid", path.display()))
+    .with_context(|| format!("{}: the embedded case is invalid", path.display()))?;
+    check_state(st, &case, path)?;
+    Ok(case)
+}
+
+/// Largest overlap of two particles in a state, as a fraction of the
+/// smaller radius (the prepared paper state: 11 %, between a mobile and a
+/// wall particle; two particles at one position: 200 %).
+pub const MAX_STATE_OVERLAP: f64 = 0.5;
+
+/// A state's particles against its case's cell: every group the torque
+/// needs present, radii inside the case's size distribution, positions
+/// inside the cell (within one diameter of its wall layers) and no two
+/// particles overlapping by more than [`MAX_STATE_OVERLAP`] of the smaller
+/// radius. Errors name the file, the particle's id and its data row.
+pub fn check_state(st: &State, case: &Case, path: &Path) -> Result<()> {
+    let cell = Cell::of(case)?;
+    let c = &cell.spec;
+    for (g, what) in [
+        (Group::Mobile, "mobile"),
+        (Group::Inner, "inner (fixed wall)"),
+        (Group::Outer, "outer (rotating wall)"),
+    ] {
+        if !st.groups.contains(&g) {
+            bail!(
+                "{}: no {what} particle: a shear cell's state needs mobile, inner and outer particles (the torque is that of the wall groups on the mobile ones)",
+                path.display()
+            );
+        }
+    }
+    let (r_lo, r_hi) = (0.5 * case.d_min, 0.5 * case.d_max);
+    let t = c.wall_thickness;
+    let (rho_lo, rho_hi) = (
+        c.inner_radius - t - case.d_max,
+        c.outer_radius + t + case.d_max,
+    );
+    let (z_lo, z_hi) = (-t - case.d_max, 2.0 * c.fill_height + 2.0 * case.d_max);
+    for (k, p) in st.particles.iter().enumerate() {
+        let at = || {
+            format!(
+                "{}: particle id {} (data row {})",
+                path.display(),
+                p.id,
+                k + 1
+            )
+        };
+        if p.radius < r_lo * (1.0 - 1e-9) || p.radius > r_hi * (1.0 + 1e-9) {
+            bail!(
+                "{}: radius_m {} lies outside the case's size distribution [{}, {}] m",
+                at(),
+                fmt_g(p.radius),
+                fmt_g(r_lo),
+                fmt_g(r_hi)
+            );
+        }
+        let x = p.position;
+        let rho = x.x.hypot(x.y);
+        if !(rho_lo..=rho_hi).contains(&rho) || !(z_lo..=z_hi).contains(&x.z) {
+            bail!(
+                "{}: position [{}, {}, {}] m (r = {} m) lies outside the cell: expected {} <= r <= {} m and {} <= z <= {} m",
+                at(),
+                fmt_g(x.x),
+                fmt_g(x.y),
+                fmt_g(x.z),
+                fmt_g(rho),
+                fmt_g(rho_lo),
+                fmt_g(rho_hi),
+                fmt_g(z_lo),
+                fmt_g(z_hi)
+            );
+        }
+    }
+    // Overlaps: a grid of cells one largest diameter wide.
+    let h = case.d_max;
+    let cell_of = |x: DVec3| {
+        (
+            (x.x / h).floor() as i64,
+            (x.y / h).floor() as i64,
+            (x.z / h).floor() as i64,
+        )
+    };
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
+    for (k, p) in st.particles.iter().enumerate() {
+        grid.entry(cell_of(p.position)).or_default().push(k);
+    }
+    for (i, p) in st.particles.iter().enumerate() {
+        let (a, b, cc) = cell_of(p.position);
+        for da in -1..=1 {
+            for db in -1..=1 {
+                for dc in -1..=1 {
+                    let Some(v) = grid.get(&(a + da, b + db, cc + dc)) else {
+                        continue;
+                    };
+                    for &j in v.iter().filter(|&&j| j > i) {
+                        let q = &st.particles[j];
+                        let d = (p.position - q.position).length();
+                        let overlap = (p.radius + q.radius - d) / p.radius.min(q.radius);
+                        if overlap > MAX_STATE_OVERLAP {
+                            bail!(
+                                "{}: particles id {} (data row {}) and id {} (data row {}) overlap by {:.3} of the smaller radius (centres {} m apart): expected at most {MAX_STATE_OVERLAP}",
+                                path.display(),
+                                p.id,
+                                i + 1,
+                                q.id,
+                                j + 1,
+                                overlap,
+                                fmt_g(d)
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn fmt_g(x: f64) -> String {
+    crate::units::fmt_num(x)
 }
 
 /// Refuse a run directory that holds another run (or any files): a new run
@@ -968,6 +1188,7 @@ impl ShearRun {
         opts.validate()?;
         let st = state::read(state_path)?;
         let case = read_case(&st, state_path)?;
+        opts.check_with(&case)?;
         laws_with_volume(&case, opts.volume_m3)?;
         fresh_dir(dir)?;
         let run_id = run_identity(&st.hash(), opts.volume_m3, None);
@@ -1002,6 +1223,7 @@ impl ShearRun {
         let pstate = parent.join("state.csv");
         let st = state::read(&pstate)?;
         let case = read_case(&st, &pstate)?;
+        opts.check_with(&case)?;
         laws_with_volume(&case, opts.volume_m3)?;
         let pfile = read_run_file(parent)?;
         let prun_id = if pfile.run_id.is_empty() {
@@ -1121,7 +1343,7 @@ impl ShearRun {
         if until.is_some() {
             opts.until_steady = until;
         }
-        opts.validate()
+        opts.check_with(&case)
             .with_context(|| format!("{}", dir.join("run.json").display()))?;
         let run_id = if rf.run_id.is_empty() {
             run_identity(&st.hash(), opts.volume_m3, opts.parent.as_ref())

@@ -868,6 +868,7 @@ fn execute_inner(
         &format!("{} (embedded case)", st_path.display()),
         &st.case_toml,
     )?;
+    crate::shearcell::check_state(&st, &case, &st_path)?;
     let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
     let job = if spec.laws == "yade" {
         shearcell::yade_parity(&base)

@@ -95,6 +95,7 @@ pub fn prepared_state(
         case.spec.name,
         path.display()
     ));
+    log(shearcell::Estimate::of_preparation(case)?.line(threads));
     let start = Instant::now();
     let mut last = Instant::now();
     let (st, rep) = shearcell::prepare(case, threads, &mut |stage, t, ratio| {

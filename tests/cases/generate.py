@@ -121,8 +121,39 @@ diameter = 2.2e-3
 position = [0.0, 0.0, 0.0]
 omega_z = 1.0'''), 'omega_z needs motion = "prescribed"', "omega_z = 1.0"),
 ]
+SHEAR = sub('kind = "free"', '''kind = "shear_cell"
+inner_radius = 0.0147
+outer_radius = 0.110
+split_radius = 0.085
+rotation_frequency = 0.01
+sector_angle_deg = 30.0
+fill_height = 0.039
+wall_thickness = 0.00242
+insert_layer_height = 0.036
+insert_packing_fraction = 0.66''')
+def shear(old, new):
+    return sub(old, new, SHEAR)
+# Physical plausibility (harness/src/case/limits.rs): each beyond one limit.
+bad += [
+ ("volume-larger-than-particle", sub('volume = "14 nl"', 'volume = "14 ml"'), "larger than the smallest particle", 'volume = "14 ml"'),
+ ("gravity-huge", BASE + '\n[run]\ngravity = [0.0, 0.0, -1e300]\n', "gravity of 1e300 m/s^2 is implausible", "gravity = [0.0, 0.0, -1e300]"),
+ ("step-tiny", sub('step = "1e-5 s"', 'step = "1e-300 s"'), "expected at least 1e-5 t_c", 'step = "1e-300 s"'),
+ ("duration-too-many-steps", sub("duration = 1.0", "duration = 1e300"), "steps: expected at most 1e10", "duration = 1e300"),
+ ("interval-below-step", BASE + '\n[output]\ninterval = 1e-300\n', "shorter than the time step", "interval = 1e-300"),
+ ("skin-huge", BASE + '\n[run]\nskin = 1e3\n', "Verlet skin 1000.0 m is larger than the largest particle", "skin = 1e3"),
+ ("surface-tension-huge", sub("surface_tension = 0.02", "surface_tension = 1e300"), "surface tension 1e300 N/m is implausible", "surface_tension = 1e300"),
+ ("damping-overdamped", sub("damping = 0.5e-3\n\n[contact.tangential]", "damping = 10.0\n\n[contact.tangential]"), "overdamps the smallest pair", "damping = 10.0"),
+ ("shear-cell-sector-narrow", shear("sector_angle_deg = 30.0", "sector_angle_deg = 1.0"), "narrower than the interaction range", "sector_angle_deg = 1.0"),
+ ("shear-cell-wall-thin", shear("wall_thickness = 0.00242", "wall_thickness = 1e-9"), "thinner than one particle", "wall_thickness = 1e-9"),
+ ("shear-cell-inner-in-wall", shear("inner_radius = 0.0147", "inner_radius = 0.002"), "leaves no room for its wall layer", "inner_radius = 0.002"),
+ ("shear-cell-fill-thin", shear("fill_height = 0.039", "fill_height = 1e-9"), "the fill of 1e-9 m is thinner than one particle", "fill_height = 1e-9"),
+ ("shear-cell-rotation-fast", shear("rotation_frequency = 0.01", "rotation_frequency = 1e6"), "the rotating wall moves", "rotation_frequency = 1e6"),
+ ("shear-cell-gravity-up", SHEAR + '\n[run]\ngravity = [0.0, 0.0, 9.81]\n', "under gravity along -z", "gravity = [0.0, 0.0, 9.81]"),
+ ("shear-cell-soft-for-weight", shear("density = 2000.0", "density = 1e12"), "too soft for the bed's weight", "stiffness = 120.0"),
+]
 good = [
  ("base", BASE),
+ ("shear-cell", SHEAR),
  ("step-of-contact-time", sub('step = "1e-5 s"', 'step = "0.02 t_c"\ntc_diameter = 2.2e-3')),
  ("volume-in-m3", sub('volume = "14 nl"', 'volume = "1.4e-11 m^3"\nradius = "reduced"')),
  ("dry", sub('law = "willett"\nsurface_tension = 0.02\ncontact_angle_deg = 20.0\nvolume = "14 nl"', 'law = "none"')),

@@ -731,3 +731,74 @@ fn state_rows_are_checked_when_read_and_a_missing_hash_is_refused() {
         assert!(err.contains(&format!("{name}.csv")), "{name}: {err}");
     }
 }
+
+#[test]
+fn implausible_states_are_refused_with_the_particle_and_its_row() {
+    // Rows that parse (and carry a right hash) but describe no cell: each
+    // refused by `shear` before any work, naming the file and the particle.
+    let (_, _, st) = prepared();
+    let dir = tempfile::tempdir().unwrap();
+    let mobile: Vec<usize> = (0..st.groups.len())
+        .filter(|&i| st.groups[i] == Group::Mobile)
+        .collect();
+    let (a, b) = (mobile[0], mobile[1]);
+    let edit = |f: &dyn Fn(&mut State)| {
+        let mut s = st.clone();
+        f(&mut s);
+        s
+    };
+    let without = |g: Group| {
+        edit(&|s: &mut State| {
+            let keep: Vec<bool> = s.groups.iter().map(|x| *x != g).collect();
+            let mut k = keep.iter();
+            s.particles.retain(|_| *k.next().unwrap());
+            s.groups.retain(|x| *x != g);
+        })
+    };
+    let cases: Vec<(&str, State, String)> = vec![
+        (
+            "same-position",
+            edit(&|s: &mut State| s.particles[b].position = s.particles[a].position),
+            format!("id {} (data row {})", st.particles[a].id, a + 1),
+        ),
+        (
+            "outside-the-cell",
+            edit(&|s: &mut State| s.particles[a].position.x += 1.0),
+            "lies outside the cell".into(),
+        ),
+        (
+            "below-the-floor",
+            edit(&|s: &mut State| s.particles[a].position.z = -0.5),
+            "lies outside the cell".into(),
+        ),
+        (
+            "radius-of-another-case",
+            edit(&|s: &mut State| s.particles[a].radius = 0.5),
+            "outside the case's size distribution".into(),
+        ),
+        (
+            "no-rotating-wall",
+            without(Group::Outer),
+            "no outer (rotating wall) particle".into(),
+        ),
+        (
+            "no-mobile",
+            without(Group::Mobile),
+            "no mobile particle".into(),
+        ),
+    ];
+    for (name, s, want) in cases {
+        let p = dir.path().join(format!("{name}.csv"));
+        state::write(&p, &s).unwrap();
+        let out = dir.path().join(format!("run-{name}"));
+        let opts = ShearOptions {
+            volume_m3: 14e-12,
+            duration_s: 0.01,
+            ..ShearOptions::default()
+        };
+        let err = format!("{:#}", ShearRun::start(&p, opts, &out).err().unwrap());
+        assert!(err.contains(&want), "{name}: {err}");
+        assert!(err.contains(&format!("{name}.csv")), "{name}: {err}");
+        assert!(!out.exists(), "{name}: a run directory was made");
+    }
+}

@@ -9,6 +9,8 @@
 //! Every error names the file, the line and column, the field and what was
 //! expected; validation reports all problems of a file at once.
 
+mod limits;
+
 use crate::units::{self, fmt_num, Step};
 use serde::{Deserialize, Serialize};
 use std::fmt::{self, Write as _};
@@ -277,6 +279,16 @@ pub enum BridgeSpec {
 }
 
 impl BridgeSpec {
+    /// The volume text of a liquid law, to change it.
+    fn volume_mut(&mut self) -> Option<&mut String> {
+        match self {
+            BridgeSpec::None => None,
+            BridgeSpec::Willett { volume, .. }
+            | BridgeSpec::Easo { volume, .. }
+            | BridgeSpec::WillettYade { volume, .. } => Some(volume),
+        }
+    }
+
     /// Surface tension, contact angle (degrees) and volume text of a liquid law.
     pub fn liquid(&self) -> Option<(f64, f64, &str)> {
         match self {
@@ -595,7 +607,12 @@ pub struct Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: ", self.file, self.line, self.column)?;
+        if self.line == 0 {
+            // Not from a file's text (a CLI flag, a case built in code).
+            write!(f, "{}: ", self.file)?;
+        } else {
+            write!(f, "{}:{}:{}: ", self.file, self.line, self.column)?;
+        }
         if !self.field.is_empty() {
             write!(f, "field `{}`: ", self.field)?;
         }
@@ -1219,7 +1236,7 @@ fn validate(spec: CaseFile, loc: &Locator) -> Result<Case, CaseError> {
         return Err(CaseError::Invalid(errs));
     }
     let skin = spec.run.skin.unwrap_or(0.1 * d_min);
-    Ok(Case {
+    let case = Case {
         origin: loc.file.to_string(),
         dt,
         t_c,
@@ -1231,7 +1248,12 @@ fn validate(spec: CaseFile, loc: &Locator) -> Result<Case, CaseError> {
         d_mean,
         skin,
         spec,
-    })
+    };
+    let errs = limits::check(&case, loc);
+    if !errs.is_empty() {
+        return Err(CaseError::Invalid(errs));
+    }
+    Ok(case)
 }
 
 impl Case {
@@ -1571,6 +1593,52 @@ fn list(v: &[f64]) -> String {
 }
 
 impl Case {
+    /// The case with a run's own bridge volume (m^3) and duration (s), as
+    /// given by CLI flags, checked as the case file's fields are: a flag
+    /// goes through the same checks as the field it overrides. `flags` names
+    /// the flags in the errors (e.g. `--vb 14nl`).
+    pub fn with_run(
+        &self,
+        volume_m3: f64,
+        duration_s: f64,
+        flags: &str,
+    ) -> Result<Case, CaseError> {
+        let mut spec = self.spec.clone();
+        match spec.contact.bridge.volume_mut() {
+            Some(v) => *v = format!("{} m^3", fmt_num(volume_m3)),
+            None if volume_m3 != 0.0 => {
+                return Err(CaseError::Invalid(vec![Diagnostic {
+                    file: flags.to_string(),
+                    line: 0,
+                    column: 0,
+                    field: "contact.bridge.law".into(),
+                    message: format!(
+                        "case `{}` is dry (law = \"none\"): a bridge volume of {} m^3 needs a liquid bridge law",
+                        self.spec.name,
+                        fmt_num(volume_m3)
+                    ),
+                }]))
+            }
+            None => {}
+        }
+        spec.time.duration = duration_s;
+        match Case::from_spec(&spec, flags) {
+            Ok(mut c) => {
+                c.origin = self.origin.clone();
+                Ok(c)
+            }
+            // The lines are those of a text made here, not of a file.
+            Err(CaseError::Invalid(mut d)) => {
+                for x in &mut d {
+                    x.line = 0;
+                    x.column = 0;
+                }
+                Err(CaseError::Invalid(d))
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     /// Validate a case built in code (it goes through the same TOML path as a
     /// file, so its diagnostics are the same).
     pub fn from_spec(spec: &CaseFile, origin: &str) -> Result<Case, CaseError> {
