@@ -2,7 +2,9 @@
 //! (little-endian binary), so that a run continued from one is bit-identical
 //! to the uninterrupted run.
 //!
-//! Layout: the magic `WETCELL-CHECKPOINT-1\n`, then `u64` step, `f64`
+//! Layout: the magic `WETCELL-CHECKPOINT-2\n`, the owner (`u64` length
+//! and UTF-8 bytes of the run's identity, then of the SHA-256 of the run's
+//! time series up to the checkpoint's step; see [`Owner`]), then `u64` step, `f64`
 //! list_extra, `u8` rebuild_due, `u64` particle count N, the particle arrays
 //! (id u64; radius, density, mass, inverse mass, inverse inertia f64;
 //! position, velocity, spin, force, torque 3 x f64; motion: u8 tag 0 free,
@@ -11,14 +13,29 @@
 //! P x 3 f64 spring, P u8 flags, N+1 u32 transposed offsets, P u32 transposed
 //! pairs), N x 3 f64 positions at the last build, u64 wall-history length W,
 //! W x 3 f64 wall springs, W u8 wall flags, and a trailing `u64` FNV-1a hash of
-//! everything before it.
+//! everything before it. Version 1 (magic `WETCELL-CHECKPOINT-1\n`) has no
+//! owner and is still read (its owner is then unknown).
 
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 use wetcell_engine::neighbour::NeighbourList;
 use wetcell_engine::{Checkpoint, DVec3, Motion, Particles};
 
-const MAGIC: &[u8] = b"WETCELL-CHECKPOINT-1\n";
+const MAGIC: &[u8] = b"WETCELL-CHECKPOINT-2\n";
+const MAGIC_V1: &[u8] = b"WETCELL-CHECKPOINT-1\n";
+
+/// Whose checkpoint it is: a resume refuses a checkpoint of another run, and
+/// a time series that is not the one the run had written when the
+/// checkpoint was taken.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Owner {
+    /// The run's identity (`run.json`'s `run_id`: the hash of its starting
+    /// state, with the embedded case and laws, its volume and its parent).
+    pub run_id: String,
+    /// SHA-256 (hex) of the run's `timeseries.csv` cut at the checkpoint's
+    /// time (the text a resume keeps).
+    pub series_sha256: String,
+}
 
 struct W(Vec<u8>);
 
@@ -95,10 +112,30 @@ fn fnv1a(b: &[u8]) -> u64 {
     h
 }
 
-/// Encode a checkpoint.
-pub fn encode(cp: &Checkpoint) -> Vec<u8> {
+/// Encode a checkpoint of `owner`'s run.
+pub fn encode(cp: &Checkpoint, owner: &Owner) -> Vec<u8> {
+    encode_with(cp, Some(owner))
+}
+
+/// The engine state alone, in the version-1 layout (no owner): equal for
+/// two runs exactly when their engine states are, whoever they belong to
+/// (the bit-identity tests compare these).
+pub fn encode_state(cp: &Checkpoint) -> Vec<u8> {
+    encode_with(cp, None)
+}
+
+fn encode_with(cp: &Checkpoint, owner: Option<&Owner>) -> Vec<u8> {
     let mut w = W(Vec::new());
-    w.0.extend_from_slice(MAGIC);
+    match owner {
+        Some(o) => {
+            w.0.extend_from_slice(MAGIC);
+            for text in [&o.run_id, &o.series_sha256] {
+                w.u64(text.len() as u64);
+                w.0.extend_from_slice(text.as_bytes());
+            }
+        }
+        None => w.0.extend_from_slice(MAGIC_V1),
+    }
     w.u64(cp.step);
     w.f64(cp.list_extra);
     w.u8(cp.rebuild_due as u8);
@@ -168,8 +205,9 @@ pub fn encode(cp: &Checkpoint) -> Vec<u8> {
 }
 
 /// Decode a checkpoint; `file` names it in errors.
-pub fn decode(b: &[u8], file: &Path) -> Result<Checkpoint> {
-    if !b.starts_with(MAGIC) {
+pub fn decode(b: &[u8], file: &Path) -> Result<(Checkpoint, Option<Owner>)> {
+    let v2 = b.starts_with(MAGIC);
+    if !v2 && !b.starts_with(MAGIC_V1) {
         bail!("{}: not a wetcell checkpoint", file.display());
     }
     if b.len() < MAGIC.len() + 8 {
@@ -186,6 +224,19 @@ pub fn decode(b: &[u8], file: &Path) -> Result<Checkpoint> {
         b: body,
         at: MAGIC.len(),
         file,
+    };
+    let owner = if v2 {
+        let mut text = || -> Result<String> {
+            let n = r.len("owner byte")?;
+            String::from_utf8(r.take(n)?.to_vec())
+                .with_context(|| format!("{}: owner is not UTF-8", file.display()))
+        };
+        Some(Owner {
+            run_id: text()?,
+            series_sha256: text()?,
+        })
+    } else {
+        None
     };
     let step = r.u64()?;
     let list_extra = r.f64()?;
@@ -257,26 +308,34 @@ pub fn decode(b: &[u8], file: &Path) -> Result<Checkpoint> {
             body.len() - r.at
         );
     }
-    Ok(Checkpoint {
-        step,
-        particles: p,
-        list: l,
-        pos_at_build,
-        wall_spring,
-        wall_flags,
-        rebuild_due,
-        list_extra,
-    })
+    Ok((
+        Checkpoint {
+            step,
+            particles: p,
+            list: l,
+            pos_at_build,
+            wall_spring,
+            wall_flags,
+            rebuild_due,
+            list_extra,
+        },
+        owner,
+    ))
 }
 
-/// Write a checkpoint file (temporary name, then renamed).
-pub fn write(path: &Path, cp: &Checkpoint) -> Result<()> {
-    crate::output::write_atomic(path, &encode(cp))
+/// Write a checkpoint file of `owner`'s run (temporary name, then renamed).
+pub fn write(path: &Path, cp: &Checkpoint, owner: &Owner) -> Result<()> {
+    crate::output::write_atomic(path, &encode(cp, owner))
 }
 
-/// Read a checkpoint file.
-pub fn read(path: &Path) -> Result<Checkpoint> {
+/// Read a checkpoint file, with its owner (None: a version 1 file).
+pub fn read_owned(path: &Path) -> Result<(Checkpoint, Option<Owner>)> {
     let b = std::fs::read(path)
         .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
     decode(&b, path)
+}
+
+/// Read a checkpoint file, whoever's it is.
+pub fn read(path: &Path) -> Result<Checkpoint> {
+    Ok(read_owned(path)?.0)
 }

@@ -1266,6 +1266,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 band_fraction,
                 ..Default::default()
             };
+            wetcell::report::check_out_dir(&out)?;
             let (mut rep, analysed) = wetcell::report::build(&runs, &opts)?;
             if sensitivity {
                 let dirs = wetcell::report::find_runs(&runs)?;

@@ -1426,10 +1426,52 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
     s
 }
 
+/// HTML text and attribute values: `& < > " '` escaped.
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&#39;")
+}
+
+/// Files a run directory holds (any of them marks one).
+const RUN_FILES: [&str; 3] = ["run.json", "timeseries.csv", "checkpoint.bin"];
+
+/// A report never goes into a run directory (or below one).
+pub fn refuse_run_dir(out: &Path) -> Result<()> {
+    let abs = std::path::absolute(out).unwrap_or_else(|_| out.to_path_buf());
+    for d in abs.ancestors() {
+        if let Some(f) = RUN_FILES.iter().find(|f| d.join(f).is_file()) {
+            bail!(
+                "report --out {}: {} holds a run ({f}); a report is never written into a run directory: choose another --out",
+                out.display(),
+                d.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// What a report directory holds.
+const REPORT_FILES: [&str; 4] = ["index.html", "report.md", "summary.json", "figures"];
+
+/// `wetcell report --out`: a new or empty directory, or an earlier report
+/// (which is replaced); a directory holding anything else is refused.
+pub fn check_out_dir(out: &Path) -> Result<()> {
+    refuse_run_dir(out)?;
+    if let Ok(rd) = std::fs::read_dir(out) {
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if !REPORT_FILES.contains(&name.as_str()) {
+                bail!(
+                    "report --out {}: the directory holds `{name}`, which is not part of a report: choose a new directory (an earlier report there would be replaced, anything else is never overwritten)",
+                    out.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Write `summary.json`, `report.md`, `index.html` (self-contained: the
@@ -1446,6 +1488,7 @@ pub fn write_with(
     analysed: &[Analysed],
     extra: &[(String, String)],
 ) -> Result<()> {
+    refuse_run_dir(out)?;
     let fd = out.join("figures");
     std::fs::create_dir_all(&fd).with_context(|| format!("cannot create {}", fd.display()))?;
     let mut figs = law_figures(report)?;
@@ -1521,6 +1564,32 @@ pub fn write_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn html_escape_leaves_no_markup_in_text_or_attributes() {
+        for hostile in [
+            "<script>alert(1)</script>",
+            "\" onmouseover=\"x",
+            "' onload='x",
+            "a & b; $(rm -rf ~) `id`",
+            "../../etc/passwd\n<img src=x>",
+            "nul\0byte",
+        ] {
+            let e = html_escape(hostile);
+            assert!(!e.contains('<') && !e.contains('>'), "{e}");
+            assert!(!e.contains('"') && !e.contains('\''), "{e}");
+            // Every `&` starts an entity this function wrote.
+            for (k, _) in e.match_indices('&') {
+                let rest = &e[k..];
+                assert!(
+                    ["&amp;", "&lt;", "&gt;", "&quot;", "&#39;"]
+                        .iter()
+                        .any(|x| rest.starts_with(x)),
+                    "{e}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn sensitivity_variants_change_one_choice_each() {

@@ -1009,6 +1009,11 @@ struct RunFile {
     opts: ShearOptions,
     #[serde(default)]
     run_id: String,
+    /// SHA-256 of the case embedded in its `state.csv` (the run identity
+    /// holds the rows' hash, this the case and so the laws; absent in runs
+    /// of before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    case_sha256: Option<String>,
 }
 
 fn read_case(st: &State, path: &Path) -> Result<Case> {
@@ -1134,6 +1139,14 @@ pub fn check_state(st: &State, case: &Case, path: &Path) -> Result<()> {
     Ok(())
 }
 
+fn sha256_hex(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
 fn fmt_g(x: f64) -> String {
     crate::units::fmt_num(x)
 }
@@ -1196,7 +1209,7 @@ impl ShearRun {
         opts.start_step = 0;
         opts.parent = None;
         state::write(&dir.join("state.csv"), &st)?;
-        write_run_file(dir, &opts, &run_id)?;
+        write_run_file(dir, &opts, &run_id, &st)?;
         let sim = shear_simulation(&case, &st, opts.volume_m3, opts.threads)?;
         let mut run = ShearRun::fresh(case, st.groups, opts, dir, sim, run_id);
         run.append_row()?;
@@ -1272,7 +1285,15 @@ impl ShearRun {
                 }
             }
         };
-        let mut cp = checkpoint::read(&cp_path)?;
+        let (mut cp, owner) = checkpoint::read_owned(&cp_path)?;
+        if let Some(o) = owner.filter(|o| o.run_id != prun_id) {
+            bail!(
+                "{}: a checkpoint of run {}, but {} is run {prun_id}: not its checkpoint",
+                cp_path.display(),
+                o.run_id,
+                parent.display()
+            );
+        }
         if cp.particles.len() != st.particles.len() {
             bail!(
                 "{}: a checkpoint of {} particles, but the run's state has {}",
@@ -1297,11 +1318,9 @@ impl ShearRun {
         opts.start_step = cp.step;
         opts.parent = Some(parent_ref);
         state::write(&dir.join("state.csv"), &st)?;
-        write_run_file(dir, &opts, &run_id)?;
+        write_run_file(dir, &opts, &run_id, &st)?;
         let cfg = run_config(&case, &opts)?;
-        // The branch point is the new run's first checkpoint: a kill before
-        // its next one resumes from here.
-        checkpoint::write(&dir.join("checkpoint.bin"), &cp)?;
+        let first = cp.clone();
         let sim = Simulation::restore(cfg, cp)?;
         let mut run = ShearRun::fresh(case, st.groups, opts, dir, sim, run_id);
         // Rows lie on the output grid of the whole time axis: the branch
@@ -1311,6 +1330,9 @@ impl ShearRun {
             run.append_row()?;
         }
         run.write_timeseries()?;
+        // The branch point is the new run's first checkpoint: a kill before
+        // its next one resumes from here.
+        checkpoint::write(&dir.join("checkpoint.bin"), &first, &run.owner())?;
         Ok(run)
     }
 
@@ -1345,12 +1367,42 @@ impl ShearRun {
         }
         opts.check_with(&case)
             .with_context(|| format!("{}", dir.join("run.json").display()))?;
+        let own_id = run_identity(&st.hash(), opts.volume_m3, opts.parent.as_ref());
         let run_id = if rf.run_id.is_empty() {
-            run_identity(&st.hash(), opts.volume_m3, opts.parent.as_ref())
+            own_id
+        } else if rf.run_id != own_id {
+            bail!(
+                "{}: its state (with the embedded case and laws), volume and parent give the run identity {own_id}, but {} records {}: not this run's state",
+                dir.join("state.csv").display(),
+                dir.join("run.json").display(),
+                rf.run_id
+            );
         } else {
             rf.run_id
         };
-        let cp = checkpoint::read(&dir.join("checkpoint.bin"))?;
+        if let Some(want) = rf
+            .case_sha256
+            .as_ref()
+            .filter(|w| **w != sha256_hex(&st.case_toml))
+        {
+            bail!(
+                "{}: its embedded case (SHA-256 {}) is not the one {} records ({want}): not this run's state",
+                dir.join("state.csv").display(),
+                sha256_hex(&st.case_toml),
+                dir.join("run.json").display()
+            );
+        }
+        let (cp, owner) = checkpoint::read_owned(&dir.join("checkpoint.bin"))?;
+        if let Some(o) = &owner {
+            if o.run_id != run_id {
+                bail!(
+                    "{}: a checkpoint of run {}, but {} is run {run_id}: not this run's checkpoint",
+                    dir.join("checkpoint.bin").display(),
+                    o.run_id,
+                    dir.display()
+                );
+            }
+        }
         if cp.particles.len() != st.particles.len() {
             bail!(
                 "{}: a checkpoint of {} particles, but {} holds {}: not this run's checkpoint",
@@ -1405,8 +1457,18 @@ impl ShearRun {
                 kept.push('\n');
             }
         }
+        if let Some(o) = &owner {
+            if sha256_hex(&kept) != o.series_sha256 {
+                bail!(
+                    "{}: its rows up to t = {} s are not those the run had written when {} was taken: not this run's time series",
+                    ts.display(),
+                    t_cp,
+                    dir.join("checkpoint.bin").display()
+                );
+            }
+        }
         output::write_atomic(&ts, kept.as_bytes())?;
-        write_run_file(dir, &opts, &run_id)?;
+        write_run_file(dir, &opts, &run_id, &st)?;
         Ok(ShearRun {
             case,
             groups: st.groups,
@@ -1416,6 +1478,16 @@ impl ShearRun {
             run_id,
             ts_text: kept,
         })
+    }
+
+    /// The owner recorded in this run's checkpoints: its identity and the
+    /// hash of its time series so far (rows are written before a checkpoint
+    /// is taken, so these are the rows a resume keeps).
+    fn owner(&self) -> checkpoint::Owner {
+        checkpoint::Owner {
+            run_id: self.run_id.clone(),
+            series_sha256: sha256_hex(&self.ts_text),
+        }
     }
 
     /// Rewrite `timeseries.csv` from the rows so far (temporary name, rename).
@@ -1539,12 +1611,13 @@ impl ShearRun {
                 // The time series first: a checkpoint never runs ahead of it.
                 self.write_timeseries()?;
                 let cp = self.sim.checkpoint();
-                checkpoint::write(&self.dir.join("checkpoint.bin"), &cp)?;
+                let owner = self.owner();
+                checkpoint::write(&self.dir.join("checkpoint.bin"), &cp, &owner)?;
                 if on_grid && self.opts.keep_checkpoints {
                     let d = self.dir.join("checkpoints");
                     std::fs::create_dir_all(&d)
                         .with_context(|| format!("cannot create {}", d.display()))?;
-                    checkpoint::write(&d.join(checkpoint_name(next)), &cp)?;
+                    checkpoint::write(&d.join(checkpoint_name(next)), &cp, &owner)?;
                 }
                 last_cp = Instant::now();
             }
@@ -1571,6 +1644,7 @@ impl ShearRun {
                             checkpoint::write(
                                 &self.dir.join("checkpoint.bin"),
                                 &self.sim.checkpoint(),
+                                &self.owner(),
                             )?;
                         }
                     }
@@ -1778,10 +1852,11 @@ fn run_config(case: &Case, opts: &ShearOptions) -> Result<Config> {
     ))
 }
 
-fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str) -> Result<()> {
+fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str, st: &State) -> Result<()> {
     let rf = RunFile {
         opts: opts.clone(),
         run_id: run_id.to_string(),
+        case_sha256: Some(sha256_hex(&st.case_toml)),
     };
     output::write_atomic(
         &dir.join("run.json"),

@@ -258,3 +258,43 @@ fn store_keys_that_are_not_keys_are_refused_before_they_become_paths() {
     }
     assert!(!dir.path().join("x").exists());
 }
+
+#[test]
+fn report_out_never_writes_into_a_run_directory_or_over_other_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(run.join("run.json"), "{}").unwrap();
+    std::fs::write(run.join("timeseries.csv"), "keep").unwrap();
+    for out in [run.clone(), run.join("report")] {
+        let o = wetcell(&[
+            "report",
+            run.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(err.contains("never written into a run directory"), "{err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(run.join("timeseries.csv")).unwrap(),
+        "keep"
+    );
+    assert!(!run.join("report").exists());
+    let other = dir.path().join("notes");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("thesis.tex"), "keep").unwrap();
+    let o = wetcell(&[
+        "report",
+        run.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`thesis.tex`"));
+    assert_eq!(
+        std::fs::read_to_string(other.join("thesis.tex")).unwrap(),
+        "keep"
+    );
+}

@@ -6,6 +6,7 @@ mod cli;
 mod crosscode;
 mod determinism;
 mod engine;
+mod fuzz;
 mod liggghts;
 mod micro;
 mod output_corpus;

@@ -20,7 +20,7 @@ use wetcell::micro;
 use wetcell_adapters::{dump, liggghts, yade, AdapterError, Job};
 
 /// The corpus folder.
-fn corpus() -> PathBuf {
+pub(crate) fn corpus() -> PathBuf {
     crate::root().join("tests/data/broken")
 }
 
@@ -84,7 +84,7 @@ fn manifest() -> Vec<Entry> {
 
 /// A job of 3 particles with torque groups, a momentum group, trajectory and
 /// snapshots, `steps` long with outputs and snapshots every 10 steps.
-fn job(name: &str, steps: u64) -> Job {
+pub(crate) fn job(name: &str, steps: u64) -> Job {
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -132,7 +132,7 @@ fn yade_partner(path: &Path) -> Option<PathBuf> {
 
 /// Run the manifest's parser on `path`; the count it gives (checked to be
 /// consistent with the tables returned).
-fn run(job: &Job, parser: &str, path: &Path) -> Result<usize, AdapterError> {
+pub(crate) fn run(job: &Job, parser: &str, path: &Path) -> Result<usize, AdapterError> {
     let n = job.particles.len();
     let read = |p: &Path| std::fs::read(p).map_err(|e| AdapterError::io(p, e));
     let lig = corpus().join("liggghts");

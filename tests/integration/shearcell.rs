@@ -391,10 +391,10 @@ fn branch_with_the_parent_volume_continues_the_parent_bit_for_bit() {
     assert_eq!(run.sim.step_count(), step);
     assert_eq!(run.total_steps(), pcp.step);
     let s = run.run(None, &mut |_, _| {}).unwrap();
-    let a = std::fs::read(parent.join("checkpoint.bin")).unwrap();
-    let b = std::fs::read(child.join("checkpoint.bin")).unwrap();
+    // The engine states (the files differ in their owners: two runs).
+    let state_of = |d: &std::path::Path| checkpoint_state(&d.join("checkpoint.bin"));
     assert!(
-        a == b,
+        state_of(&parent) == state_of(&child),
         "the branch's final checkpoint differs from the parent's"
     );
     // The time axis continues the parent's: the child's rows are the
@@ -641,6 +641,12 @@ const PHYSICS_DIGEST: (&str, &str) = (
     "a1eb4283d8e3bd4a7839f494b07876a684d736d7a067b1ed4fd6957e1aaf376c",
 );
 
+/// A checkpoint file's engine state in the version-1 layout (the digest
+/// below was taken over that layout; the owner is no physics).
+fn checkpoint_state(path: &std::path::Path) -> Vec<u8> {
+    wetcell::checkpoint::encode_state(&wetcell::checkpoint::read(path).unwrap())
+}
+
 #[test]
 fn physics_version_pins_the_bits() {
     use sha2::{Digest, Sha256};
@@ -657,7 +663,7 @@ fn physics_version_pins_the_bits() {
     run.run(None, &mut |_, _| {}).unwrap();
     let mut h = Sha256::new();
     h.update(st.hash().as_bytes());
-    h.update(std::fs::read(dir.path().join("checkpoint.bin")).unwrap());
+    h.update(checkpoint_state(&dir.path().join("checkpoint.bin")));
     h.update(std::fs::read(dir.path().join("timeseries.csv")).unwrap());
     let digest: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
     assert_eq!(
@@ -801,4 +807,75 @@ fn implausible_states_are_refused_with_the_particle_and_its_row() {
         assert!(err.contains(&format!("{name}.csv")), "{name}: {err}");
         assert!(!out.exists(), "{name}: a run directory was made");
     }
+}
+
+#[test]
+fn resume_refuses_the_checkpoint_series_or_state_of_another_run() {
+    let (_, path, st) = prepared();
+    let dir = tempfile::tempdir().unwrap();
+    let start = |name: &str, v: f64| {
+        let d = dir.path().join(name);
+        let opts = ShearOptions {
+            volume_m3: v,
+            duration_s: 0.01,
+            snapshots: false,
+            ..ShearOptions::default()
+        };
+        let mut run = ShearRun::start(path, opts, &d).unwrap();
+        run.run(None, &mut |_, _| {}).unwrap();
+        d
+    };
+    let a = start("a", 14e-12);
+    let b = start("b", 0.0);
+    let resume_err = |d: &std::path::Path, what: &str| {
+        format!(
+            "{:#}",
+            ShearRun::resume(d, None, Some(0.02))
+                .err()
+                .unwrap_or_else(|| panic!("resumed with {what}"))
+        )
+    };
+    let swap = |f: &str, from: &std::path::Path, to: &std::path::Path| {
+        let keep = std::fs::read(to.join(f)).unwrap();
+        std::fs::copy(from.join(f), to.join(f)).unwrap();
+        keep
+    };
+    // Another run's checkpoint.
+    let keep = swap("checkpoint.bin", &b, &a);
+    let e = resume_err(&a, "another run's checkpoint");
+    assert!(e.contains("not this run's checkpoint"), "{e}");
+    std::fs::write(a.join("checkpoint.bin"), keep).unwrap();
+    // Another run's time series (same times, other torques).
+    let keep = swap("timeseries.csv", &b, &a);
+    let e = resume_err(&a, "another run's time series");
+    assert!(e.contains("not this run's time series"), "{e}");
+    std::fs::write(a.join("timeseries.csv"), keep).unwrap();
+    // Another state (one position moved by 0.1 um, its hash right).
+    let mut other = st.clone();
+    let m = other
+        .groups
+        .iter()
+        .position(|g| *g == Group::Mobile)
+        .unwrap();
+    other.particles[m].position.x += 1e-7;
+    let keep = std::fs::read(a.join("state.csv")).unwrap();
+    state::write(&a.join("state.csv"), &other).unwrap();
+    let e = resume_err(&a, "another state");
+    assert!(e.contains("not this run's state"), "{e}");
+    // The same rows with another embedded case (another stiffness).
+    let mut other = st.clone();
+    assert!(other.case_toml.contains("stiffness = 120.0"));
+    other.case_toml = other
+        .case_toml
+        .replacen("stiffness = 120.0", "stiffness = 121.0", 1);
+    state::write(&a.join("state.csv"), &other).unwrap();
+    let e = resume_err(&a, "another embedded case");
+    assert!(
+        e.contains("its embedded case") && e.contains("not this run's state"),
+        "{e}"
+    );
+    std::fs::write(a.join("state.csv"), keep).unwrap();
+    // Its own files: it goes on.
+    let mut r = ShearRun::resume(&a, None, Some(0.02)).unwrap();
+    r.run(None, &mut |_, _| {}).unwrap();
 }
