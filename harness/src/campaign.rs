@@ -372,6 +372,11 @@ pub struct Shortcut {
     pub z: Option<f64>,
     /// Agree within two combined standard errors.
     pub agree: Option<bool>,
+    /// |difference| / combined SE with each run's SE the larger of its
+    /// reported SE and the SE from the spread of its independent window
+    /// means (correlations longer than the estimators see show here).
+    #[serde(default)]
+    pub z_windows: Option<f64>,
 }
 
 /// Cost of the campaign at one precision.
@@ -462,6 +467,15 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
             .as_ref()
             .map(|c| (c.mean, c.se, c.window_start - r.start_s))
     };
+    let se_max = |r: &RunResult| {
+        r.check.as_ref().map(|c| {
+            if c.se_windows.is_finite() {
+                c.se.max(c.se_windows)
+            } else {
+                c.se
+            }
+        })
+    };
     let mut shortcut = Vec::new();
     let mut direct_vols: Vec<f64> = vec![0.0];
     direct_vols.extend(plan.direct.iter().map(|d| d.1.volume_nl));
@@ -475,9 +489,16 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
         } else {
             runs.iter().find(|r| r.role == "direct" && r.volume_nl == v)
         };
+        let (bw, dw) = (b.and_then(se_max), d.and_then(se_max));
         let (b, d) = (b.and_then(stat), d.and_then(stat));
         let z = match (b, d) {
             (Some(b), Some(d)) => Some((b.0 - d.0).abs() / (b.1 * b.1 + d.1 * d.1).sqrt()),
+            _ => None,
+        };
+        let z_windows = match (b, d, bw, dw) {
+            (Some(b), Some(d), Some(eb), Some(ed)) => {
+                Some((b.0 - d.0).abs() / (eb * eb + ed * ed).sqrt())
+            }
             _ => None,
         };
         shortcut.push(Shortcut {
@@ -486,6 +507,7 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
             direct: d,
             z,
             agree: z.map(|z| z <= 2.0),
+            z_windows,
         });
     }
     // Cost: each run's needed window at precision P from its measured
@@ -631,8 +653,8 @@ pub fn markdown(s: &Summary, command: &str) -> String {
         }
     }
     let _ = writeln!(o, "\n## Branched against direct\n");
-    let _ = writeln!(o, "| V_b [nl] | branched: torque +- SE [N m], transient [s] | direct: torque +- SE, transient | z | within 2 SE |");
-    let _ = writeln!(o, "|---:|---|---|---:|---|");
+    let _ = writeln!(o, "| V_b [nl] | branched: torque +- SE [N m], transient [s] | direct: torque +- SE, transient | z | within 2 SE | z, each SE at least that of its window means |");
+    let _ = writeln!(o, "|---:|---|---|---:|---|---:|");
     let f = |x: &Option<(f64, f64, f64)>| match x {
         Some((m, e, t)) => format!("{m:.5} +- {e:.5}, {t:.2}"),
         None => "-".into(),
@@ -640,14 +662,15 @@ pub fn markdown(s: &Summary, command: &str) -> String {
     for c in &s.shortcut {
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             c.volume_nl,
             f(&c.branched),
             f(&c.direct),
             c.z.map(|z| format!("{z:.2}")).unwrap_or("-".into()),
             c.agree
                 .map(|a| if a { "yes" } else { "no" }.to_string())
-                .unwrap_or("-".into())
+                .unwrap_or("-".into()),
+            c.z_windows.map(|z| format!("{z:.2}")).unwrap_or("-".into())
         );
     }
     let _ = writeln!(o, "\n## Cost per precision\n");
