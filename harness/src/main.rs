@@ -422,6 +422,29 @@ fn case_volumes(
         .collect()
 }
 
+/// Each volume with the run's duration through the checks of the case
+/// fields they override (`contact.bridge.volume`, `time.duration`), before
+/// any work starts.
+fn check_runs(
+    case: &wetcell::case::Case,
+    volumes_m3: &[f64],
+    duration_s: Option<f64>,
+) -> Result<()> {
+    let d = duration_s.unwrap_or(case.spec.time.duration);
+    for &v in volumes_m3 {
+        case.with_run(
+            v,
+            d,
+            &format!(
+                "--vb {} / --duration {} s",
+                units::format_volume_nl(v),
+                units::fmt_num(d)
+            ),
+        )?;
+    }
+    Ok(())
+}
+
 /// The volumes of a sweep or campaign, m^3: `--vb`, else the profile's
 /// default sweep, else the case's own volume.
 fn sweep_volumes(case: &wetcell::case::Case, vb: &[String]) -> Result<Vec<f64>> {
@@ -540,6 +563,7 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
     }
     let case = profiles::load(&a.profile)?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
+    check_runs(&case, &volumes_m3, a.duration)?;
     let cores = threads(a.cores);
     let opts = sweep::SweepOptions {
         profile: a.profile.clone(),
@@ -726,6 +750,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     let case = profiles::load(&a.profile)?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
     let direct_m3 = case_volumes(&case, &a.direct, "--direct", None)?;
+    check_runs(&case, &volumes_m3, Some(a.max_duration))?;
     let cores = threads(a.cores);
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
@@ -1076,6 +1101,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             } else {
                 case_volumes(&case, &vb, "--vb", args.duration)?
             };
+            check_runs(&case, &vols, args.duration)?;
             let t = threads(args.threads);
             let duration = args.duration.unwrap_or(case.spec.time.duration);
             let cell = shearcell::Cell::of(&case)?;
@@ -1189,6 +1215,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             } else {
                 case_volumes(&case, &vb, "--vb", args.duration)?
             };
+            check_runs(&case, &vols, args.duration)?;
             let t = threads(args.threads);
             println!("native engine only; LIGGGHTS and YADE: not asked (`--code native,liggghts,yade` runs them too, on full 360 degree profiles such as crosscode-smoke)");
             let state = match &args.state {
