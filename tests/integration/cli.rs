@@ -298,3 +298,54 @@ fn report_out_never_writes_into_a_run_directory_or_over_other_files() {
         "keep"
     );
 }
+
+#[test]
+fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let store = dir.path().join("store");
+    for (args, field) in [
+        (
+            vec!["run", "--profile", "smoke", "--duration", "nan"],
+            "time.duration",
+        ),
+        (
+            vec!["run", "--profile", "smoke", "--duration", "1e300"],
+            "time.duration",
+        ),
+        (
+            vec!["run", "--profile", "smoke", "--vb=-3nl"],
+            "contact.bridge.volume",
+        ),
+        (
+            vec!["run", "--profile", "smoke", "--vb", "14ml"],
+            "contact.bridge.volume",
+        ),
+    ] {
+        let mut a = args.clone();
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = wetcell(&a);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(&format!("field `{field}`")), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: work started");
+    }
+    let o = wetcell(&[
+        "campaign",
+        "--profile",
+        "smoke",
+        "--store",
+        store.to_str().unwrap(),
+        "--max-duration",
+        "1e300",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("steps: expected at most 1e10"), "{err}");
+    // Nothing prepared.
+    let states = store.join("states");
+    assert!(
+        !states.exists() || std::fs::read_dir(&states).unwrap().next().is_none(),
+        "a state was prepared"
+    );
+}
