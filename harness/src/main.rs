@@ -396,30 +396,19 @@ fn threads(t: Option<usize>) -> usize {
 }
 
 fn parse_vb(text: &str) -> Result<f64> {
-    units::parse_volume(text)
-        .map_err(|e| anyhow::anyhow!("--vb {text}: {e} (for example --vb 14nl)"))
+    parse_volume_flag(text, "--vb")
 }
 
-/// `--vb` values through the checks of the case field they override
-/// (`contact.bridge.volume`), with the case's duration or `duration_s`.
-fn case_volumes(
-    case: &wetcell::case::Case,
-    vb: &[String],
-    flag: &str,
-    duration_s: Option<f64>,
-) -> Result<Vec<f64>> {
-    vb.iter()
-        .map(|text| {
-            let v = units::parse_volume(text)
-                .map_err(|e| anyhow::anyhow!("{flag} {text}: {e} (for example {flag} 14nl)"))?;
-            case.with_run(
-                v,
-                duration_s.unwrap_or(case.spec.time.duration),
-                &format!("{flag} {text}"),
-            )?;
-            Ok(v)
-        })
-        .collect()
+/// A volume flag's value with its unit, m^3 (checked against the case by
+/// [`check_runs`]).
+fn parse_volume_flag(text: &str, flag: &str) -> Result<f64> {
+    units::parse_volume(text)
+        .map_err(|e| anyhow::anyhow!("{flag} {text}: {e} (for example {flag} 14nl)"))
+}
+
+/// The values of a volume flag, m^3.
+fn parse_volumes(vb: &[String], flag: &str) -> Result<Vec<f64>> {
+    vb.iter().map(|t| parse_volume_flag(t, flag)).collect()
 }
 
 /// Each volume with the run's duration through the checks of the case
@@ -456,7 +445,7 @@ fn sweep_volumes(case: &wetcell::case::Case, vb: &[String]) -> Result<Vec<f64>> 
     if vb.is_empty() {
         Ok(vec![case.bridge_volume])
     } else {
-        case_volumes(case, &vb, "--vb", None)
+        parse_volumes(&vb, "--vb")
     }
 }
 
@@ -749,8 +738,9 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     store.checkpoint_wall_s = a.checkpoint_every;
     let case = profiles::load(&a.profile)?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
-    let direct_m3 = case_volumes(&case, &a.direct, "--direct", None)?;
+    let direct_m3 = parse_volumes(&a.direct, "--direct")?;
     check_runs(&case, &volumes_m3, Some(a.max_duration))?;
+    check_runs(&case, &direct_m3, Some(a.max_duration))?;
     let cores = threads(a.cores);
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
@@ -1099,7 +1089,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let vols: Vec<f64> = if vb.is_empty() {
                 vec![case.bridge_volume]
             } else {
-                case_volumes(&case, &vb, "--vb", args.duration)?
+                parse_volumes(&vb, "--vb")?
             };
             check_runs(&case, &vols, args.duration)?;
             let t = threads(args.threads);
@@ -1213,7 +1203,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let vols: Vec<f64> = if vb.is_empty() {
                 vec![case.bridge_volume]
             } else {
-                case_volumes(&case, &vb, "--vb", args.duration)?
+                parse_volumes(&vb, "--vb")?
             };
             check_runs(&case, &vols, args.duration)?;
             let t = threads(args.threads);

@@ -1071,9 +1071,9 @@ pub fn check_state(st: &State, case: &Case, path: &Path) -> Result<()> {
             bail!(
                 "{}: radius_m {} lies outside the case's size distribution [{}, {}] m",
                 at(),
-                fmt_g(p.radius),
-                fmt_g(r_lo),
-                fmt_g(r_hi)
+                crate::units::fmt_num(p.radius),
+                crate::units::fmt_num(r_lo),
+                crate::units::fmt_num(r_hi)
             );
         }
         let x = p.position;
@@ -1082,14 +1082,14 @@ pub fn check_state(st: &State, case: &Case, path: &Path) -> Result<()> {
             bail!(
                 "{}: position [{}, {}, {}] m (r = {} m) lies outside the cell: expected {} <= r <= {} m and {} <= z <= {} m",
                 at(),
-                fmt_g(x.x),
-                fmt_g(x.y),
-                fmt_g(x.z),
-                fmt_g(rho),
-                fmt_g(rho_lo),
-                fmt_g(rho_hi),
-                fmt_g(z_lo),
-                fmt_g(z_hi)
+                crate::units::fmt_num(x.x),
+                crate::units::fmt_num(x.y),
+                crate::units::fmt_num(x.z),
+                crate::units::fmt_num(rho),
+                crate::units::fmt_num(rho_lo),
+                crate::units::fmt_num(rho_hi),
+                crate::units::fmt_num(z_lo),
+                crate::units::fmt_num(z_hi)
             );
         }
     }
@@ -1128,7 +1128,7 @@ pub fn check_state(st: &State, case: &Case, path: &Path) -> Result<()> {
                                 q.id,
                                 j + 1,
                                 overlap,
-                                fmt_g(d)
+                                crate::units::fmt_num(d)
                             );
                         }
                     }
@@ -1145,10 +1145,6 @@ fn sha256_hex(text: &str) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
-}
-
-fn fmt_g(x: f64) -> String {
-    crate::units::fmt_num(x)
 }
 
 /// Refuse a run directory that holds another run (or any files): a new run

@@ -165,20 +165,21 @@ pub(super) fn check(case: &Case, loc: &Locator) -> Vec<Diagnostic> {
                 ),
             );
         }
-        for (field, v, what) in [
-            ("wall_thickness", cell.wall_thickness, "a wall layer"),
-            ("fill_height", cell.fill_height, "the fill"),
+        for (field, v, what, need) in [
+            (
+                "wall_thickness",
+                cell.wall_thickness,
+                "a wall layer",
+                case.d_min,
+            ),
+            ("fill_height", cell.fill_height, "the fill", case.d_max),
             (
                 "insert_layer_height",
                 cell.insert_layer_height,
                 "the insertion layer",
+                case.d_max,
             ),
         ] {
-            let need = if field == "wall_thickness" {
-                case.d_min
-            } else {
-                case.d_max
-            };
             if v < need {
                 bad(
                     g(field),
