@@ -18,6 +18,8 @@
 #![warn(missing_docs)]
 
 pub mod dump;
+pub mod family;
+pub mod lammps;
 pub mod liggghts;
 pub mod quote;
 pub mod yade;

@@ -23,14 +23,13 @@
 //! boundaries, Willett bridges, a normal force clipped at zero, motions that
 //! translate and rotate at once.
 
-use crate::dump;
 use crate::{
-    AdapterError, Code, Job, Outputs, SnapContact, SnapParticle, Snapshot, TorqueTable, Trajectory,
+    AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, BridgeLaw, DVec3, Motion, Wall};
+use wetcell_engine::{Boundary, BridgeLaw, DVec3};
 
 /// The LIGGGHTS adapter.
 #[derive(Clone, Debug)]
@@ -52,24 +51,7 @@ impl Default for Liggghts {
     }
 }
 
-/// The loop time of the last `run` of a LIGGGHTS log (`Loop time of T on P
-/// procs for N steps with M atoms`): T in s and N; `None` without such a line.
-/// This is the time stepping took, without start-up and input.
-pub fn loop_time(log: &str) -> Option<(f64, u64)> {
-    log.lines().rev().find_map(|l| {
-        let rest = l.trim().strip_prefix("Loop time of ")?;
-        let mut w = rest.split_whitespace();
-        let t: f64 = w.next()?.parse().ok()?;
-        let steps = rest
-            .split(" for ")
-            .nth(1)?
-            .split_whitespace()
-            .next()?
-            .parse()
-            .ok()?;
-        Some((t, steps))
-    })
-}
+pub use crate::family::loop_time;
 
 /// The log file a run writes in its directory.
 pub const LOG: &str = "log.liggghts";
@@ -147,96 +129,20 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "hooke/stiffness does not clip the normal force at zero",
         ));
     }
-    let mut omegas = Vec::new();
-    for p in &job.particles {
-        if let Motion::Prescribed { velocity, omega_z } = p.motion {
-            if velocity != DVec3::ZERO && omega_z != 0.0 {
-                return Err(unsupported(
-                    job,
-                    "a prescribed motion that both translates and rotates is not translated",
-                ));
-            }
-            if omega_z != 0.0 {
-                omegas.push(omega_z);
-            }
-        }
-    }
-    if omegas.iter().any(|&w| w != omegas[0]) {
-        return Err(unsupported(job, "prescribed rotations must share one rate"));
-    }
+    crate::family::check_motions(job, &|w| unsupported(job, w))?;
     if let Some(what) = crate::spring_limit_mismatch(job, "LIGGGHTS") {
         return Err(unsupported(job, what));
-    }
-    if job.particles.is_empty() {
-        return Err(unsupported(job, "no particles"));
     }
     Ok(())
 }
 
-fn g(x: f64) -> String {
-    format!("{x:e}")
-}
+use crate::family::g;
+pub use crate::family::PrimitivePlane;
 
-/// A plane wall as a LIGGGHTS primitive: the axis (0, 1, 2 for x, y, z) and
-/// the position of the plane on it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PrimitivePlane {
-    /// Axis of the normal: 0 x, 1 y, 2 z.
-    pub axis: usize,
-    /// Position of the plane on that axis, m.
-    pub position: f64,
-}
-
-impl PrimitivePlane {
-    /// The wall style of `fix wall/gran ... primitive type 1 <style> <pos>`.
-    pub fn style(&self) -> &'static str {
-        ["xplane", "yplane", "zplane"][self.axis]
-    }
-}
-
-/// The job's walls as primitive planes (RESEARCH.md, case 4): planes whose
-/// normal is a coordinate axis, with every free particle's centre on the
-/// inside. A primitive plane pushes particles away from both of its sides;
-/// the native plane bounds a half space, so the two agree while centres stay
-/// inside. Anything else is refused with the reason.
+/// The job's walls as LIGGGHTS primitive planes (RESEARCH.md, case 4; see
+/// [`crate::family::planes`]).
 pub fn planes(job: &Job) -> Result<Vec<PrimitivePlane>, AdapterError> {
-    let mut out = Vec::new();
-    for (w, wall) in job.config.walls.iter().enumerate() {
-        let (point, normal) = match *wall {
-            Wall::Plane { point, normal } => (point, normal),
-            Wall::Cylinder { .. } => {
-                return Err(unsupported(
-                    job,
-                    format!("wall {w}: cylinder walls are not translated yet (LIGGGHTS' zcylinder primitive acts on both sides of the cylinder; untested)"),
-                ))
-            }
-        };
-        let n = normal.to_array();
-        let Some(axis) =
-            (0..3).find(|&k| n[k].abs() == 1.0 && (0..3).all(|j| j == k || n[j] == 0.0))
-        else {
-            return Err(unsupported(
-                job,
-                format!(
-                    "wall {w}: a plane with normal ({}, {}, {}): LIGGGHTS' primitive planes (xplane, yplane, zplane) have a coordinate axis as normal; other planes need an STL mesh, which is not translated",
-                    n[0], n[1], n[2]
-                ),
-            ));
-        };
-        for (k, p) in job.particles.iter().enumerate() {
-            if p.motion.is_free() && (p.position - point).dot(normal) <= 0.0 {
-                return Err(unsupported(
-                    job,
-                    format!("wall {w}: particle {k} starts with its centre behind the plane; LIGGGHTS' primitive plane acts on both sides, the native plane on its inside only"),
-                ));
-            }
-        }
-        out.push(PrimitivePlane {
-            axis,
-            position: point.to_array()[axis],
-        });
-    }
-    Ok(out)
+    crate::family::planes(job, "LIGGGHTS", &|w| unsupported(job, w))
 }
 
 /// The deck and data file of a job.
@@ -244,122 +150,9 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     check(job)?;
     let c = &job.config;
     let l = &c.laws;
-    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    let mut rmax: f64 = 0.0;
-    for p in &job.particles {
-        lo = lo.min(p.position);
-        hi = hi.max(p.position);
-        rmax = rmax.max(p.radius);
-    }
-    let margin = 20.0 * rmax.max(1e-6);
     let walls = planes(job)?;
-    for w in &walls {
-        // Keep every plane inside the box.
-        let mut a = lo.to_array();
-        let mut b = hi.to_array();
-        a[w.axis] = a[w.axis].min(w.position);
-        b[w.axis] = b[w.axis].max(w.position);
-        lo = DVec3::from_array(a);
-        hi = DVec3::from_array(b);
-    }
-    let (mut lo, mut hi) = match c.bounds {
-        Some(b) => b,
-        None => (lo - DVec3::splat(margin), hi + DVec3::splat(margin)),
-    };
-    // A box periodic in x and y (`boundary p p f`): the native domain
-    // [0, lx) x [0, ly), positions wrapped into it (the same particles: a
-    // shift by a period).
-    let periodic = match c.boundary {
-        Boundary::PeriodicXY { lx, ly } => {
-            (lo.x, hi.x, lo.y, hi.y) = (0.0, lx, 0.0, ly);
-            Some((lx, ly))
-        }
-        _ => None,
-    };
-    let wrap = |x: DVec3| match periodic {
-        Some((lx, ly)) => DVec3::new(x.x.rem_euclid(lx), x.y.rem_euclid(ly), x.z),
-        None => x,
-    };
-    let mut data = String::new();
-    let _ = writeln!(
-        data,
-        "wetcell job {} (generated)\n",
-        crate::quote::comment(&job.name)
-    );
-    let _ = writeln!(data, "{} atoms\n1 atom types\n", job.particles.len());
-    let _ = writeln!(
-        data,
-        "{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n",
-        g(lo.x),
-        g(hi.x),
-        g(lo.y),
-        g(hi.y),
-        g(lo.z),
-        g(hi.z)
-    );
-    let _ = writeln!(data, "Atoms\n");
-    for (k, p) in job.particles.iter().enumerate() {
-        let x = wrap(p.position);
-        let _ = writeln!(
-            data,
-            "{} 1 {} {} {} {} {}",
-            k + 1,
-            g(2.0 * p.radius),
-            g(p.density),
-            g(x.x),
-            g(x.y),
-            g(x.z)
-        );
-    }
-    let _ = writeln!(data, "\nVelocities\n");
-    for (k, p) in job.particles.iter().enumerate() {
-        // Moved atoms start with their prescribed velocity and spin (fix move
-        // sets them from step 1 on; the step-0 forces need them too).
-        let (v, w) = match p.motion {
-            Motion::Free => (p.velocity, p.spin),
-            Motion::Fixed => (DVec3::ZERO, DVec3::ZERO),
-            Motion::Prescribed { velocity, omega_z } => (
-                velocity + omega_z * DVec3::Z.cross(p.position),
-                DVec3::new(0.0, 0.0, omega_z),
-            ),
-        };
-        let _ = writeln!(
-            data,
-            "{} {} {} {} {} {} {}",
-            k + 1,
-            g(v.x),
-            g(v.y),
-            g(v.z),
-            g(w.x),
-            g(w.y),
-            g(w.z)
-        );
-    }
-    let free: Vec<String> = job
-        .particles
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.motion.is_free())
-        .map(|(k, _)| (k + 1).to_string())
-        .collect();
-    let ids = |f: &dyn Fn(&Motion) -> bool| -> Vec<String> {
-        job.particles
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| f(&p.motion))
-            .map(|(k, _)| (k + 1).to_string())
-            .collect()
-    };
-    let fixed = ids(&|m| !m.is_free());
-    let rotating = ids(&|m| matches!(m, Motion::Prescribed { omega_z, .. } if *omega_z != 0.0));
-    let omega = job
-        .particles
-        .iter()
-        .find_map(|p| match p.motion {
-            Motion::Prescribed { omega_z, .. } => Some(omega_z),
-            _ => None,
-        })
-        .unwrap_or(0.0);
+    let (data, periodic) = crate::family::data_file(job, &walls);
+    let free = crate::family::ids(job, &|m| m.is_free());
     let mut d = String::new();
     let _ = writeln!(
         d,
@@ -369,7 +162,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     for line in [
         "atom_style    granular",
         "atom_modify   map array",
-        if periodic.is_some() {
+        if periodic {
             "boundary      p p f"
         } else {
             "boundary      f f f"
@@ -439,14 +232,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
     }
     let _ = writeln!(d, "pair_coeff * *");
     let _ = writeln!(d, "timestep {}", g(c.dt));
-    let group = |d: &mut String, name: &str, ids: &[String]| {
-        // Long id lists in chunks (LIGGGHTS lines are limited in length).
-        // Repeating `group NAME id ...` adds to the group: no helper groups,
-        // which would run into LIGGGHTS' limit of 32 groups on large cells.
-        for chunk in ids.chunks(500) {
-            let _ = writeln!(d, "group {name} id {}", chunk.join(" "));
-        }
-    };
+    use crate::family::group;
     if !free.is_empty() {
         group(&mut d, "mobile", &free);
         let _ = writeln!(d, "fix integr mobile nve/sphere");
@@ -461,36 +247,7 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
             );
         }
     }
-    if !fixed.is_empty() {
-        group(&mut d, "walls", &fixed);
-        if c.exclude_non_free_pairs {
-            let _ = writeln!(d, "neigh_modify exclude group walls walls");
-        }
-    }
-    if !rotating.is_empty() {
-        group(&mut d, "rotating", &rotating);
-        let _ = writeln!(
-            d,
-            "fix spin rotating move rotate 0.0 0.0 0.0 0.0 0.0 1.0 {}",
-            g(2.0 * std::f64::consts::PI / omega)
-        );
-    }
-    for (k, p) in job.particles.iter().enumerate() {
-        if let Motion::Prescribed { velocity, omega_z } = p.motion {
-            if omega_z == 0.0 {
-                let _ = writeln!(d, "group pm{} id {}", k + 1, k + 1);
-                let _ = writeln!(
-                    d,
-                    "fix mv{} pm{} move linear {} {} {}",
-                    k + 1,
-                    k + 1,
-                    g(velocity.x),
-                    g(velocity.y),
-                    g(velocity.z)
-                );
-            }
-        }
-    }
+    crate::family::motions(&mut d, job);
     if let Some(e) = easo {
         // Every pair of equal spheres gets V_b from a per-particle liquid
         // content c: V_b = c V_p (1 - sqrt(3)/2) (RESEARCH.md, case 3).
@@ -504,80 +261,18 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
         let _ = writeln!(d, "set group all property/atom surfaceLiquidContent v_slc");
         let _ = writeln!(d, "fix_modify liquidtransfer integrate stop");
     }
-    let gv = c.gravity;
-    if gv.length() > 0.0 {
-        let u = gv.normalize();
-        let _ = writeln!(
-            d,
-            "fix grav all gravity {} vector {} {} {}",
-            g(gv.length()),
-            g(u.x),
-            g(u.y),
-            g(u.z)
-        );
-    }
+    crate::family::gravity(&mut d, job);
     let _ = writeln!(d, "thermo {}", job.steps.max(1));
     let _ = writeln!(d, "thermo_modify norm no lost ignore");
-    let every = job.every.max(1);
-    if job.trajectory {
-        let cols = "id x y z vx vy vz omegax omegay omegaz fx fy fz";
-        let _ = writeln!(d, "dump d1 all custom {every} {DUMP} {cols}");
-        let _ = writeln!(
-            d,
-            "dump_modify d1 sort id format \"%d{}\"",
-            " %.17g".repeat(12)
-        );
-    }
-    if !job.torque_groups.is_empty() {
-        // Torque about z on each group: sum of x fy - y fx + tqz (RESEARCH.md, case 2).
-        let _ = writeln!(d, "compute tq all property/atom tqx tqy tqz");
-        let _ = writeln!(d, "variable tz atom x*fy-y*fx+c_tq[3]");
-        let mut fields = vec!["$(step)".to_string()];
-        for (k, (_, members)) in job.torque_groups.iter().enumerate() {
-            let ids: Vec<String> = members.iter().map(|i| (i + 1).to_string()).collect();
-            group(&mut d, &format!("tg{k}"), &ids);
-            let _ = writeln!(d, "compute T{k} tg{k} reduce sum v_tz");
-            let _ = writeln!(d, "variable T{k} equal c_T{k}");
-            fields.push(format!("${{T{k}}}"));
-        }
-        let mut names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
-        if !job.momentum_group.is_empty() {
-            // L_z = m (x v_y - y v_x) + (2/5) m r^2 omega_z (RESEARCH.md, case 2).
-            let ids: Vec<String> = job
-                .momentum_group
-                .iter()
-                .map(|i| (i + 1).to_string())
-                .collect();
-            group(&mut d, "lgroup", &ids);
-            let _ = writeln!(d, "compute sp all property/atom radius omegaz");
-            let _ = writeln!(
-                d,
-                "variable lz atom mass*(x*vy-y*vx)+0.4*mass*c_sp[1]*c_sp[1]*c_sp[2]"
-            );
-            let _ = writeln!(d, "compute Lz lgroup reduce sum v_lz");
-            let _ = writeln!(d, "variable Lz equal c_Lz");
-            fields.push("${Lz}".into());
-            names.push("L_z");
-        }
-        let _ = writeln!(
-            d,
-            "fix tprint all print {every} \"{}\" file {TORQUE} screen no title \"# step {}\"",
-            fields.join(" "),
-            names.join(" ")
-        );
-    }
+    crate::family::trajectory_dump(&mut d, job, DUMP, "format");
+    // Torque about z on each group: sum of x fy - y fx + tqz (RESEARCH.md, case 2).
+    crate::family::torque_print(&mut d, job, TORQUE);
     if job.snapshot_every > 0 {
         // Particles, and every interaction with the force on its first atom
         // (pair/gran/local re-evaluates the forces at output time with the
         // end-of-step velocities: RESEARCH.md, dump local pitfall).
         let se = job.snapshot_every;
-        let cols = "id radius x y z vx vy vz omegax omegay omegaz";
-        let _ = writeln!(d, "dump snp all custom {se} {SNAP_PARTICLES} {cols}");
-        let _ = writeln!(
-            d,
-            "dump_modify snp sort id format \"%d{}\"",
-            " %.17g".repeat(10)
-        );
+        crate::family::particle_dump(&mut d, job, SNAP_PARTICLES, "format");
         let _ = writeln!(d, "compute pgl all pair/gran/local pos id force delta");
         let cols: Vec<String> = (1..=13).map(|k| format!("c_pgl[{k}]")).collect();
         let _ = writeln!(
@@ -676,7 +371,7 @@ impl Code for Liggghts {
         if job.trajectory {
             let p = dir.join(DUMP);
             let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
-            let frames = dump::parse(&p, &bytes)?;
+            let frames = crate::dump::parse(&p, &bytes)?;
             out.trajectory = Some(trajectory(job, &p, &frames)?);
         }
         if !job.torque_groups.is_empty() {
@@ -689,93 +384,12 @@ impl Code for Liggghts {
     }
 }
 
-/// The trajectory of a job from its dump frames (atom k+1 = particle k).
-pub fn trajectory(
-    job: &Job,
-    file: &Path,
-    frames: &[dump::Frame],
-) -> Result<Trajectory, AdapterError> {
-    let n = job.particles.len();
-    let expected = job.steps / job.every.max(1) + 1;
-    if frames.len() as u64 != expected {
-        return Err(AdapterError::Parse {
-            file: file.to_path_buf(),
-            line: 0,
-            message: format!(
-                "{} frames, expected {expected} (run cut short?)",
-                frames.len()
-            ),
-        });
-    }
-    let mut t = Trajectory::default();
-    for f in frames {
-        let col = |name: &str| {
-            f.col(name).ok_or_else(|| AdapterError::Parse {
-                file: file.to_path_buf(),
-                line: 0,
-                message: format!("frame of step {} has no column `{name}`", f.step),
-            })
-        };
-        let c: Vec<usize> = [
-            "id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "fx", "fy", "fz",
-        ]
-        .iter()
-        .map(|s| col(s))
-        .collect::<Result<_, _>>()?;
-        if f.rows.len() != n {
-            return Err(AdapterError::Parse {
-                file: file.to_path_buf(),
-                line: 0,
-                message: format!(
-                    "frame of step {} has {} atoms, the job {n}",
-                    f.step,
-                    f.rows.len()
-                ),
-            });
-        }
-        let v3 = |r: &Vec<f64>, k: usize| DVec3::new(r[c[k]], r[c[k + 1]], r[c[k + 2]]);
-        let mut pos = vec![DVec3::ZERO; n];
-        let mut vel = vec![DVec3::ZERO; n];
-        let mut spin = vec![DVec3::ZERO; n];
-        let mut force = vec![DVec3::ZERO; n];
-        let mut seen = vec![false; n];
-        for r in &f.rows {
-            let idf = r[c[0]];
-            let id = idf as usize;
-            if idf.fract() != 0.0 || id == 0 || id > n || seen[id - 1] {
-                return Err(AdapterError::Parse {
-                    file: file.to_path_buf(),
-                    line: 0,
-                    message: format!(
-                        "frame of step {} has atom id {idf} outside 1..={n} or twice",
-                        f.step
-                    ),
-                });
-            }
-            seen[id - 1] = true;
-            pos[id - 1] = v3(r, 1);
-            vel[id - 1] = v3(r, 4);
-            spin[id - 1] = v3(r, 7);
-            force[id - 1] = v3(r, 10);
-        }
-        t.t.push(f.step as f64 * job.config.dt);
-        t.pos.push(pos);
-        t.vel.push(vel);
-        t.spin.push(spin);
-        t.force.push(force);
-    }
-    Ok(t)
-}
+pub use crate::family::trajectory;
 
 /// Parse the `fix print` torque file: a `#` title line, then `step T0 T1 ...`,
 /// one row per output interval.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
     crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
-}
-
-fn read_dump(path: &Path) -> Result<Vec<dump::Frame>, AdapterError> {
-    let bytes = std::fs::read(path).map_err(|e| AdapterError::io(path, e))?;
-    dump::parse(path, &bytes)
 }
 
 /// Parse the snapshot dumps: particles (`dump custom id radius x y z vx vy
@@ -789,21 +403,7 @@ pub fn snapshots(
     particles: &Path,
     contacts: &Path,
 ) -> Result<Vec<Snapshot>, AdapterError> {
-    let pf = read_dump(particles)?;
-    let cf = read_dump(contacts)?;
-    let expected = job.steps / job.snapshot_every.max(1) + 1;
-    for (file, frames) in [(particles, &pf), (contacts, &cf)] {
-        if frames.len() as u64 != expected {
-            return Err(AdapterError::Parse {
-                file: file.to_path_buf(),
-                line: 0,
-                message: format!(
-                    "{} frames, expected {expected} (run cut short?)",
-                    frames.len()
-                ),
-            });
-        }
-    }
+    let (pf, cf) = crate::family::snapshot_frames(job, particles, contacts)?;
     let n = job.particles.len();
     let bad = |file: &Path, message: String| AdapterError::Parse {
         file: file.to_path_buf(),
@@ -814,63 +414,12 @@ pub fn snapshots(
     // Step 0 is left out: every code's snapshots are at k * snapshot_every,
     // k >= 1 (the native engine records interactions in a force stage).
     for (fp, fc) in pf.iter().zip(&cf).skip(1) {
-        if fp.step != fc.step {
-            return Err(bad(
-                contacts,
-                format!(
-                    "frame of step {} where {} has step {}",
-                    fc.step,
-                    particles.display(),
-                    fp.step
-                ),
-            ));
-        }
-        let names = [
-            "id", "radius", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
-        ];
-        let c: Vec<usize> = names
-            .iter()
-            .map(|s| {
-                fp.col(s).ok_or_else(|| {
-                    bad(
-                        particles,
-                        format!("frame of step {} has no column `{s}`", fp.step),
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        let index = |file: &Path, id: f64| -> Result<usize, AdapterError> {
-            let k = id as usize;
-            if id.fract() != 0.0 || k == 0 || k > n {
-                return Err(bad(
-                    file,
-                    format!("frame of step {}: atom id {id} outside 1..={n}", fp.step),
-                ));
-            }
-            Ok(k - 1)
-        };
+        let index = |file: &Path, id: f64| crate::family::atom_index(file, fp.step, id, n);
         let mut snap = Snapshot {
             t: fp.step as f64 * job.config.dt,
+            particles: crate::family::snapshot_particles(job, particles, fp)?,
             ..Default::default()
         };
-        let mut seen = vec![false; n];
-        for r in &fp.rows {
-            let v3 = |k: usize| DVec3::new(r[c[k]], r[c[k + 1]], r[c[k + 2]]);
-            let i = index(particles, r[c[0]])?;
-            if std::mem::replace(&mut seen[i], true) {
-                return Err(bad(
-                    particles,
-                    format!("frame of step {}: atom id {} twice", fp.step, i + 1),
-                ));
-            }
-            snap.particles.push(SnapParticle {
-                index: i,
-                radius: r[c[1]],
-                pos: v3(2),
-                vel: v3(5),
-                spin: v3(8),
-            });
-        }
         for r in &fc.rows {
             if r.len() != 13 {
                 return Err(bad(

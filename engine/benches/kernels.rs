@@ -57,6 +57,7 @@ fn packing(n_side: usize, layers: usize) -> (Config, Vec<ParticleInit>) {
                 damping: 0.0,
                 friction: 0.01,
                 limit: CoulombLimit::Total,
+                normal_in_limit: Default::default(),
             },
             bridge: BridgeLaw::None,
         },

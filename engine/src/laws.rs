@@ -86,6 +86,20 @@ pub enum CoulombLimit {
     Spring,
 }
 
+/// Which normal force sets the Coulomb limit `mu_p f`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalInLimit {
+    /// `f = max(f_n, 0)`: the repulsive part of the normal spring-dashpot
+    /// force; a contact pulled by its dashpot at the end of an impact has no
+    /// friction (MercuryDPM, LIGGGHTS, YADE).
+    #[default]
+    Repulsive,
+    /// `f = |f_n|`: the magnitude of the normal spring-dashpot force, so a
+    /// pulled contact keeps friction (LAMMPS 2021's `pair_style granular`,
+    /// `Fncrit = fabs(Fntot)` for the hooke model).
+    Magnitude,
+}
+
 /// Linear tangential spring with history plus dashpot, with a Coulomb limit
 /// (PARAMETERS.md, "tangential"; the paper's group's drivers):
 ///
@@ -110,6 +124,8 @@ pub struct TangentialLaw {
     pub friction: f64,
     /// What the Coulomb limit bounds.
     pub limit: CoulombLimit,
+    /// Which normal force sets the limit.
+    pub normal_in_limit: NormalInLimit,
 }
 
 impl TangentialLaw {
@@ -149,12 +165,17 @@ impl TangentialLaw {
     /// First part of [`TangentialLaw::force`]: the spring `xi` projected onto
     /// the tangent plane and advanced by `vt dt`, the force before the limit
     /// (`k_t xi + gamma_t v_t` for [`CoulombLimit::Total`], `k_t xi` for
-    /// [`CoulombLimit::Spring`]), its square and the limit `mu_p max(f_n, 0)`.
+    /// [`CoulombLimit::Spring`]), its square and the limit `mu_p max(f_n, 0)` (`mu_p |f_n|` with
+    /// [`NormalInLimit::Magnitude`]).
     #[inline(always)]
     pub fn trial(&self, xi: &mut DVec3, n: DVec3, vt: DVec3, f_n: f64, dt: f64) -> TangentialTrial {
         let proj = *xi - xi.dot(n) * n;
         *xi = proj + vt * dt;
-        let fmax = self.friction * f_n.max(0.0);
+        let fmax = self.friction
+            * match self.normal_in_limit {
+                NormalInLimit::Repulsive => f_n.max(0.0),
+                NormalInLimit::Magnitude => f_n.abs(),
+            };
         let f = match self.limit {
             CoulombLimit::Total => self.stiffness * *xi + self.damping * vt,
             CoulombLimit::Spring => self.stiffness * *xi,
@@ -736,6 +757,7 @@ mod tests {
     fn tangential_force_is_derivative_of_energy() {
         let law = TangentialLaw {
             limit: CoulombLimit::Total,
+            normal_in_limit: NormalInLimit::Repulsive,
             stiffness: 34.29,
             damping: 0.0,
             friction: 1e9,
@@ -903,6 +925,7 @@ mod tests {
     fn coulomb_limit_excludes_negative_normal_force() {
         let law = TangentialLaw {
             limit: CoulombLimit::Total,
+            normal_in_limit: NormalInLimit::Repulsive,
             stiffness: 100.0,
             damping: 0.0,
             friction: 0.5,

@@ -1547,6 +1547,7 @@ mod tests {
                     damping: 0.5e-3,
                     friction: 0.3,
                     limit: CoulombLimit::Total,
+                    normal_in_limit: Default::default(),
                 },
                 bridge: BridgeLaw::Willett(WillettLaw {
                     surface_tension: 0.02,

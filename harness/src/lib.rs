@@ -20,6 +20,7 @@ pub mod bench;
 pub mod campaign;
 pub mod case;
 pub mod checkpoint;
+pub mod codes;
 pub mod figures;
 pub mod gate;
 pub mod history;

@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
+use wetcell::codes::CodeName;
 use wetcell::{bench, micro, profiles, state, sweep, units};
 
 #[derive(Parser)]
@@ -34,7 +35,7 @@ enum Command {
         /// Directory for micro.csv and micro.json.
         #[arg(long, default_value = "wetcell-out/micro")]
         out: PathBuf,
-        /// Codes to run: native, liggghts (comma separated), or all.
+        /// Codes to run: native, liggghts, yade, lammps (comma separated), or all.
         #[arg(long, default_value = "native")]
         code: String,
     },
@@ -376,14 +377,6 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
-    }
-}
-
-/// An external code by name.
-fn external(name: &str) -> Box<dyn wetcell_adapters::Code> {
-    match name {
-        "yade" => Box::new(wetcell_adapters::yade::Yade::default()),
-        _ => Box::new(wetcell_adapters::liggghts::Liggghts::default()),
     }
 }
 
@@ -1095,22 +1088,27 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let t = threads(args.threads);
             let duration = args.duration.unwrap_or(case.spec.time.duration);
             let cell = shearcell::Cell::of(&case)?;
-            let mut codes: Vec<Box<dyn wetcell_adapters::Code>> = Vec::new();
+            let mut names = Vec::new();
             for c in &code {
-                match c.as_str() {
-                    "native" => codes.push(Box::new(wetcell::native::Native { threads: t })),
-                    name @ ("liggghts" | "yade") => {
-                        let c = external(name);
-                        match c.version() {
-                            Ok(v) => {
-                                println!("{name}: {v}");
-                                codes.push(c);
-                            }
-                            Err(e) => println!("skipped {name}: {e}"),
+                for n in CodeName::parse_list(c, "--code")? {
+                    if !names.contains(&n) {
+                        names.push(n);
+                    }
+                }
+            }
+            let mut codes: Vec<(CodeName, Box<dyn wetcell_adapters::Code>)> = Vec::new();
+            for name in names {
+                let c = name.open(t, 1);
+                if name.is_external() {
+                    match c.version() {
+                        Ok(v) => println!("{name}: {v}"),
+                        Err(e) => {
+                            println!("skipped {name}: {e}");
+                            continue;
                         }
                     }
-                    other => anyhow::bail!("--code {other}: expected native, liggghts or yade"),
                 }
+                codes.push((name, c));
             }
             let state = match &args.state {
                 Some(p) => p.clone(),
@@ -1122,28 +1120,15 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let mut skipped = Vec::new();
             for v in vols {
                 let base = shearcell::crosscode_job(&case, &st, v, duration)?;
-                // YADE runs YADE's laws (clipped normal force, its Willett
-                // law): the native engine runs them too, beside the profile's.
-                let yade_job = shearcell::yade_parity(&base);
-                let has_yade = codes.iter().any(|c| c.name() == "yade");
-                let mut plan: Vec<(&dyn wetcell_adapters::Code, &wetcell_adapters::Job, &str)> =
-                    Vec::new();
-                for c in &codes {
-                    if c.name() == "yade" {
-                        plan.push((c.as_ref(), &yade_job, "yade"));
-                    } else {
-                        plan.push((c.as_ref(), &base, "profile"));
-                        if c.name() == "native" && has_yade {
-                            plan.push((c.as_ref(), &yade_job, "yade"));
-                        }
-                    }
-                }
-                for (c, job, laws) in plan {
-                    let tag = if laws == "yade" && c.name() != "yade" {
-                        "-yadelaws"
-                    } else {
-                        ""
-                    };
+                // Every code runs its own laws; native also runs every
+                // other code's laws (codes::plan).
+                let present: Vec<CodeName> = codes.iter().map(|c| c.0).collect();
+                for (name, laws) in wetcell::codes::plan(&present) {
+                    let c = codes.iter().find(|c| c.0 == name).expect("planned").1.as_ref();
+                    let job = laws.apply(&base);
+                    let job = &job;
+                    let laws = laws.as_str();
+                    let tag = wetcell::codes::Laws::parse(laws, "laws")?.dir_tag(name);
                     let dir = out.join(format!("{}{tag}-vb-{}nl", c.name(), v * 1e12));
                     println!(
                         "running {} on `{}` ({} particles, {} steps) in {} ...",
@@ -1185,7 +1170,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for (v, c, laws, m, se, n, w) in &table {
                 println!("{v:>10} {c:>10} {laws:>8} {m:>14.5e} {se:>12.2e} {n:>8} {w:>10.1}");
             }
-            println!("(laws: `profile` = the case's laws, as LIGGGHTS runs them; `yade` = the normal force clipped at zero and YADE's Willett_analytic bridge, as YADE runs them)");
+            println!("({})", wetcell::codes::Laws::legend());
             println!("(full-cell torque of the walls on the material, eq. 8, mean over the second half; block-averaged standard error)");
             for s in &skipped {
                 println!("skipped: {s}");
@@ -1508,31 +1493,26 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
         },
         Command::Micro { case, out, code } => {
-            let codes: Vec<&str> = match code.as_str() {
-                "all" => vec!["native", "liggghts", "yade"],
-                c => c.split(',').collect(),
-            };
+            let all = code.trim() == "all";
+            let names = CodeName::parse_list(&code, "--code")?;
+            let codes: Vec<&str> = names.iter().map(|c| c.as_str()).collect();
             let mut rows = Vec::new();
             let mut skipped = Vec::new();
-            for c in &codes {
-                match *c {
-                    "native" => rows.extend(micro::run_all_native(case.as_deref())?),
-                    name @ ("liggghts" | "yade") => {
-                        let c = external(name);
-                        match c.version() {
-                            Ok(v) => {
-                                eprintln!("{name}: {v}");
-                                let (r, s) = micro::run_all_external(c.as_ref(), case.as_deref())?;
-                                rows.extend(r);
-                                skipped.extend(s);
-                            }
-                            Err(e) if code == "all" => eprintln!("skipped {name}: {e}"),
-                            Err(e) => return Err(e.into()),
-                        }
+            for &name in &names {
+                if name == CodeName::Native {
+                    rows.extend(micro::run_all_native(case.as_deref())?);
+                    continue;
+                }
+                let c = name.open(1, 1);
+                match c.version() {
+                    Ok(v) => {
+                        eprintln!("{name}: {v}");
+                        let (r, s) = micro::run_all_external(c.as_ref(), case.as_deref())?;
+                        rows.extend(r);
+                        skipped.extend(s);
                     }
-                    other => {
-                        anyhow::bail!("--code {other}: expected native, liggghts, yade or all")
-                    }
+                    Err(e) if all => eprintln!("skipped {name}: {e}"),
+                    Err(e) => return Err(e.into()),
                 }
             }
             if codes.len() > 1 {

@@ -153,6 +153,7 @@ fn spec(
                 damping: tangential.1,
                 friction: tangential.2,
                 coulomb_limit: Default::default(),
+                normal_in_limit: Default::default(),
             },
             bridge,
         },

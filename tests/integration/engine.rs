@@ -169,6 +169,7 @@ fn frictionless(
                 damping: 0.0,
                 friction: 0.0,
                 limit: CoulombLimit::Total,
+                normal_in_limit: Default::default(),
             },
             bridge: BridgeLaw::None,
         },

@@ -212,6 +212,22 @@ pub struct TangentialSpec {
     /// added while sticking: LIGGGHTS and YADE).
     #[serde(default)]
     pub coulomb_limit: CoulombLimitSpec,
+    /// Which normal force sets the limit: `repulsive` (`max(f_n, 0)`, the
+    /// default: MercuryDPM, LIGGGHTS, YADE) or `magnitude` (`|f_n|`, so a
+    /// contact pulled by its dashpot keeps friction: LAMMPS).
+    #[serde(default)]
+    pub normal_in_limit: NormalInLimitSpec,
+}
+
+/// Which normal force sets the Coulomb limit.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalInLimitSpec {
+    /// `max(f_n, 0)`.
+    #[default]
+    Repulsive,
+    /// `|f_n|` (LAMMPS 2021's pair granular).
+    Magnitude,
 }
 
 /// What the Coulomb limit of the tangential force bounds.
@@ -1274,6 +1290,10 @@ impl Case {
                     CoulombLimitSpec::Total => wetcell_engine::CoulombLimit::Total,
                     CoulombLimitSpec::Spring => wetcell_engine::CoulombLimit::Spring,
                 },
+                normal_in_limit: match c.tangential.normal_in_limit {
+                    NormalInLimitSpec::Repulsive => wetcell_engine::NormalInLimit::Repulsive,
+                    NormalInLimitSpec::Magnitude => wetcell_engine::NormalInLimit::Magnitude,
+                },
             },
             bridge: match &c.bridge {
                 BridgeSpec::None => wetcell_engine::BridgeLaw::None,
@@ -1443,6 +1463,15 @@ impl Case {
             },
             "what mu_p bounds: total (MercuryDPM) or spring (LIGGGHTS, YADE)",
         );
+        // Written only when not the default, so that the TOML (and the run
+        // keys hashed from it) of every case without it stays as it was.
+        if c.tangential.normal_in_limit == NormalInLimitSpec::Magnitude {
+            w.kv(
+                "normal_in_limit",
+                "\"magnitude\"",
+                "the limit from |f_n| (LAMMPS), not max(f_n, 0)",
+            );
+        }
         w.table("contact.bridge");
         match &c.bridge {
             BridgeSpec::None => w.kv("law", "\"none\"", "dry"),

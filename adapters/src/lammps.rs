@@ -1,0 +1,423 @@
+//! LAMMPS (Debian's `lammps`, 29 Sep 2021, GRANULAR package; command `lmp`).
+//!
+//! The linear laws of the native engine are `pair_style granular` with
+//! `hooke k_n eta_n tangential linear_history k_t x_gamma_t mu damping
+//! velocity` (`linear_nohistory x_gamma_t mu` when k_t = 0): a spring and an
+//! absolute dashpot (kg/s) in the normal direction, the tangential dashpot
+//! as the fraction `x_gamma_t = gamma_t / gamma_n` of the normal one, and a
+//! Coulomb limit on spring plus dashpot, `mu |F_n|` with the total normal
+//! force (native: `coulomb_limit = "total"`, `normal_in_limit =
+//! "magnitude"`); `limit_damping` clips the normal force at zero (native
+//! `clip_at_zero`). Plane walls on a coordinate axis are `fix wall/gran
+//! granular` with the same coefficients. Particles come from the data file
+//! shared with LIGGGHTS ([`crate::family`]). Research notes and checks:
+//! `adapters/lammps/RESEARCH.md`.
+//!
+//! Refused with the reason: liquid bridges (LAMMPS has no capillary law),
+//! a Coulomb limit on the spring alone or from the repulsive normal force
+//! only when the difference can matter, a tangential dashpot without a
+//! normal one, angular periodic boundaries, tilted planes and cylinders.
+
+use crate::family::{self, g, group};
+use crate::{AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use wetcell_engine::{Boundary, CoulombLimit, NormalInLimit};
+
+/// The LAMMPS adapter.
+#[derive(Clone, Debug)]
+pub struct Lammps {
+    /// The program (from `WETCELL_LAMMPS`, else `lmp` on PATH).
+    pub program: PathBuf,
+    /// MPI ranks: 1 runs the program directly, more under `mpirun -np N`
+    /// (from `WETCELL_MPIRUN`, else `mpirun` on PATH).
+    pub ranks: usize,
+}
+
+impl Default for Lammps {
+    fn default() -> Self {
+        Lammps {
+            program: crate::program("WETCELL_LAMMPS", "lmp"),
+            ranks: 1,
+        }
+    }
+}
+
+/// The log file a run writes in its directory.
+pub const LOG: &str = "log.lammps";
+
+const DECK: &str = "in.wetcell";
+const DATA: &str = "particles.data";
+const DUMP: &str = "dump.wetcell";
+const SCREEN: &str = "screen.txt";
+const TORQUE: &str = "torque.txt";
+const SNAP_PARTICLES: &str = "snap.particles";
+const SNAP_CONTACTS: &str = "snap.contacts";
+
+fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
+    AdapterError::Unsupported {
+        code: "lammps".into(),
+        job: job.name.clone(),
+        what: what.into(),
+    }
+}
+
+/// Check that LAMMPS can express the job exactly.
+pub fn check(job: &Job) -> Result<(), AdapterError> {
+    let c = &job.config;
+    let l = &c.laws;
+    planes(job)?;
+    if l.bridge.wet() {
+        return Err(unsupported(
+            job,
+            "LAMMPS has no liquid bridge law (pair granular's cohesion is JKR or DMT adhesion, not a capillary bridge): only dry jobs (0 nl)",
+        ));
+    }
+    if !matches!(
+        c.boundary,
+        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
+    ) {
+        return Err(unsupported(
+            job,
+            "periodic boundaries: LAMMPS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
+        ));
+    }
+    if let Boundary::PeriodicXY { .. } = c.boundary {
+        if c.bounds.is_some() || !job.torque_groups.is_empty() || job.snapshot_every > 0 {
+            return Err(unsupported(
+                job,
+                "a periodic x-y box is translated for plain runs only (no explicit bounds, torque groups or snapshots)",
+            ));
+        }
+    }
+    let t = &l.tangential;
+    if t.damping > 0.0 && l.normal.damping <= 0.0 {
+        return Err(unsupported(
+            job,
+            "pair granular's tangential damping is a fraction x_gamma_t of the normal damping: gamma_t > 0 needs gamma_0 > 0",
+        ));
+    }
+    let friction_matters = t.friction > 0.0 && t.friction.is_finite() && t.active();
+    if friction_matters && t.limit == CoulombLimit::Spring && t.damping > 0.0 {
+        return Err(unsupported(
+            job,
+            "LAMMPS bounds spring plus dashpot by the Coulomb limit; with gamma_t > 0 that differs from `coulomb_limit = \"spring\"`: run the LAMMPS laws (`coulomb_limit = \"total\"`, `normal_in_limit = \"magnitude\"`; the native engine runs them beside the profile's)",
+        ));
+    }
+    let pull_possible = l.normal.damping > 0.0 && !l.normal.clip_at_zero;
+    if friction_matters && pull_possible && t.normal_in_limit == NormalInLimit::Repulsive {
+        return Err(unsupported(
+            job,
+            "LAMMPS takes the Coulomb limit from |F_n|, the magnitude of the total normal force, so a contact pulled by its dashpot keeps friction; the job takes it from max(F_n, 0): set `normal_in_limit = \"magnitude\"` in [contact.tangential] for parity",
+        ));
+    }
+    family::check_motions(job, &|w| unsupported(job, w))?;
+    Ok(())
+}
+
+/// The job's walls as `fix wall/gran` planes ([`crate::family::planes`]).
+pub fn planes(job: &Job) -> Result<Vec<family::PrimitivePlane>, AdapterError> {
+    family::planes(job, "LAMMPS", &|w| unsupported(job, w))
+}
+
+/// The coefficients of the linear laws as `pair_coeff` and `fix wall/gran
+/// granular` take them: `hooke k_n eta_n tangential ... damping velocity
+/// [limit_damping]`.
+pub fn law_words(job: &Job) -> String {
+    let l = &job.config.laws;
+    let (n, t) = (&l.normal, &l.tangential);
+    let x = if t.damping > 0.0 {
+        t.damping / n.damping
+    } else {
+        0.0
+    };
+    // The Coulomb limit mu: an unbounded one as a large number (LAMMPS takes
+    // no infinity); mu = 0 with a dashpot still bounds the force to zero.
+    let mu = if t.friction.is_finite() {
+        t.friction
+    } else {
+        1e300
+    };
+    let tangential = if t.stiffness > 0.0 {
+        format!(
+            "linear_history {} {} {}",
+            g(t.stiffness),
+            g(x),
+            g(mu)
+        )
+    } else {
+        format!("linear_nohistory {} {}", g(x), g(mu))
+    };
+    format!(
+        "hooke {} {} tangential {tangential} damping velocity{}",
+        g(n.stiffness),
+        g(n.damping),
+        if n.clip_at_zero { " limit_damping" } else { "" }
+    )
+}
+
+/// The input deck and data file of a job.
+pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
+    check(job)?;
+    let c = &job.config;
+    let walls = planes(job)?;
+    let (data, periodic) = family::data_file(job, &walls);
+    let free = family::ids(job, &|m| m.is_free());
+    let mut d = String::new();
+    let _ = writeln!(
+        d,
+        "# wetcell job `{}`: generated deck (atom k+1 is particle k of the job)",
+        crate::quote::comment(&job.name)
+    );
+    for line in [
+        "units         si",
+        "atom_style    sphere",
+        "atom_modify   map array",
+        if periodic {
+            "boundary      p p f"
+        } else {
+            "boundary      f f f"
+        },
+        "newton        off",
+        "comm_modify   vel yes",
+    ] {
+        let _ = writeln!(d, "{line}");
+    }
+    let _ = writeln!(d, "read_data     {DATA}");
+    let _ = writeln!(d, "neighbor      {} bin", g(c.skin.max(1e-9)));
+    let _ = writeln!(d, "neigh_modify  delay 0");
+    let laws = law_words(job);
+    let _ = writeln!(d, "pair_style    granular");
+    let _ = writeln!(d, "pair_coeff    * * {laws}");
+    let _ = writeln!(d, "timestep      {}", g(c.dt));
+    if !free.is_empty() {
+        group(&mut d, "mobile", &free);
+        let _ = writeln!(d, "fix integr mobile nve/sphere");
+        // Plane walls act on free particles only, with the pair laws.
+        for (k, w) in walls.iter().enumerate() {
+            let (lo, hi) = if w.positive {
+                (g(w.position), "NULL".to_string())
+            } else {
+                ("NULL".to_string(), g(w.position))
+            };
+            let _ = writeln!(
+                d,
+                "fix wall{k} mobile wall/gran granular {laws} {} {lo} {hi}",
+                w.style()
+            );
+        }
+    }
+    family::motions(&mut d, job);
+    family::gravity(&mut d, job);
+    let _ = writeln!(d, "thermo {}", job.steps.max(1));
+    let _ = writeln!(d, "thermo_modify norm no lost ignore");
+    family::trajectory_dump(&mut d, job, DUMP, "format line");
+    family::torque_print(&mut d, job, TORQUE);
+    if job.snapshot_every > 0 {
+        // Particles, and every interaction within the sum of the radii: the
+        // ids (property/local), the normal force on i (pair/local fx fy fz,
+        // along x_i - x_j) and the tangential force on i (pair granular's
+        // single(): p1 p2 p3), the centre distance. Both locals walk the
+        // same neighbour list with the same cutoff, so their rows are the
+        // same pairs in the same order (checked by the parser: the distance
+        // of each row against the particle dump).
+        let se = job.snapshot_every;
+        family::particle_dump(&mut d, job, SNAP_PARTICLES, "format line");
+        let _ = writeln!(
+            d,
+            "compute pid all property/local patom1 patom2 cutoff radius"
+        );
+        let _ = writeln!(
+            d,
+            "compute pfr all pair/local dist fx fy fz p1 p2 p3 cutoff radius"
+        );
+        let _ = writeln!(
+            d,
+            "dump snc all local {se} {SNAP_CONTACTS} c_pid[1] c_pid[2] c_pfr[1] c_pfr[2] c_pfr[3] c_pfr[4] c_pfr[5] c_pfr[6] c_pfr[7]"
+        );
+        let _ = writeln!(
+            d,
+            "dump_modify snc format line \"%.0f %.0f{}\"",
+            " %.17g".repeat(7)
+        );
+    }
+    let _ = writeln!(d, "run {}", job.steps);
+    Ok((d, data))
+}
+
+impl Code for Lammps {
+    fn name(&self) -> &'static str {
+        "lammps"
+    }
+
+    fn version(&self) -> Result<String, AdapterError> {
+        let not_found = |why: String| AdapterError::NotFound {
+            code: "lammps".into(),
+            hint: why,
+        };
+        let out = Command::new(&self.program)
+            .args(["-log", "none", "-h"])
+            .stdin(Stdio::null())
+            .output()
+            .map_err(|_| {
+                not_found(format!(
+                    "`{}` cannot be started; install it with `apt-get install -y lammps` (as root) or set WETCELL_LAMMPS to the program",
+                    self.program.display()
+                ))
+            })?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        let version = text
+            .lines()
+            .find(|l| l.contains("Large-scale Atomic/Molecular Massively Parallel Simulator"))
+            .map(|l| l.trim().to_string())
+            .ok_or_else(|| {
+                not_found(format!(
+                    "`{} -h` printed no LAMMPS version line",
+                    self.program.display()
+                ))
+            })?;
+        if !text.contains("granular") {
+            return Err(not_found(format!(
+                "`{}` was built without the GRANULAR package (`-h` lists no pair style granular); Debian's `lammps` has it",
+                self.program.display()
+            )));
+        }
+        Ok(version)
+    }
+
+    fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
+        let (d, data) = deck(job)?;
+        for (name, text) in [(DECK, d), (DATA, data)] {
+            let p = dir.join(name);
+            std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
+        }
+        Ok(())
+    }
+
+    fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
+        let mut cmd = if self.ranks > 1 {
+            let mut c = Command::new(crate::program("WETCELL_MPIRUN", "mpirun"));
+            c.args(["-np", &self.ranks.to_string(), "--bind-to", "none"]);
+            c.arg(&self.program);
+            c
+        } else {
+            Command::new(&self.program)
+        };
+        cmd.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .env("OMP_NUM_THREADS", "1");
+        cmd.args(["-echo", "none", "-nocite", "-log", LOG, "-in", DECK]);
+        let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
+        // LAMMPS exits 1 after an ERROR line; some MPI aborts exit 0 with
+        // the error on the screen.
+        let error_line = tail.lines().any(|l| l.trim_start().starts_with("ERROR"));
+        if !status.success() || error_line {
+            return Err(AdapterError::Failed {
+                code: "lammps".into(),
+                status: status.to_string(),
+                dir: dir.to_path_buf(),
+                tail,
+            });
+        }
+        Ok(())
+    }
+
+    fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {
+        let mut out = Outputs::default();
+        if job.trajectory {
+            let p = dir.join(DUMP);
+            let frames = family::read_dump(&p)?;
+            out.trajectory = Some(family::trajectory(job, &p, &frames)?);
+        }
+        if !job.torque_groups.is_empty() {
+            out.torques = Some(torques(job, &dir.join(TORQUE))?);
+        }
+        if job.snapshot_every > 0 {
+            out.snapshots = snapshots(job, &dir.join(SNAP_PARTICLES), &dir.join(SNAP_CONTACTS))?;
+        }
+        Ok(out)
+    }
+}
+
+/// Parse the `fix print` torque file (as LIGGGHTS').
+pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
+    crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
+}
+
+/// Parse the snapshot dumps: particles (as LIGGGHTS') and interactions
+/// (`id_i id_j dist fx fy fz ft_x ft_y ft_z`, the normal force on i along
+/// `x_i - x_j` and the tangential force on i); the snapshots of steps `k *
+/// snapshot_every`, k >= 1. A row whose distance is not that of its two
+/// atoms in the particle dump (to 1e-9 relative) is an error: the two
+/// computes did not list the same pairs.
+pub fn snapshots(
+    job: &Job,
+    particles: &Path,
+    contacts: &Path,
+) -> Result<Vec<Snapshot>, AdapterError> {
+    let (pf, cf) = family::snapshot_frames(job, particles, contacts)?;
+    let n = job.particles.len();
+    let bad = |message: String| AdapterError::Parse {
+        file: contacts.to_path_buf(),
+        line: 0,
+        message,
+    };
+    let mut out = Vec::with_capacity(pf.len());
+    for (fp, fc) in pf.iter().zip(&cf).skip(1) {
+        let parts = family::snapshot_particles(job, particles, fp)?;
+        let mut pos = vec![None; n];
+        for p in &parts {
+            pos[p.index] = Some((p.pos, p.radius));
+        }
+        let mut snap = Snapshot {
+            t: fp.step as f64 * job.config.dt,
+            particles: parts,
+            ..Default::default()
+        };
+        for r in &fc.rows {
+            if r.len() != 9 {
+                return Err(bad(format!(
+                    "frame of step {} has {} columns, expected 9 (ids, dist, normal and tangential force)",
+                    fc.step,
+                    r.len()
+                )));
+            }
+            let i = family::atom_index(contacts, fc.step, r[0], n)?;
+            let j = family::atom_index(contacts, fc.step, r[1], n)?;
+            let (Some((xi, ri)), Some((xj, rj))) = (pos[i], pos[j]) else {
+                return Err(bad(format!(
+                    "frame of step {}: pair {} {} names an atom missing from the particle dump",
+                    fc.step,
+                    i + 1,
+                    j + 1
+                )));
+            };
+            let branch = xj - xi;
+            let dist = r[2];
+            if (branch.length() - dist).abs() > 1e-9 * dist.max(1e-300) {
+                return Err(bad(format!(
+                    "frame of step {}: pair {} {} at distance {dist:e} where the particle dump has {:e} (the pair and property computes listed different pairs)",
+                    fc.step,
+                    i + 1,
+                    j + 1,
+                    branch.length()
+                )));
+            }
+            let normal = wetcell_engine::DVec3::new(r[3], r[4], r[5]);
+            let tangential = wetcell_engine::DVec3::new(r[6], r[7], r[8]);
+            snap.contacts.push(SnapContact {
+                i,
+                j,
+                branch,
+                force: normal + tangential,
+                overlap: ri + rj - dist,
+            });
+        }
+        out.push(snap);
+    }
+    Ok(out)
+}
+
+/// The loop time of a LAMMPS log (as LIGGGHTS').
+pub use crate::family::loop_time;
