@@ -286,6 +286,10 @@ impl Code for Lammps {
         Ok(version)
     }
 
+    fn check(&self, job: &Job) -> Result<(), AdapterError> {
+        check(job)
+    }
+
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let (d, data) = deck(job)?;
         for (name, text) in [(DECK, d), (DATA, data)] {

@@ -209,6 +209,12 @@ pub trait Code {
     fn name(&self) -> &'static str;
     /// The program's version line (fails with [`AdapterError::NotFound`]).
     fn version(&self) -> Result<String, AdapterError>;
+    /// Whether the code can express `job` exactly (an
+    /// [`AdapterError::Unsupported`] naming what and why if not), without
+    /// running anything.
+    fn check(&self, _job: &Job) -> Result<(), AdapterError> {
+        Ok(())
+    }
     /// Write the input for `job` into `dir`.
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError>;
     /// Run the program in `dir` (on the input written for `job`).

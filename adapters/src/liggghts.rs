@@ -322,6 +322,10 @@ impl Code for Liggghts {
             })
     }
 
+    fn check(&self, job: &Job) -> Result<(), AdapterError> {
+        check(job)
+    }
+
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let (d, data) = deck(job)?;
         for (name, text) in [(DECK, d), (DATA, data)] {

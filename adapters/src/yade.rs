@@ -528,6 +528,10 @@ impl Code for Yade {
             })
     }
 
+    fn check(&self, job: &Job) -> Result<(), AdapterError> {
+        check(job)
+    }
+
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         for (name, text) in [(SCRIPT, script(job)?), (PARTICLES, particle_file(job))] {
             let p = dir.join(name);

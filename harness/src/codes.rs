@@ -14,6 +14,7 @@
 //!   from the magnitude of the total normal force ([`Laws::Lammps`]).
 
 use anyhow::{bail, Result};
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use wetcell_adapters::{Code, Job};
 use wetcell_engine::{BridgeLaw, CoulombLimit, NormalInLimit};
@@ -84,23 +85,42 @@ impl CodeName {
         self == CodeName::Native
     }
 
-    /// The code behind the common trait: native with `threads` threads, an
-    /// external program with `ranks` MPI ranks where it has them (LIGGGHTS,
-    /// LAMMPS; YADE runs one process).
-    pub fn open(self, threads: usize, ranks: usize) -> Box<dyn Code> {
+    /// The code behind the common trait, `width` wide: threads of the
+    /// native engine and of YADE, MPI ranks of LIGGGHTS and LAMMPS.
+    pub fn open(self, width: usize) -> Box<dyn Code> {
+        let width = width.max(1);
         match self {
-            CodeName::Native => Box::new(crate::native::Native {
-                threads: threads.max(1),
-            }),
+            CodeName::Native => Box::new(crate::native::Native { threads: width }),
             CodeName::Liggghts => Box::new(wetcell_adapters::liggghts::Liggghts {
-                ranks: ranks.max(1),
+                ranks: width,
                 ..Default::default()
             }),
-            CodeName::Yade => Box::new(wetcell_adapters::yade::Yade::default()),
+            CodeName::Yade => Box::new(wetcell_adapters::yade::Yade {
+                threads: width,
+                ..Default::default()
+            }),
             CodeName::Lammps => Box::new(wetcell_adapters::lammps::Lammps {
-                ranks: ranks.max(1),
+                ranks: width,
                 ..Default::default()
             }),
+        }
+    }
+
+    /// The unit of [`CodeName::open`]'s width: `thread` or `rank`.
+    pub fn width_unit(self) -> &'static str {
+        match self {
+            CodeName::Liggghts | CodeName::Lammps => "rank",
+            CodeName::Native | CodeName::Yade => "thread",
+        }
+    }
+
+    /// The width of a run with `threads` native threads: external codes run
+    /// one process of one thread in runs and sweeps.
+    pub fn run_width(self, threads: usize) -> usize {
+        if self.is_external() {
+            1
+        } else {
+            threads
         }
     }
 
@@ -130,7 +150,8 @@ fn names_or() -> String {
 }
 
 /// The contact laws a run uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Laws {
     /// The case's own laws.
     Profile,

@@ -160,7 +160,7 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         vb: Vec<String>,
         /// Codes (360 degree profiles only; missing ones are skipped).
-        #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
+        #[arg(long, default_value = "native,liggghts,yade,lammps", value_delimiter = ',')]
         code: Vec<String>,
         #[command(flatten)]
         args: ShearArgs,
@@ -1098,7 +1098,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             let mut codes: Vec<(CodeName, Box<dyn wetcell_adapters::Code>)> = Vec::new();
             for name in names {
-                let c = name.open(t, 1);
+                let c = name.open(name.run_width(t));
                 if name.is_external() {
                     match c.version() {
                         Ok(v) => println!("{name}: {v}"),
@@ -1127,8 +1127,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     let c = codes.iter().find(|c| c.0 == name).expect("planned").1.as_ref();
                     let job = laws.apply(&base);
                     let job = &job;
+                    // Native's twin of a peer's laws only where the peer can
+                    // run the job (LAMMPS: dry only).
+                    if let Some(peer) = present.iter().find(|p| {
+                        !name.is_external() && p.is_external() && p.own_laws() == laws && laws != wetcell::codes::Laws::Profile
+                    }) {
+                        if let Err(e) = peer.open(1).check(job) {
+                            println!("skipped {name} with {laws} laws on `{}`: {e}", job.name);
+                            continue;
+                        }
+                    }
+                    let tag = laws.dir_tag(name);
                     let laws = laws.as_str();
-                    let tag = wetcell::codes::Laws::parse(laws, "laws")?.dir_tag(name);
                     let dir = out.join(format!("{}{tag}-vb-{}nl", c.name(), v * 1e12));
                     println!(
                         "running {} on `{}` ({} particles, {} steps) in {} ...",
@@ -1192,7 +1202,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             };
             check_runs(&case, &vols, args.duration)?;
             let t = threads(args.threads);
-            println!("native engine only; LIGGGHTS and YADE: not asked (`--code native,liggghts,yade` runs them too, on full 360 degree profiles such as crosscode-smoke)");
+            println!("native engine only; LIGGGHTS, YADE and LAMMPS: not asked (`--code native,liggghts,yade,lammps` runs them too, on full 360 degree profiles such as crosscode-smoke)");
             let state = match &args.state {
                 Some(p) => p.clone(),
                 None => prepare(&profile, &out.join("prepare"), t)?,
@@ -1503,7 +1513,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     rows.extend(micro::run_all_native(case.as_deref())?);
                     continue;
                 }
-                let c = name.open(1, 1);
+                let c = name.open(1);
                 match c.version() {
                     Ok(v) => {
                         eprintln!("{name}: {v}");

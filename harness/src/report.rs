@@ -643,8 +643,11 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             Err(e) => band_error = Some(format!("coarse graining: {e}")),
         }
     }
-    let laws = if s.code == "yade" || dir.to_string_lossy().contains("-yadelaws-") {
+    let name = dir.to_string_lossy();
+    let laws = if s.code == "yade" || name.contains("-yadelaws-") {
         "yade"
+    } else if s.code == "lammps" || name.contains("-lammpslaws-") {
+        "lammps"
     } else {
         "profile"
     };

@@ -62,7 +62,9 @@ pub struct Resources {
 fn default_rate(code: &str) -> f64 {
     match code {
         "native" => 1.0e6,
-        "liggghts" => 0.6e6,
+        // LAMMPS measured here at 3.25e6 on the bench bed (issue 19): as
+        // LIGGGHTS, well below that.
+        "liggghts" | "lammps" => 0.6e6,
         _ => 0.2e6,
     }
 }
@@ -71,7 +73,7 @@ fn default_rate(code: &str) -> f64 {
 pub fn memory_mb(code: &str, particles: usize) -> u64 {
     let (base, per) = match code {
         "native" => (200.0, 4.0e3),
-        "liggghts" => (300.0, 8.0e3),
+        "liggghts" | "lammps" => (300.0, 8.0e3),
         _ => (500.0, 16.0e3),
     };
     (base + per * particles as f64 / 1e6).ceil() as u64

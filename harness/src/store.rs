@@ -125,13 +125,16 @@ impl RunSpec {
         self.until_steady.is_some() && other.until_steady.is_some() && self.key() == other.key()
     }
 
-    /// The run directory's name: `<code>[-yadelaws]-vb-<V>nl-r<k>` (the
-    /// report reads the laws from `-yadelaws-`).
+    /// The run directory's name: `<code>[-<laws>laws]-vb-<V>nl-r<k>`, the
+    /// tag when a code runs another code's laws (the report reads the laws
+    /// from it).
     pub fn label(&self) -> String {
-        let tag = if self.laws == "yade" && self.code != "yade" {
-            "-yadelaws"
-        } else {
-            ""
+        let tag = match (
+            crate::codes::CodeName::parse(&self.code, "run spec code"),
+            crate::codes::Laws::parse(&self.laws, "run spec laws"),
+        ) {
+            (Ok(c), Ok(l)) => l.dir_tag(c),
+            _ => "",
         };
         let role = match &self.role {
             Some(r) => format!("{r}-"),
@@ -870,17 +873,10 @@ fn execute_inner(
     )?;
     crate::shearcell::check_state(&st, &case, &st_path)?;
     let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
-    let job = if spec.laws == "yade" {
-        shearcell::yade_parity(&base)
-    } else {
-        base
-    };
-    let code: Box<dyn wetcell_adapters::Code> = match spec.code.as_str() {
-        "native" => Box::new(crate::native::Native { threads }),
-        "yade" => Box::new(wetcell_adapters::yade::Yade::default()),
-        "liggghts" => Box::new(wetcell_adapters::liggghts::Liggghts::default()),
-        other => bail!("run spec: unknown code `{other}`"),
-    };
+    let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
+    let job = laws.apply(&base);
+    let name = crate::codes::CodeName::parse(&spec.code, "run spec code")?;
+    let code = name.open(name.run_width(threads));
     let work = store.run_root(&spec.key()).join("work");
     if work.exists() {
         std::fs::remove_dir_all(&work)

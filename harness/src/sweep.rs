@@ -18,7 +18,8 @@ use crate::profiles;
 use crate::shearcell;
 use crate::state;
 use crate::store::{self, RunSpec, RunState, Store};
-use anyhow::{bail, Context, Result};
+use crate::codes::CodeName;
+use anyhow::{Context, Result};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -132,31 +133,25 @@ pub fn available_codes(case: &Case, codes: &[String]) -> Result<Availability> {
     let mut ok = Vec::new();
     let mut skipped = Vec::new();
     for c in codes {
-        match c.as_str() {
-            "native" => ok.push((
+        let name = CodeName::parse(c, "--codes")?;
+        if !name.is_external() {
+            ok.push((
                 "native".to_string(),
                 format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
-            )),
-            name @ ("liggghts" | "yade") => {
-                if cell.n != 1 {
-                    skipped.push(format!(
-                        "{name}: profile `{}` is a {} degree sector and {name} has no angular periodicity (use a 360 degree profile such as crosscode-smoke)",
-                        case.spec.name,
-                        360 / cell.n
-                    ));
-                    continue;
-                }
-                let code: Box<dyn wetcell_adapters::Code> = if name == "yade" {
-                    Box::new(wetcell_adapters::yade::Yade::default())
-                } else {
-                    Box::new(wetcell_adapters::liggghts::Liggghts::default())
-                };
-                match code.version() {
-                    Ok(v) => ok.push((name.to_string(), v)),
-                    Err(e) => skipped.push(format!("{name}: {e}")),
-                }
-            }
-            other => bail!("--codes {other}: expected native, liggghts or yade"),
+            ));
+            continue;
+        }
+        if cell.n != 1 && !name.has_angular_periodicity() {
+            skipped.push(format!(
+                "{name}: profile `{}` is a {} degree sector and {name} has no angular periodicity (use a 360 degree profile such as crosscode-smoke)",
+                case.spec.name,
+                360 / cell.n
+            ));
+            continue;
+        }
+        match name.open(1).version() {
+            Ok(v) => ok.push((name.to_string(), v)),
+            Err(e) => skipped.push(format!("{name}: {e}")),
         }
     }
     Ok((ok, skipped))
@@ -173,22 +168,44 @@ pub fn plan(
     log: &mut dyn FnMut(String),
 ) -> Result<Plan> {
     let case = profiles::load(&opts.profile)?;
-    let (codes, skipped) = available_codes(&case, &opts.codes)?;
+    let (codes, mut skipped) = available_codes(&case, &opts.codes)?;
     let state_path = prepared_state(store, &case, threads, log)?;
     let st = state::read(&state_path)?;
     let state_sha = st.hash();
     let case_sha = store::case_sha256(&case);
     let duration = opts.duration_s.unwrap_or(case.spec.time.duration);
-    let has_yade = codes.iter().any(|c| c.0 == "yade");
+    let names: Vec<CodeName> = codes
+        .iter()
+        .map(|c| CodeName::parse(&c.0, "--codes"))
+        .collect::<Result<_>>()?;
     let mut runs = Vec::new();
     for &v in &opts.volumes_m3 {
         for r in 0..opts.replicas.max(1) {
-            for (code, version) in &codes {
-                let mut laws = vec![if code == "yade" { "yade" } else { "profile" }];
-                if code == "native" && has_yade {
-                    laws.push("yade");
+            // Every code its own laws, native also the others' (codes::plan).
+            for (name, l) in crate::codes::plan(&names) {
+                let (code, version) = &codes[names.iter().position(|n| *n == name).expect("planned")];
+                // A code that cannot express this volume's job is left out
+                // with the reason, and so is native's twin of it.
+                let owner = if name.is_external() {
+                    Some(name)
+                } else if l != crate::codes::Laws::Profile {
+                    names
+                        .iter()
+                        .copied()
+                        .find(|c| c.is_external() && c.own_laws() == l)
+                } else {
+                    None
+                };
+                if let Some(peer) = owner {
+                    let job = l.apply(&shearcell::crosscode_job(&case, &st, v, duration)?);
+                    if let Err(e) = peer.open(1).check(&job) {
+                        if r == 0 {
+                            skipped.push(format!("{name} ({l} laws) at {} nl: {e}", v * 1e12));
+                        }
+                        continue;
+                    }
                 }
-                for l in laws {
+                {
                     let spec = RunSpec {
                         profile: opts.profile.clone(),
                         case: case.spec.name.clone(),

@@ -136,7 +136,7 @@ fn tiled_bed_is_the_same_bed_repeated() {
         state: state.clone(),
         steps: 10,
         tile,
-        yade_laws: false,
+        laws: wetcell::codes::Laws::Profile,
         dir: dir.path().join("r"),
     };
     let one = bench::bench_job(&spec(1)).unwrap();

@@ -29,7 +29,7 @@ pub fn result(m: &Measurement) -> Value {
             "work": m.spec.work,
             "code": m.spec.code,
             "width": m.spec.width.to_string(),
-            "yade_laws": m.spec.yade_laws.to_string(),
+            "laws": m.spec.laws.as_str(),
         },
         "wetcell": {
             "version": m.version,

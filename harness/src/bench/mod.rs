@@ -17,6 +17,7 @@ pub mod markdown;
 pub mod stats;
 
 use crate::case::{self, Case, Geometry};
+use crate::codes::{CodeName, Laws};
 use crate::profiles;
 use crate::setup;
 use crate::shearcell;
@@ -218,9 +219,9 @@ pub struct RunSpec {
     pub steps: u64,
     /// Bed only: copies of the bed in x and in y (1: as is).
     pub tile: usize,
-    /// Run YADE's laws (normal force clipped, its Willett bridge): the YADE
-    /// job, also run natively for the native/YADE pair.
-    pub yade_laws: bool,
+    /// The laws: a code's own ([`crate::codes::CodeName::own_laws`]); the
+    /// native engine also runs each peer's, for the native/peer pair.
+    pub laws: crate::codes::Laws,
     /// Run directory (external codes write their input and output there).
     pub dir: PathBuf,
 }
@@ -268,8 +269,7 @@ pub fn state_case(path: &Path, st: &state::State) -> Result<Case> {
     Ok(case::parse(&path.display().to_string(), &st.case_toml)?)
 }
 
-/// The job of a run spec: the same for every code (the YADE job when
-/// `yade_laws`).
+/// The job of a run spec: the same for every code, with the spec's laws.
 pub fn bench_job(spec: &RunSpec) -> Result<Job> {
     let st = state::read(&spec.state)?;
     let case = state_case(&spec.state, &st)?;
@@ -320,9 +320,7 @@ pub fn bench_job(spec: &RunSpec) -> Result<Job> {
             job
         }
     };
-    if spec.yade_laws {
-        job = shearcell::yade_parity(&job);
-    }
+    job = spec.laws.apply(&job);
     Ok(job)
 }
 
@@ -388,13 +386,18 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
                 version: format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
             })
         }
-        "liggghts" | "yade" => {
-            let code = external(&spec.code, spec.width);
+        "liggghts" | "yade" | "lammps" => {
+            let code = external(&spec.code, spec.width)?;
             let out = wetcell_adapters::run_job(code.as_ref(), &job, Some(&spec.dir))?;
-            let loop_s = if spec.code == "liggghts" {
-                let p = spec.dir.join(wetcell_adapters::liggghts::LOG);
+            let log = match spec.code.as_str() {
+                "liggghts" => Some(wetcell_adapters::liggghts::LOG),
+                "lammps" => Some(wetcell_adapters::lammps::LOG),
+                _ => None,
+            };
+            let loop_s = if let Some(log) = log {
+                let p = spec.dir.join(log);
                 let text = String::from_utf8_lossy(&std::fs::read(&p)?).into_owned();
-                let (t, n) = wetcell_adapters::liggghts::loop_time(&text)
+                let (t, n) = wetcell_adapters::family::loop_time(&text)
                     .with_context(|| format!("{}: no `Loop time` line", p.display()))?;
                 if n != job.steps {
                     bail!(
@@ -421,23 +424,13 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
                 version: out.version,
             })
         }
-        other => bail!("--codes: unknown code `{other}` (native, liggghts, yade)"),
+        other => bail!("--codes: unknown code `{other}` (native, liggghts, yade, lammps)"),
     }
 }
 
-/// An external code with `width` ranks (LIGGGHTS) or threads (YADE).
-pub fn external(code: &str, width: usize) -> Box<dyn Code> {
-    if code == "yade" {
-        Box::new(wetcell_adapters::yade::Yade {
-            threads: width,
-            ..Default::default()
-        })
-    } else {
-        Box::new(wetcell_adapters::liggghts::Liggghts {
-            ranks: width,
-            ..Default::default()
-        })
-    }
+/// An external code with `width` ranks (LIGGGHTS, LAMMPS) or threads (YADE).
+pub fn external(code: &str, width: usize) -> Result<Box<dyn Code>> {
+    Ok(CodeName::parse(code, "--codes")?.open(width))
 }
 
 /// One run of a measurement.
@@ -485,15 +478,14 @@ pub struct Measurement {
 impl Measurement {
     /// Label: code and width.
     pub fn label(&self) -> String {
-        let unit = match self.spec.code.as_str() {
-            "liggghts" => "rank",
-            _ => "thread",
-        };
+        let unit = CodeName::parse(&self.spec.code, "code")
+            .map(|c| c.width_unit())
+            .unwrap_or("thread");
         let s = if self.spec.width == 1 { "" } else { "s" };
-        let laws = if self.spec.yade_laws && self.spec.code == "native" {
-            " (YADE laws)"
+        let laws = if self.spec.laws != Laws::Profile && self.spec.code == "native" {
+            format!(" ({} laws)", self.spec.laws)
         } else {
-            ""
+            String::new()
         };
         format!("{} {} {unit}{s}{laws}", self.spec.code, self.spec.width)
     }
@@ -641,7 +633,11 @@ pub struct Parity {
 /// and integrates a leapfrog in another order, so it gets wider bounds.
 pub fn parity_tolerances(code: &str) -> (f64, f64) {
     match code {
+        // LAMMPS runs the same laws, but its relative tangential velocity
+        // takes the full radii and its wall torque the full radius (native:
+        // the contact point, r - delta/2): differences of order delta/r.
         "liggghts" => (1e-6, 1e-3),
+        "lammps" => (1e-5, 1e-3),
         _ => (1e-4, 5e-2),
     }
 }
@@ -657,7 +653,7 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
         state: state.to_path_buf(),
         steps,
         tile: 1,
-        yade_laws: code == "yade",
+        laws: CodeName::parse(code, "--codes")?.own_laws(),
         dir: dir.to_path_buf(),
     };
     let mut job = bench_job(&spec)?;
@@ -670,7 +666,7 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
         sim = native_sim(&leapfrog_start(&job, &sim), 1)?;
     }
     sim.run(steps)?;
-    let peer = external(code, 1);
+    let peer = external(code, 1)?;
     let out = wetcell_adapters::run_job(peer.as_ref(), &job, Some(dir))?;
     let traj = out
         .outputs
@@ -791,7 +787,7 @@ pub fn scaling(
             state: seed.to_path_buf(),
             steps,
             tile: t,
-            yade_laws: false,
+            laws: Laws::Profile,
             dir: dir.join(format!("scale-{n}")),
         };
         let m = measure(&spec, runs, 0)?;
@@ -1044,12 +1040,12 @@ impl BenchReport {
     pub fn derive(&mut self) {
         self.ratios.clear();
         self.speedup_2_over_1.clear();
-        let find = |work: Work, code: &str, width: usize, yade: bool| {
+        let find = |work: Work, code: &str, width: usize, laws: Laws| {
             self.measurements.iter().find(|m| {
                 m.spec.work == work
                     && m.spec.code == code
                     && m.spec.width == width
-                    && m.spec.yade_laws == yade
+                    && m.spec.laws == laws
             })
         };
         for work in [Work::Bed, Work::Shear] {
@@ -1058,9 +1054,9 @@ impl BenchReport {
                     continue;
                 }
                 let yade = m.spec.code == "yade";
-                // The native run of the same job (YADE's laws for YADE, where measured).
-                let n = find(work, "native", m.spec.width, yade)
-                    .or_else(|| find(work, "native", m.spec.width, false));
+                // The native run of the same job (the peer's laws, where measured).
+                let n = find(work, "native", m.spec.width, m.spec.laws)
+                    .or_else(|| find(work, "native", m.spec.width, Laws::Profile));
                 if let Some(n) = n {
                     self.ratios.push(Ratio {
                         work,
@@ -1072,8 +1068,8 @@ impl BenchReport {
                 }
             }
             if let (Some(a), Some(b)) = (
-                find(work, "native", 1, false),
-                find(work, "native", 2, false),
+                find(work, "native", 1, Laws::Profile),
+                find(work, "native", 2, Laws::Profile),
             ) {
                 self.speedup_2_over_1
                     .push((work, b.rate.median / a.rate.median));
@@ -1095,7 +1091,7 @@ pub struct Options {
     #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
     pub work: Vec<Work>,
     /// Codes (missing ones are skipped with the reason).
-    #[arg(long, default_value = "native,liggghts,yade", value_delimiter = ',')]
+    #[arg(long, default_value = "native,liggghts,yade,lammps", value_delimiter = ',')]
     pub codes: Vec<String>,
     /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
     #[arg(long, default_value = "1,2", value_delimiter = ',')]
@@ -1172,16 +1168,16 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     ));
     let mut available = vec![];
     for code in &o.codes {
-        match code.as_str() {
-            "native" => {}
-            "liggghts" | "yade" => match external(code, 1).version() {
-                Ok(v) => {
-                    prov.codes.push((code.clone(), v));
-                    available.push(code.clone());
-                }
-                Err(e) => report.skipped.push(format!("{code}: {e}")),
-            },
-            other => bail!("--codes: unknown code `{other}` (native, liggghts, yade)"),
+        let name = CodeName::parse(code, "--codes")?;
+        if !name.is_external() {
+            continue;
+        }
+        match name.open(1).version() {
+            Ok(v) => {
+                prov.codes.push((code.clone(), v));
+                available.push(code.clone());
+            }
+            Err(e) => report.skipped.push(format!("{code}: {e}")),
         }
     }
     for &work in &o.work {
@@ -1202,43 +1198,44 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                 }
             },
         };
-        let spec = |code: &str, width: usize, yade_laws: bool| RunSpec {
+        let spec = |code: &str, width: usize, laws: Laws| RunSpec {
             work,
             code: code.into(),
             width,
             state: state.clone(),
             steps,
             tile: 1,
-            yade_laws,
+            laws,
             dir: dir.join(format!(
                 "{work:?}-{code}-{width}{}",
-                if yade_laws { "-yadelaws" } else { "" }
+                CodeName::parse(code, "code")
+                    .map(|c| laws.dir_tag(c))
+                    .unwrap_or("")
             )),
         };
         // Which peers can express this work.
-        let mut peers = vec![];
+        let mut peers: Vec<CodeName> = vec![];
         for code in &available {
-            let job = bench_job(&spec(code, 1, code == "yade"))?;
-            let ok = if code == "liggghts" {
-                wetcell_adapters::liggghts::check(&job)
-            } else {
-                wetcell_adapters::yade::check(&job)
+            let name = CodeName::parse(code, "--codes")?;
+            let job = bench_job(&spec(code, 1, name.own_laws()))?;
+            let ok = match name {
+                CodeName::Liggghts => wetcell_adapters::liggghts::check(&job),
+                CodeName::Lammps => wetcell_adapters::lammps::check(&job),
+                _ => wetcell_adapters::yade::check(&job),
             };
             match ok {
-                Ok(()) => peers.push(code.clone()),
+                Ok(()) => peers.push(name),
                 Err(e) => report.skipped.push(format!("{}: {e}", work.label())),
             }
         }
+        let mut planned = peers.clone();
+        if o.codes.iter().any(|c| c == "native") {
+            planned.insert(0, CodeName::Native);
+        }
         for &width in &o.widths {
             let mut todo = vec![];
-            if o.codes.iter().any(|c| c == "native") {
-                todo.push(spec("native", width, false));
-                if peers.iter().any(|c| c == "yade") {
-                    todo.push(spec("native", width, true));
-                }
-            }
-            for c in &peers {
-                todo.push(spec(c, width, c == "yade"));
+            for (name, laws) in crate::codes::plan(&planned) {
+                todo.push(spec(name.as_str(), width, laws));
             }
             say(&format!(
                 "{}: width {width}: {} in turn, {} rounds ...",
@@ -1247,10 +1244,10 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                     .map(|s| format!(
                         "{}{}",
                         s.code,
-                        if s.yade_laws && s.code == "native" {
-                            " (YADE laws)"
+                        if s.laws != Laws::Profile && s.code == "native" {
+                            format!(" ({} laws)", s.laws)
                         } else {
-                            ""
+                            String::new()
                         }
                     ))
                     .collect::<Vec<_>>()
@@ -1278,7 +1275,7 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                 match parity(
                     work,
                     &state,
-                    c,
+                    c.as_str(),
                     o.parity_steps,
                     &dir.join(format!("parity-{work:?}-{c}")),
                 ) {
