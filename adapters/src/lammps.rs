@@ -140,12 +140,7 @@ pub fn law_words(job: &Job) -> String {
         1e300
     };
     let tangential = if t.stiffness > 0.0 {
-        format!(
-            "linear_history {} {} {}",
-            g(t.stiffness),
-            g(x),
-            g(mu)
-        )
+        format!("linear_history {} {} {}", g(t.stiffness), g(x), g(mu))
     } else {
         format!("linear_nohistory {} {}", g(x), g(mu))
     };
@@ -344,9 +339,19 @@ impl Code for Lammps {
     }
 }
 
-/// Parse the `fix print` torque file (as LIGGGHTS').
+/// Parse the `fix print` torque file (as LIGGGHTS'). LAMMPS' `fix print`
+/// also prints at the set-up of the run (step 0), where the other codes
+/// start at the first output interval: that row is left out.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
-    crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
+    let mut t = crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize + 1)?;
+    if t.t.first() == Some(&0.0) {
+        t.t.remove(0);
+        t.values.remove(0);
+        if !t.angular_momentum.is_empty() {
+            t.angular_momentum.remove(0);
+        }
+    }
+    Ok(t)
 }
 
 /// Parse the snapshot dumps: particles (as LIGGGHTS') and interactions

@@ -23,9 +23,7 @@
 //! boundaries, Willett bridges, a normal force clipped at zero, motions that
 //! translate and rotate at once.
 
-use crate::{
-    AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable,
-};
+use crate::{AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

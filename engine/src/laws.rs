@@ -935,4 +935,33 @@ mod tests {
         assert!(slide);
         assert_eq!(f, DVec3::ZERO);
     }
+
+    /// LAMMPS' limit, `mu |f_n|`: a contact pulled by its dashpot (f_n = -1 N)
+    /// keeps friction mu * 1 N; a pushed one is as with the repulsive limit.
+    #[test]
+    fn magnitude_limit_keeps_friction_while_the_dashpot_pulls() {
+        let law = TangentialLaw {
+            limit: CoulombLimit::Total,
+            normal_in_limit: NormalInLimit::Magnitude,
+            stiffness: 100.0,
+            damping: 0.0,
+            friction: 0.5,
+        };
+        let mut xi = DVec3::new(1e-1, 0.0, 0.0);
+        let (f, slide) = law.force(&mut xi, DVec3::Z, DVec3::ZERO, -1.0, 1e-5);
+        assert!(slide);
+        assert!((f.length() - 0.5).abs() < 1e-15, "{f:?}");
+        assert!((xi.length() - 0.5 / 100.0).abs() < 1e-15, "{xi:?}");
+        let repulsive = TangentialLaw {
+            normal_in_limit: NormalInLimit::Repulsive,
+            ..law
+        };
+        for f_n in [0.3, 2.0] {
+            let (mut a, mut b) = (DVec3::new(1e-1, 0.0, 0.0), DVec3::new(1e-1, 0.0, 0.0));
+            let fa = law.force(&mut a, DVec3::Z, DVec3::X * 1e-3, f_n, 1e-5);
+            let fb = repulsive.force(&mut b, DVec3::Z, DVec3::X * 1e-3, f_n, 1e-5);
+            assert_eq!(fa, fb);
+            assert_eq!(a, b);
+        }
+    }
 }

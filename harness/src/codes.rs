@@ -290,7 +290,9 @@ mod tests {
         for c in CodeName::ALL {
             assert_eq!(CodeName::parse(c.as_str(), "--code").unwrap(), c);
         }
-        let e = CodeName::parse("ligghts", "--code").unwrap_err().to_string();
+        let e = CodeName::parse("ligghts", "--code")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("--code ligghts") && e.contains("lammps"), "{e}");
         assert_eq!(CodeName::parse_list("all", "--code").unwrap().len(), 4);
         assert_eq!(

@@ -5,8 +5,8 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
 use wetcell::codes::CodeName;
+use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
 use wetcell::{bench, micro, profiles, state, sweep, units};
 
 #[derive(Parser)]
@@ -160,7 +160,11 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         vb: Vec<String>,
         /// Codes (360 degree profiles only; missing ones are skipped).
-        #[arg(long, default_value = "native,liggghts,yade,lammps", value_delimiter = ',')]
+        #[arg(
+            long,
+            default_value = "native,liggghts,yade,lammps",
+            value_delimiter = ','
+        )]
         code: Vec<String>,
         #[command(flatten)]
         args: ShearArgs,
@@ -1124,13 +1128,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 // other code's laws (codes::plan).
                 let present: Vec<CodeName> = codes.iter().map(|c| c.0).collect();
                 for (name, laws) in wetcell::codes::plan(&present) {
-                    let c = codes.iter().find(|c| c.0 == name).expect("planned").1.as_ref();
+                    let c = codes
+                        .iter()
+                        .find(|c| c.0 == name)
+                        .expect("planned")
+                        .1
+                        .as_ref();
                     let job = laws.apply(&base);
                     let job = &job;
                     // Native's twin of a peer's laws only where the peer can
                     // run the job (LAMMPS: dry only).
                     if let Some(peer) = present.iter().find(|p| {
-                        !name.is_external() && p.is_external() && p.own_laws() == laws && laws != wetcell::codes::Laws::Profile
+                        !name.is_external()
+                            && p.is_external()
+                            && p.own_laws() == laws
+                            && laws != wetcell::codes::Laws::Profile
                     }) {
                         if let Err(e) = peer.open(1).check(job) {
                             println!("skipped {name} with {laws} laws on `{}`: {e}", job.name);

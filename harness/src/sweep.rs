@@ -14,11 +14,11 @@
 //! never redone.
 
 use crate::case::Case;
+use crate::codes::CodeName;
 use crate::profiles;
 use crate::shearcell;
 use crate::state;
 use crate::store::{self, RunSpec, RunState, Store};
-use crate::codes::CodeName;
 use anyhow::{Context, Result};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -183,7 +183,8 @@ pub fn plan(
         for r in 0..opts.replicas.max(1) {
             // Every code its own laws, native also the others' (codes::plan).
             for (name, l) in crate::codes::plan(&names) {
-                let (code, version) = &codes[names.iter().position(|n| *n == name).expect("planned")];
+                let (code, version) =
+                    &codes[names.iter().position(|n| *n == name).expect("planned")];
                 // A code that cannot express this volume's job is left out
                 // with the reason, and so is native's twin of it.
                 let owner = if name.is_external() {

@@ -164,8 +164,8 @@ fn tiled_bed_is_the_same_bed_repeated() {
 fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
     let dir = tempfile::tempdir().unwrap();
     let state = small_bed(dir.path());
-    for code in ["liggghts", "yade"] {
-        if let Err(e) = bench::external(code, 1).version() {
+    for code in ["liggghts", "yade", "lammps"] {
+        if let Err(e) = bench::external(code, 1).unwrap().version() {
             assert!(std::env::var_os("CI").is_none(), "CI installs {code}: {e}");
             eprintln!("skipped: {e}");
             continue;
@@ -189,7 +189,7 @@ fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
 /// difference must stay below a tenth of that.
 #[test]
 fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_behind() {
-    if let Err(e) = bench::external("yade", 1).version() {
+    if let Err(e) = bench::external("yade", 1).unwrap().version() {
         assert!(std::env::var_os("CI").is_none(), "CI installs yade: {e}");
         eprintln!("skipped: {e}");
         return;

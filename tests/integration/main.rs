@@ -7,6 +7,7 @@ mod crosscode;
 mod determinism;
 mod engine;
 mod fuzz;
+mod lammps;
 mod liggghts;
 mod micro;
 mod output_corpus;

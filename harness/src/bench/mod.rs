@@ -1091,7 +1091,11 @@ pub struct Options {
     #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
     pub work: Vec<Work>,
     /// Codes (missing ones are skipped with the reason).
-    #[arg(long, default_value = "native,liggghts,yade,lammps", value_delimiter = ',')]
+    #[arg(
+        long,
+        default_value = "native,liggghts,yade,lammps",
+        value_delimiter = ','
+    )]
     pub codes: Vec<String>,
     /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
     #[arg(long, default_value = "1,2", value_delimiter = ',')]

@@ -1,0 +1,287 @@
+//! The LAMMPS adapter against the real program (Debian's `lammps`, installed
+//! by the test command; when it is missing these tests print why and pass,
+//! and `lammps_is_installed_for_ci` fails in CI).
+
+use wetcell::codes::{lammps_parity, CodeName};
+use wetcell::micro;
+use wetcell_adapters::lammps::{self, Lammps};
+use wetcell_adapters::{run_job, AdapterError, Code};
+
+fn lammps() -> Option<Lammps> {
+    let l = Lammps::default();
+    match l.version() {
+        Ok(_) => Some(l),
+        Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI installs LAMMPS (scripts/test.sh): {e}"
+            );
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+#[test]
+fn lammps_is_installed_for_ci() {
+    if std::env::var_os("CI").is_some() {
+        let v = Lammps::default()
+            .version()
+            .expect("CI installs LAMMPS (scripts/test.sh)");
+        assert!(v.contains("2021"), "{v}");
+    }
+}
+
+#[test]
+fn lammps_impacts_match_native_to_round_off() {
+    // The same scheme (velocity Verlet; the dashpot sees the half-step
+    // velocity) and the same normal law: the contact times and restitution
+    // coefficients agree with native far below the analytic tolerance.
+    let Some(l) = lammps() else { return };
+    crate::crosscode::assert_micro_matches_native(&l, "impact", 12, 1e-9);
+}
+
+/// Chung and Ooi's oblique impacts on a plane and the elastic-energy case,
+/// to the same tolerances as native (the rows' own, stated in micro.rs).
+/// LAMMPS' wall takes the full radius as lever arm and for the contact-point
+/// velocity (native: r - delta/2), which is the rigid-sphere theory of the
+/// analytic values: its rows are closer to them than native's.
+#[test]
+fn lammps_oblique_impacts_and_the_elastic_case_pass_as_native_does() {
+    let Some(l) = lammps() else { return };
+    for (filter, n) in [("oblique", 24), ("energy", 1)] {
+        let (rows, skipped) = micro::run_all_external(&l, Some(filter)).unwrap();
+        assert!(skipped.is_empty(), "{skipped:?}");
+        assert_eq!(rows.len(), n, "{filter}");
+        for r in &rows {
+            assert!(r.pass, "{r:?}");
+            assert_eq!(r.code, "lammps");
+        }
+    }
+}
+
+#[test]
+fn cases_lammps_cannot_express_are_skipped_with_the_reason() {
+    let Some(l) = lammps() else { return };
+    let (rows, skipped) = micro::run_all_external(&l, Some("pulloff-easo")).unwrap();
+    assert!(rows.is_empty());
+    assert_eq!(skipped.len(), 2);
+    assert!(
+        skipped
+            .iter()
+            .all(|s| s.reason.contains("no liquid bridge law") && s.reason.contains("dry")),
+        "{skipped:?}"
+    );
+    let (_, skipped) = micro::run_all_external(&l, Some("seam")).unwrap();
+    assert!(
+        skipped.iter().all(|s| s.reason.contains("periodic")),
+        "{skipped:?}"
+    );
+}
+
+#[test]
+fn missing_lammps_says_how_to_install_it() {
+    let l = Lammps {
+        program: "/nonexistent/lmp".into(),
+        ..Default::default()
+    };
+    let e = l.version().unwrap_err().to_string();
+    assert!(
+        e.contains("apt-get install -y lammps") && e.contains("WETCELL_LAMMPS"),
+        "{e}"
+    );
+    // Through the registry, the same.
+    assert_eq!(
+        CodeName::parse("lammps", "--code").unwrap().as_str(),
+        "lammps"
+    );
+}
+
+#[test]
+fn lammps_crash_reports_exit_status_and_the_error_line_and_keeps_the_directory() {
+    let Some(l) = lammps() else { return };
+    let mc = micro::cases()
+        .into_iter()
+        .find(|c| c.name() == "impact-equal-coarse")
+        .unwrap();
+    let job = micro::job(&mc);
+    let dir = tempfile::tempdir().unwrap();
+    l.write_input(&job, dir.path()).unwrap();
+    let deck = dir.path().join("in.wetcell");
+    let text = std::fs::read_to_string(&deck)
+        .unwrap()
+        .replace("run ", "frobnicate 1\nrun ");
+    std::fs::write(&deck, text).unwrap();
+    match l.run(&job, dir.path()) {
+        Err(AdapterError::Failed {
+            status,
+            tail,
+            dir: d,
+            ..
+        }) => {
+            assert!(status.contains('1'), "{status}");
+            assert!(
+                tail.contains("ERROR") && tail.contains("frobnicate"),
+                "{tail}"
+            );
+            assert_eq!(d, dir.path());
+        }
+        other => panic!("expected a failure, got {other:?}"),
+    }
+}
+
+#[test]
+fn truncated_lammps_output_is_an_error_naming_the_file() {
+    let Some(l) = lammps() else { return };
+    let mc = micro::cases()
+        .into_iter()
+        .find(|c| c.name() == "impact-equal-coarse")
+        .unwrap();
+    let job = micro::job(&mc);
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_job(&l, &job, Some(dir.path())).unwrap();
+    assert_eq!(
+        out.outputs.trajectory.unwrap().t.len() as u64,
+        job.steps + 1
+    );
+    let dump = dir.path().join("dump.wetcell");
+    let text = std::fs::read_to_string(&dump).unwrap();
+    let cut = text.match_indices("ITEM: TIMESTEP").nth(20).unwrap().0;
+    std::fs::write(&dump, &text[..cut]).unwrap();
+    let e = l.parse(&job, dir.path()).unwrap_err().to_string();
+    assert!(e.contains("dump.wetcell") && e.contains("frames"), "{e}");
+    std::fs::write(&dump, &text[..cut + 40]).unwrap();
+    let e = l.parse(&job, dir.path()).unwrap_err().to_string();
+    assert!(e.contains("dump.wetcell") && e.contains("truncated"), "{e}");
+    // The loop time of the log: this run's steps.
+    let log = std::fs::read_to_string(dir.path().join(lammps::LOG)).unwrap();
+    let (t, n) = lammps::loop_time(&log).expect("a Loop time line");
+    assert!(t > 0.0);
+    assert_eq!(n, job.steps);
+}
+
+/// What LAMMPS cannot express is refused before anything runs, naming the
+/// difference and the native setting that removes it; its own laws pass.
+#[test]
+fn lammps_refuses_laws_it_does_not_have_naming_the_setting() {
+    let (c, st) = crate::crosscode::tiny360_easo();
+    // The profile: spring-only Coulomb limit, easo bridges.
+    let wet = wetcell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
+    let e = lammps::check(&wet).unwrap_err().to_string();
+    assert!(e.contains("no liquid bridge law"), "{e}");
+    let dry = wetcell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
+    let e = lammps::check(&dry).unwrap_err().to_string();
+    assert!(e.contains("coulomb_limit = \"spring\""), "{e}");
+    let mut j = dry.clone();
+    j.config.laws.tangential.limit = wetcell_engine::CoulombLimit::Total;
+    let e = lammps::check(&j).unwrap_err().to_string();
+    assert!(e.contains("normal_in_limit = \"magnitude\""), "{e}");
+    // With the normal force clipped, |f_n| = max(f_n, 0): nothing to refuse,
+    // and the deck clips with `limit_damping`.
+    j.config.laws.normal.clip_at_zero = true;
+    lammps::check(&j).unwrap();
+    assert!(lammps::deck(&j).unwrap().0.contains(" limit_damping"));
+    let mut j = dry.clone();
+    j.config.laws.normal.damping = 0.0;
+    let e = lammps::check(&lammps_parity(&j)).unwrap_err().to_string();
+    assert!(e.contains("x_gamma_t"), "{e}");
+    // LAMMPS' laws: accepted; k_t = 0 is the history-free tangential model.
+    let p = lammps_parity(&dry);
+    lammps::check(&p).unwrap();
+    let deck = lammps::deck(&p).unwrap().0;
+    assert!(deck.contains("tangential linear_nohistory"), "{deck}");
+    assert!(deck.contains("damping velocity"), "{deck}");
+    assert!(
+        deck.contains("neigh_modify exclude group walls walls"),
+        "{deck}"
+    );
+}
+
+/// Native with LAMMPS' laws and LAMMPS on the tiny 360 degree cell, dry,
+/// 60 steps, torques and angular momentum at every step and a snapshot at
+/// the end. The laws are the same except for two differences of order
+/// delta/r that native does not reproduce (adapters/lammps/RESEARCH.md):
+/// LAMMPS' relative tangential velocity takes the full radii (native: the
+/// contact point, r - delta/2) and it rescales the projected tangential
+/// spring to its old length. Over 60 steps the torques agree to 1e-4 of the
+/// largest (measured 2.4e-6), and the torque balance holds in each code
+/// to rounding.
+#[test]
+fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
+    let Some(l) = lammps() else { return };
+    let (c, st) = crate::crosscode::tiny360_easo();
+    let mut job =
+        lammps_parity(&wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap());
+    job.every = 1;
+    job.snapshot_every = 60;
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    assert_eq!((ta.t.len(), tb.t.len()), (60, 60));
+    let scale = ta
+        .values
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for k in 0..60 {
+        assert_eq!(ta.t[k], tb.t[k]);
+        for g in 0..2 {
+            worst = worst.max((ta.values[k][g] - tb.values[k][g]).abs() / scale);
+        }
+    }
+    eprintln!("largest torque difference / largest torque over 60 steps: {worst:e}");
+    assert!(worst < 1e-4, "{worst:e}");
+    for (name, t) in [("native", &ta), ("lammps", &tb)] {
+        let e = crate::crosscode::verlet_balance_error(t, c.dt);
+        eprintln!("{name}: largest relative violation of the torque balance {e:e}");
+        assert!(e < 1e-8, "{name}: {e:e}");
+    }
+    // The snapshot: the same pairs, forces within 1e-3 of the largest (the
+    // pair/local forces are recomputed with end-of-step velocities).
+    let (sa, sb) = (&a.outputs.snapshots, &b.outputs.snapshots);
+    assert_eq!((sa.len(), sb.len()), (1, 1));
+    let key = |x: &wetcell_adapters::SnapContact| (x.i.min(x.j), x.i.max(x.j));
+    let mut ca: Vec<_> = sa[0].contacts.iter().map(|x| (key(x), x.clone())).collect();
+    let mut cb: Vec<_> = sb[0].contacts.iter().map(|x| (key(x), x.clone())).collect();
+    ca.sort_by_key(|x| x.0);
+    cb.sort_by_key(|x| x.0);
+    assert_eq!(
+        ca.iter().map(|x| x.0).collect::<Vec<_>>(),
+        cb.iter().map(|x| x.0).collect::<Vec<_>>()
+    );
+    let fmax = ca.iter().fold(0.0f64, |m, x| m.max(x.1.force.length()));
+    for ((_, x), (_, y)) in ca.iter().zip(&cb) {
+        let sign = if x.i == y.i { 1.0 } else { -1.0 };
+        assert!(
+            (x.force - sign * y.force).length() < 1e-3 * fmax,
+            "{x:?} {y:?}"
+        );
+        // Positions differ by about 1e-11 m after 60 steps (the lever-arm
+        // difference; LIGGGHTS, with native's, agrees to 1e-12).
+        assert!((x.overlap - y.overlap).abs() < 1e-10, "{x:?} {y:?}");
+    }
+}
+
+/// `crosscode-smoke` dry, native with LAMMPS' laws and LAMMPS from the same
+/// state file, the profile's 0.4 s: the mean full-cell torques over the
+/// second half agree within 3 combined standard errors (measured here:
+/// 6.08811e-4 and 6.08807e-4 N m, s.e. 3.6e-5 and 1.9e-5).
+#[test]
+fn crosscode_smoke_native_and_lammps_agree_on_the_dry_torque() {
+    let Some(l) = lammps() else { return };
+    let (c, st) = crate::crosscode::crosscode_smoke();
+    let job = lammps_parity(
+        &wetcell::shearcell::crosscode_job(c, st, 0.0, c.spec.time.duration).unwrap(),
+    );
+    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let b = run_job(&l, &job, None).unwrap();
+    let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
+    crate::crosscode::assert_torques_agree(
+        "crosscode-smoke 0 nl, LAMMPS laws",
+        ("native", "lammps"),
+        &ta,
+        &tb,
+        3.0,
+    );
+}
