@@ -585,7 +585,7 @@ pub fn markdown(s: &Summary, command: &str) -> String {
     let _ = writeln!(o, "Made by `{command}` (store `{}`).\n", s.store);
     let _ = writeln!(
         o,
-        "Plateau rule (`harness/src/analysis/plateau.rs`): MSER-5 start, SE = max(block SE, s sqrt(tau_int/n)), n_eff >= {}, |trend| < {} SE, SE/mean <= {} %.\n",
+        "Plateau rule (`harness/src/analysis/plateau.rs`): MSER-5 start, SE = max(block SE, s sqrt(tau_int/n), SE of the means of 3 to 8 windows of at least 5 tau_int), n_eff >= {}, |trend| < {} SE, SE/mean <= {} %.\n",
         s.criteria.min_n_eff,
         s.criteria.trend_z,
         100.0 * s.criteria.precision

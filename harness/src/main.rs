@@ -1388,7 +1388,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 code
             } else {
                 if code.iter().any(|c| c != "native") {
-                    println!("LIGGGHTS and YADE: skipped, profile `{profile}` is a {} degree sector and they have no angular periodicity (crosscode-smoke and crosscode are 360 degree profiles)", 360 / cell.n);
+                    println!("LIGGGHTS, YADE and LAMMPS: skipped, profile `{profile}` is a {} degree sector and they have no angular periodicity (crosscode-smoke and crosscode are 360 degree profiles)", 360 / cell.n);
                 }
                 vec!["native".to_string()]
             };

@@ -21,7 +21,11 @@
 //!    c = 5). Block averaging alone understates the error when the blocks it
 //!    can still form (at least a few dozen) are not much longer than the
 //!    slowest correlations; the autocorrelation estimate sees correlations up
-//!    to its window. The block plateau must be reached.
+//!    to its window. Where the window holds at least three parts of 5
+//!    tau_int or more (up to 8), the SE from the spread of the parts' means
+//!    is the third candidate: Sokal's tau_int of a short window is biased
+//!    low, and in the first long paper runs (session 8) this spread was up to
+//!    1.6 times the other two. The block plateau must be reached.
 //! 3. **Enough independent samples**: n_eff = s^2 / SE^2 >= `min_n_eff`
 //!    (default 30), so that the error itself is known to about 1/sqrt(2
 //!    n_eff) = 13 %.
@@ -167,7 +171,8 @@ pub struct Check {
     /// Sample standard deviation in the window.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub std_dev: f64,
-    /// The SE used: max(block SE, s sqrt(tau_int / n)).
+    /// The SE used: max(block SE, s sqrt(tau_int / n), the SE from the
+    /// window means where there are at least three windows).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub se: f64,
     /// The block (Flyvbjerg-Petersen, Lee 2011) SE.
@@ -201,7 +206,7 @@ pub struct Check {
     /// current estimates: max(min_n_eff, (s / (P |mean|))^2) tau_int.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub needed_window: f64,
-    /// A cross-check of the SE from the spread of independent windows: the
+    /// The SE from the spread of independent windows (part of the SE used): the
     /// window cut into k equal parts, each at least 5 tau_int long (k at
     /// most 8, at least 3, else 0), SE = s.d.(part means) / sqrt(k). Its
     /// own relative uncertainty is 1/sqrt(2 (k - 1)) (27 % at k = 8).
@@ -277,7 +282,27 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
         }
     };
     let se_tau = s.std_dev * (tau.tau_samples / n as f64).sqrt();
-    let se = s.se.max(se_tau);
+    // The spread of independent windows' means (each at least 5 tau_int):
+    // it sees fluctuations slower than the blocks and than the tau_int of a
+    // short window (which is biased low), so the SE used is the largest of
+    // the three (the first long paper runs: window-means SEs up to 1.6 times
+    // the block SE, session-8 campaign).
+    let n_windows = if tau.tau_samples.is_finite() {
+        ((n as f64 / (5.0 * tau.tau_samples)).floor() as usize).min(8)
+    } else {
+        0
+    };
+    let n_windows = if n_windows >= 3 { n_windows } else { 0 };
+    let se_windows = if n_windows > 0 {
+        window_spread_se(w, n_windows)
+    } else {
+        f64::NAN
+    };
+    let se = if se_windows.is_finite() {
+        s.se.max(se_tau).max(se_windows)
+    } else {
+        s.se.max(se_tau)
+    };
     let n_eff = if se > 0.0 {
         (s.std_dev / se).powi(2)
     } else {
@@ -338,18 +363,10 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
     } else {
         f64::INFINITY
     };
+    // From tau_int, not from the largest SE: a maximum of noisy estimates
+    // is biased high, and a run that falls short of the precision at this
+    // window is simply continued (the campaign checks again).
     let needed_window = (c.min_n_eff.max((cv / c.precision).powi(2))) * tau_t;
-    let n_windows = if tau.tau_samples.is_finite() {
-        ((n as f64 / (5.0 * tau.tau_samples)).floor() as usize).min(8)
-    } else {
-        0
-    };
-    let n_windows = if n_windows >= 3 { n_windows } else { 0 };
-    let se_windows = if n_windows > 0 {
-        window_spread_se(w, n_windows)
-    } else {
-        f64::NAN
-    };
     Ok(Check {
         steady,
         precise: steady && rel_se <= c.precision,
@@ -517,7 +534,9 @@ mod tests {
             let x = ar1(40_000, 0.95, 100.0, 500 + seed);
             let c = check(&times(40_000, 0.01), &x, &Criteria::default()).unwrap();
             assert_eq!(c.n_windows, 8);
-            sum += c.se_windows / c.se;
+            // Against the other two estimates (the SE used includes it).
+            sum += c.se_windows / c.se_block.max(c.se_tau);
+            assert!(c.se >= c.se_windows && c.se >= c.se_block.max(c.se_tau));
         }
         let r = sum / 40.0;
         assert!((r - 1.0).abs() < 0.15, "mean se_windows / se = {r}");
