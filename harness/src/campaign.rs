@@ -133,13 +133,46 @@ fn spec_of(
 /// spec (with the goal it was last given) where the store has it.
 fn enter(store: &Store, spec: RunSpec, write: bool) -> Result<(String, RunSpec)> {
     if write {
-        return Ok((store.add(&spec)?, spec));
+        let key = store.add(&spec)?;
+        // Not the pre-shear: the branches start from its end.
+        if spec.role.as_deref() != Some("pre-shear") {
+            reopen_if_not_precise(store, &key, &spec)?;
+        }
+        return Ok((key, spec));
     }
     let key = spec.key();
     match store.spec(&key) {
         Ok(s) => Ok((key, s)),
         Err(_) => Ok((key, spec)),
     }
+}
+
+/// A finished run whose time series, checked again with today's plateau
+/// rule and its goal, is not precise (the rule got stricter since it
+/// stopped: session 9 added the window-means SE) goes on from its last
+/// checkpoint, up to its longest duration. Returns whether it was reopened.
+pub fn reopen_if_not_precise(store: &Store, key: &str, spec: &RunSpec) -> Result<bool> {
+    let Some(goal) = spec.until_steady else {
+        return Ok(false);
+    };
+    let mut st = store.status(key)?;
+    if st.state != RunState::Done {
+        return Ok(false);
+    }
+    let dir = store.run_dir(spec);
+    let Ok(ts) = shearcell::read_timeseries(&dir.join("timeseries.csv")) else {
+        return Ok(false);
+    };
+    let Ok(c) = plateau::check(&ts.t, &ts.torque_full, &goal) else {
+        return Ok(false);
+    };
+    let simulated = ts.t.last().copied().unwrap_or(0.0) - ts.t.first().copied().unwrap_or(0.0);
+    if c.precise || simulated >= spec.duration_s - 1e-9 {
+        return Ok(false);
+    }
+    st.state = RunState::Pending;
+    store.set_status(key, &st)?;
+    Ok(true)
 }
 
 /// Plan the campaign in `store` (preparing the state when missing). With
