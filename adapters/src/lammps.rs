@@ -310,7 +310,10 @@ impl Code for Lammps {
         let (status, tail) = crate::run_logged(cmd, &self.program, dir, SCREEN, 15)?;
         // LAMMPS exits 1 after an ERROR line; some MPI aborts exit 0 with
         // the error on the screen.
-        let error_line = tail.lines().any(|l| l.trim_start().starts_with("ERROR"));
+        let screen = dir.join(SCREEN);
+        let error_line = std::fs::read(&screen)
+            .map(|b| screen_error(&screen, &b).is_err())
+            .unwrap_or(false);
         if !status.success() || error_line {
             return Err(AdapterError::Failed {
                 code: "lammps".into(),
@@ -337,6 +340,38 @@ impl Code for Lammps {
         }
         Ok(out)
     }
+}
+
+/// The screen output of a run checked for LAMMPS' error lines (`ERROR:`
+/// or `ERROR on proc N:`): the first one as a parse error naming the file
+/// and line; the count of lines when there is none.
+pub fn screen_error(file: &Path, bytes: &[u8]) -> Result<usize, AdapterError> {
+    let text = String::from_utf8_lossy(bytes);
+    for (k, line) in text.lines().enumerate() {
+        let l = line.trim_start();
+        if l.starts_with("ERROR:") || l.starts_with("ERROR on proc") {
+            return Err(AdapterError::Parse {
+                file: file.to_path_buf(),
+                line: k + 1,
+                message: format!("LAMMPS stopped: {}", l.trim_end()),
+            });
+        }
+    }
+    Ok(text.lines().count())
+}
+
+/// The loop time and step count of a log (the `Loop time of ...` line of
+/// its last run), or an error naming the file: a log without one is of a
+/// run that never finished.
+pub fn log_loop_time(file: &Path, bytes: &[u8]) -> Result<(f64, u64), AdapterError> {
+    let text = String::from_utf8_lossy(bytes);
+    loop_time(&text).ok_or_else(|| AdapterError::Parse {
+        file: file.to_path_buf(),
+        line: 0,
+        message:
+            "no `Loop time of ...` line: the run did not finish (killed, or stopped by an ERROR)"
+                .into(),
+    })
 }
 
 /// Parse the `fix print` torque file (as LIGGGHTS'). LAMMPS' `fix print`

@@ -305,6 +305,7 @@ pub(crate) fn parse_torque_table(
         groups: job.torque_groups.iter().map(|g| g.0.clone()).collect(),
         ..Default::default()
     };
+    let mut last_step: Option<u64> = None;
     for (k, line) in text.lines().enumerate() {
         if line.starts_with('#') || line.trim().is_empty() {
             continue;
@@ -315,11 +316,19 @@ pub(crate) fn parse_torque_table(
             .collect::<Result<_, _>>()
             .map_err(|_| err(k + 1, format!("`{line}` is not a row of numbers")))?;
         let step_text = line.split_whitespace().next().unwrap_or("");
-        if step_text.parse::<u64>().is_err() {
+        let Ok(step) = step_text.parse::<u64>() else {
             return Err(err(
                 k + 1,
                 format!("step `{step_text}` is not a non-negative integer"),
             ));
+        };
+        if let Some(prev) = last_step.replace(step) {
+            if step <= prev {
+                return Err(err(
+                    k + 1,
+                    format!("step {step} after step {prev}: steps must increase (a repeated or reordered row)"),
+                ));
+            }
         }
         if let Some(x) = v.iter().find(|x| !x.is_finite()) {
             return Err(err(

@@ -212,7 +212,7 @@ proptest! {
     }
 
     #[test]
-    fn dump_parsers_survive_damaged_outputs(d in damage(), which in 0usize..6) {
+    fn dump_parsers_survive_damaged_outputs(d in damage(), which in 0usize..10) {
         let (code, parser, file) = [
             ("liggghts", "liggghts::trajectory", "liggghts/dump.wetcell"),
             ("liggghts", "liggghts::torques", "liggghts/torque.txt"),
@@ -220,10 +220,14 @@ proptest! {
             ("yade", "yade::parse_trajectory", "yade/trajectory.txt"),
             ("yade", "yade::parse_torques", "yade/torque.txt"),
             ("yade", "yade::parse_snapshot/particles", "yade/snap_particles_00001.txt"),
+            ("lammps", "lammps::trajectory", "lammps/dump.wetcell"),
+            ("lammps", "lammps::torques", "lammps/torque.txt"),
+            ("lammps", "lammps::snapshots/contacts", "lammps/snap.contacts"),
+            ("lammps", "lammps::screen", "lammps/screen.txt"),
         ][which];
         let job = crate::output_corpus::job(
             &format!("fuzz-{code}"),
-            if code == "liggghts" { 20 } else { 30 },
+            if code == "yade" { 30 } else { 20 },
         );
         let good_path = crate::output_corpus::corpus().join(file);
         let dir = tempfile::tempdir().unwrap();

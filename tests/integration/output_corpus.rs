@@ -12,12 +12,14 @@
 //! 10, 20), 2 torque rows (`fix print` skips step 0) and 2 snapshots (step 0
 //! is left out); YADE steps 30, every 10, snapshot_every 10: 4 trajectory
 //! rows (iters 0 to 30), 2 torque rows (the PyRunner runs at iters 10, 20)
-//! and snapshots k = 1, 2 (iters 10, 20). Torque groups rotor [0] and stator
+//! and snapshots k = 1, 2 (iters 10, 20); LAMMPS as LIGGGHTS, except that
+//! its `fix print` also writes step 0 (3 rows, the parser leaves it out), and
+//! its log and screen are in the corpus too. Torque groups rotor [0] and stator
 //! [1, 2] with the momentum group [0]: a torque row is `step T T L_z`.
 
 use std::path::{Path, PathBuf};
 use wetcell::micro;
-use wetcell_adapters::{dump, liggghts, yade, AdapterError, Job};
+use wetcell_adapters::{dump, lammps, liggghts, yade, AdapterError, Job};
 
 /// The corpus folder.
 pub(crate) fn corpus() -> PathBuf {
@@ -168,6 +170,27 @@ pub(crate) fn run(job: &Job, parser: &str, path: &Path) -> Result<usize, Adapter
             let s = liggghts::snapshots(job, &lig.join("snap.particles"), path)?;
             Ok(check_snapshots(&s))
         }
+        "lammps::trajectory" => {
+            let frames = dump::parse(path, &read(path)?)?;
+            let t = wetcell_adapters::family::trajectory(job, path, &frames)?;
+            Ok(t.t.len())
+        }
+        "lammps::torques" => {
+            let t = lammps::torques(job, path)?;
+            assert_eq!(t.values.len(), t.t.len());
+            assert!(t.t.iter().all(|&x| x > 0.0), "the step-0 row is left out");
+            Ok(t.t.len())
+        }
+        "lammps::snapshots/particles" => {
+            let s = lammps::snapshots(job, path, &corpus().join("lammps/snap.contacts"))?;
+            Ok(check_snapshots(&s))
+        }
+        "lammps::snapshots/contacts" => {
+            let s = lammps::snapshots(job, &corpus().join("lammps/snap.particles"), path)?;
+            Ok(check_snapshots(&s))
+        }
+        "lammps::log" => Ok(lammps::log_loop_time(path, &read(path)?)?.1 as usize),
+        "lammps::screen" => lammps::screen_error(path, &read(path)?),
         "yade::parse_trajectory" => {
             let t = yade::parse_trajectory(job, path, &read(path)?)?;
             for v in [&t.pos, &t.vel, &t.spin, &t.force] {
@@ -293,4 +316,54 @@ fn liggghts_broken_outputs_fail_naming_file_and_line() {
 #[test]
 fn yade_broken_outputs_fail_naming_file_and_line() {
     check_code("yade", &job("output-corpus-yade", 30));
+}
+
+#[test]
+fn lammps_broken_outputs_fail_naming_file_and_line() {
+    check_code("lammps", &job("output-corpus-lammps", 20));
+}
+
+/// The corpus' GOOD LAMMPS files are what LAMMPS writes for the corpus job:
+/// a fresh run parses to the same counts (`WETCELL_WRITE_CORPUS=1` writes
+/// them into tests/data/broken/lammps; `tests/data/make_broken_lammps.py`
+/// derives the broken ones).
+#[test]
+fn lammps_corpus_good_files_are_what_lammps_writes() {
+    use wetcell_adapters::Code;
+    let l = lammps::Lammps::default();
+    if let Err(e) = l.version() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS: {e}");
+        eprintln!("skipped: {e}");
+        return;
+    }
+    let job = job("output-corpus-lammps", 20);
+    let dir = tempfile::tempdir().unwrap();
+    let out = wetcell_adapters::run_job(&l, &job, Some(dir.path())).unwrap();
+    assert_eq!(out.outputs.trajectory.unwrap().t.len(), 3);
+    assert_eq!(out.outputs.torques.unwrap().t.len(), 2);
+    assert_eq!(out.outputs.snapshots.len(), 2);
+    let files = [
+        "dump.wetcell",
+        "torque.txt",
+        "snap.particles",
+        "snap.contacts",
+        "log.lammps",
+        "screen.txt",
+    ];
+    if std::env::var_os("WETCELL_WRITE_CORPUS").is_some() {
+        let to = corpus().join("lammps");
+        std::fs::create_dir_all(&to).unwrap();
+        for f in files {
+            std::fs::copy(dir.path().join(f), to.join(f)).unwrap();
+        }
+    }
+    for (parser, f) in [
+        ("lammps::trajectory", "dump.wetcell"),
+        ("lammps::torques", "torque.txt"),
+        ("lammps::log", "log.lammps"),
+    ] {
+        let fresh = run(&job, parser, &dir.path().join(f)).unwrap();
+        let kept = run(&job, parser, &corpus().join("lammps").join(f)).unwrap();
+        assert_eq!(fresh, kept, "{f}");
+    }
 }
