@@ -285,3 +285,37 @@ fn crosscode_smoke_native_and_lammps_agree_on_the_dry_torque() {
         3.0,
     );
 }
+
+/// Found by the fuzz test: a torque file with a repeated row (LAMMPS'
+/// step-0 row twice) was accepted. Steps must increase, in every code's
+/// torque file.
+#[test]
+fn torque_rows_with_a_repeated_step_are_refused() {
+    let job = crate::output_corpus::job("repeated-row", 20);
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in [
+        (
+            "lammps",
+            "# step rotor stator L_z\n0 0 0 0\n0 0 0 0\n10 0 0 0\n20 0 0 0\n",
+        ),
+        (
+            "liggghts",
+            "# step rotor stator L_z\n10 0 0 0\n20 0 0 0\n20 0 0 0\n",
+        ),
+        (
+            "reordered",
+            "# step rotor stator L_z\n10 0 0 0\n30 0 0 0\n20 0 0 0\n",
+        ),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let e = if name == "lammps" {
+            lammps::torques(&job, &p)
+        } else {
+            wetcell_adapters::liggghts::torques(&job, &p)
+        }
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("steps must increase"), "{name}: {e}");
+    }
+}
