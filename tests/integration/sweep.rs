@@ -362,6 +362,71 @@ fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
     assert!(ls(&store).iter().all(|r| r.1.starts_with("done")));
 }
 
+/// LAMMPS in a sweep: at 0 nl it runs with its laws and native runs them
+/// too; at 20 nl (no capillary law) both are left out with the reason, and
+/// the rest of the sweep runs as before. The report compares native and
+/// LAMMPS with the same laws.
+#[test]
+fn sweep_with_lammps_runs_it_dry_beside_its_native_twin_and_skips_wet_volumes() {
+    if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS");
+        eprintln!("skipped: no lmp");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let case = d.path().join("tiny360.toml");
+    std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
+    let store = d.path().join("store");
+    let args: Vec<String> = [
+        "sweep",
+        "--profile",
+        &case.display().to_string(),
+        "--codes",
+        "native,lammps",
+        "--vb",
+        "0nl,20nl",
+        "--duration",
+        "0.05",
+        "--store",
+        &store.display().to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let o = run(&args);
+    let t = text(&o);
+    assert!(
+        t.contains("lammps (lammps laws) at 20 nl") && t.contains("no liquid bridge law"),
+        "{t}"
+    );
+    assert!(t.contains("native (lammps laws) at 20 nl"), "{t}");
+    let rows = ls(&store);
+    assert_eq!(
+        rows.len(),
+        4,
+        "native 0 and 20 nl, native and LAMMPS with LAMMPS' laws at 0 nl: {rows:?}"
+    );
+    assert!(
+        rows.iter().all(|r| r.1.starts_with("done")),
+        "{rows:?}\n{t}"
+    );
+    let listing = String::from_utf8_lossy(
+        &run(&[
+            "store".into(),
+            "ls".into(),
+            "--store".into(),
+            store.display().to_string(),
+        ])
+        .stdout,
+    )
+    .to_string();
+    assert_eq!(listing.matches(" lammps ").count(), 3, "{listing}");
+    assert!(
+        t.contains("native vs lammps") || t.contains("lammps vs native"),
+        "{t}"
+    );
+}
+
 fn slurm_up() -> bool {
     let ok = Command::new("sinfo")
         .args(["-h", "-o", "%T"])
