@@ -606,6 +606,59 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
     );
 }
 
+/// LAMMPS' dry runs join the nightly history: its torque with its laws,
+/// native's twin, and the native/LAMMPS ratio, one row each per night.
+#[test]
+fn nightly_history_carries_lammps_dry_runs_and_the_native_lammps_ratio() {
+    if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS");
+        eprintln!("skipped: no lmp");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let case = d.path().join("tiny360.toml");
+    std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
+    let (store, history) = (d.path().join("store"), d.path().join("history"));
+    for n in ["n1", "n2"] {
+        let args: Vec<String> = [
+            "nightly",
+            "--profile",
+            &case.display().to_string(),
+            "--codes",
+            "native,lammps",
+            "--vb",
+            "0nl",
+            "--duration",
+            "0.05",
+            "--store",
+            &store.display().to_string(),
+            "--history",
+            &history.display().to_string(),
+            "--night",
+            n,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let o = run(&args);
+        // Exit 0, or 1 when a verdict of these 0.05 s runs differs; never 2.
+        assert_ne!(o.status.code(), Some(2), "{}", text(&o));
+    }
+    let rows = wetcell::history::read(&history.join("history.csv")).unwrap();
+    for q in ["lammps/lammps/0nl/torque_nm", "native/lammps/0nl/torque_nm"] {
+        assert_eq!(
+            rows.iter().filter(|r| r.quantity == q).count(),
+            2,
+            "{q} once per night: {rows:?}"
+        );
+    }
+    assert!(
+        rows.iter()
+            .any(|r| r.quantity.starts_with("codes/") && r.quantity.contains("lammps")),
+        "{rows:?}"
+    );
+}
+
 fn campaign_args(store: &Path) -> Vec<String> {
     campaign_args_at(store, "0.1", "0.05")
 }
