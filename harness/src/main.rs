@@ -1173,7 +1173,15 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         }
                         Err(e) => return Err(e.into()),
                     };
-                    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, v, c.name(), &o)?;
+                    let s = shearcell::write_crosscode_outputs(
+                        &dir,
+                        &case,
+                        &st,
+                        v,
+                        c.name(),
+                        wetcell::codes::Laws::parse(laws, "laws")?,
+                        &o,
+                    )?;
                     table.push((
                         v * 1e12,
                         c.name(),

@@ -643,13 +643,14 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             Err(e) => band_error = Some(format!("coarse graining: {e}")),
         }
     }
+    // The summary says which laws (session 9 on); older runs' laws are in
+    // their directory's name.
     let name = dir.to_string_lossy();
-    let laws = if s.code == "yade" || name.contains("-yadelaws-") {
-        "yade"
-    } else if s.code == "lammps" || name.contains("-lammpslaws-") {
-        "lammps"
-    } else {
-        "profile"
+    let laws = match s.laws.as_deref() {
+        Some(l) => l,
+        None if s.code == "yade" || name.contains("-yadelaws-") => "yade",
+        None if s.code == "lammps" || name.contains("-lammpslaws-") => "lammps",
+        None => "profile",
     };
     Ok(Analysed {
         result: RunResult {

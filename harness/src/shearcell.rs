@@ -735,6 +735,11 @@ pub struct ShearSummary {
     /// That code's version line.
     #[serde(default)]
     pub code_version: String,
+    /// The contact laws the run used (`profile`, `yade`, `lammps`:
+    /// [`crate::codes::Laws`]); absent in runs written before session 9,
+    /// whose laws the report reads from the run directory's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub laws: Option<String>,
     /// Case name.
     pub case: String,
     /// Bridge volume, nl.
@@ -868,6 +873,7 @@ pub fn write_crosscode_outputs(
     st: &State,
     volume: f64,
     code: &str,
+    laws: crate::codes::Laws,
     outcome: &wetcell_adapters::Outcome,
 ) -> Result<ShearSummary> {
     let table = outcome
@@ -907,6 +913,7 @@ pub fn write_crosscode_outputs(
     let summary = ShearSummary {
         code: code.to_string(),
         code_version: outcome.version.clone(),
+        laws: Some(laws.as_str().to_string()),
         case: case.spec.name.clone(),
         volume_nl: volume * 1e12,
         rupture_distance_m: laws_with_volume(case, volume)?.bridge.rupture_distance(),
@@ -1697,6 +1704,7 @@ impl ShearRun {
         Ok(ShearSummary {
             code: native_name(),
             code_version: native_version(),
+            laws: Some(crate::codes::Laws::Profile.as_str().to_string()),
             case: self.case.spec.name.clone(),
             volume_nl: self.opts.volume_m3 * 1e12,
             rupture_distance_m: laws_with_volume(&self.case, self.opts.volume_m3)?

@@ -885,7 +885,7 @@ fn execute_inner(
     progress(0, job.steps);
     let o = wetcell_adapters::run_job(code.as_ref(), &job, Some(&work))?;
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), &o)?;
+    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), laws, &o)?;
     std::fs::remove_dir_all(&work).ok();
     progress(job.steps, job.steps);
     Ok(s)

@@ -425,6 +425,31 @@ fn sweep_with_lammps_runs_it_dry_beside_its_native_twin_and_skips_wet_volumes() 
         t.contains("native vs lammps") || t.contains("lammps vs native"),
         "{t}"
     );
+    // Each run's summary says its laws (the report no longer needs the
+    // directory's name for them).
+    let mut laws: Vec<String> = run_dirs(&store)
+        .iter()
+        .map(|(_, d)| {
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                    .unwrap();
+            format!(
+                "{} {}",
+                v["code"].as_str().unwrap(),
+                v["laws"].as_str().unwrap()
+            )
+        })
+        .collect();
+    laws.sort();
+    assert_eq!(
+        laws,
+        [
+            "lammps lammps",
+            "native lammps",
+            "native profile",
+            "native profile"
+        ]
+    );
 }
 
 fn slurm_up() -> bool {
