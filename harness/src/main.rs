@@ -1150,7 +1150,6 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         }
                     }
                     let tag = laws.dir_tag(name);
-                    let laws = laws.as_str();
                     let dir = out.join(format!("{}{tag}-vb-{}nl", c.name(), v * 1e12));
                     println!(
                         "running {} on `{}` ({} particles, {} steps) in {} ...",
@@ -1179,7 +1178,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         &st,
                         v,
                         c.name(),
-                        wetcell::codes::Laws::parse(laws, "laws")?,
+                        laws,
                         &o,
                     )?;
                     table.push((

@@ -1992,37 +1992,6 @@ pub fn crosscode_job(
     })
 }
 
-/// The job with YADE's laws, for a native/YADE comparison: YADE clips the
-/// normal force at zero and has, of the liquid bridges, only its
-/// Willett_analytic law (`law = "willett_yade"`), so the normal law is
-/// clipped and an easo or Willett bridge becomes YADE's law with the same
-/// surface tension, contact angle and volume. Everything else is unchanged.
-pub fn yade_parity(job: &wetcell_adapters::Job) -> wetcell_adapters::Job {
-    let mut j = job.clone();
-    let laws = &mut j.config.laws;
-    laws.normal.clip_at_zero = true;
-    let min_radius = job
-        .particles
-        .iter()
-        .map(|p| p.radius)
-        .fold(f64::INFINITY, f64::min);
-    let yade = |surface_tension, contact_angle, volume| {
-        BridgeLaw::WillettYade(wetcell_engine::WillettYadeLaw {
-            surface_tension,
-            contact_angle,
-            volume,
-            min_radius,
-        })
-    };
-    laws.bridge = match laws.bridge {
-        BridgeLaw::Easo(e) => yade(e.surface_tension, e.contact_angle, e.volume),
-        BridgeLaw::Willett(w) => yade(w.surface_tension, w.contact_angle, w.volume),
-        b => b,
-    };
-    j.name = format!("{} (yade laws)", job.name);
-    j
-}
-
 /// Mean full-cell torque (eq. 8, torque of the walls on the material) over
 /// the second half of a torque table with groups `outer` and `inner`, and
 /// its block-averaged standard error, N m.

@@ -151,3 +151,20 @@ fn codes_that_bound_only_the_spring_refuse_a_total_coulomb_limit_naming_the_sett
     job.config.laws.normal.clip_at_zero = true;
     assert!(wetcell_adapters::yade::script(&job).is_ok());
 }
+
+/// The code when its program is installed; otherwise why not, printed, and
+/// `None` (CI installs every code: there a missing one fails the test).
+pub fn installed<C: wetcell_adapters::Code>(code: C) -> Option<C> {
+    match code.version() {
+        Ok(_) => Some(code),
+        Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI installs {} (scripts/test.sh): {e}",
+                code.name()
+            );
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}

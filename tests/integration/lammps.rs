@@ -8,18 +8,7 @@ use wetcell_adapters::lammps::{self, Lammps};
 use wetcell_adapters::{run_job, AdapterError, Code};
 
 fn lammps() -> Option<Lammps> {
-    let l = Lammps::default();
-    match l.version() {
-        Ok(_) => Some(l),
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI installs LAMMPS (scripts/test.sh): {e}"
-            );
-            eprintln!("skipped: {e}");
-            None
-        }
-    }
+    crate::crosscode::installed(Lammps::default())
 }
 
 #[test]

@@ -7,18 +7,7 @@ use wetcell_adapters::liggghts::Liggghts;
 use wetcell_adapters::{run_job, AdapterError, Code};
 
 fn liggghts() -> Option<Liggghts> {
-    let l = Liggghts::default();
-    match l.version() {
-        Ok(_) => Some(l),
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI installs LIGGGHTS (scripts/test.sh): {e}"
-            );
-            eprintln!("skipped: {e}");
-            None
-        }
-    }
+    crate::crosscode::installed(Liggghts::default())
 }
 
 #[test]

@@ -6,18 +6,7 @@ use wetcell_adapters::yade::Yade;
 use wetcell_adapters::{run_job, AdapterError, Code};
 
 fn yade() -> Option<Yade> {
-    let y = Yade::default();
-    match y.version() {
-        Ok(_) => Some(y),
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI installs YADE (scripts/test.sh): {e}"
-            );
-            eprintln!("skipped: {e}");
-            None
-        }
-    }
+    crate::crosscode::installed(Yade::default())
 }
 
 #[test]
@@ -181,7 +170,7 @@ fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
     let Some(y) = yade() else { return };
     let (c, st) = crate::crosscode::crosscode_smoke();
     let base = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
-    let job = wetcell::shearcell::yade_parity(&base);
+    let job = wetcell::codes::yade_parity(&base);
     assert!(matches!(
         job.config.laws.bridge,
         wetcell_engine::BridgeLaw::WillettYade(_)
