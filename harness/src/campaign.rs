@@ -26,6 +26,7 @@
 //! wetcell's commit, so commits that change no result continue a campaign.
 
 use crate::analysis::plateau::{self, Criteria};
+use crate::case::settings::{self, Setting};
 use crate::case::Case;
 use crate::profiles;
 use crate::shearcell;
@@ -66,6 +67,15 @@ pub struct CampaignOptions {
     pub snapshots: bool,
     /// Wall-time checkpoint interval, s.
     pub checkpoint_wall_s: f64,
+    /// Case changes of every run (`--set`): the changed case gets its own
+    /// preparation and pre-shear.
+    pub set: Vec<Setting>,
+    /// Contact-law changes switched on where the branches (and direct runs)
+    /// start (`--branch-set`): they share the pre-shear of the case without
+    /// them, as the authors' driver switches its normal damping on after
+    /// filling. Dry branches of bridge-only changes are the unchanged
+    /// case's own runs.
+    pub branch_set: Vec<Setting>,
 }
 
 /// The campaign's runs in the store.
@@ -101,6 +111,14 @@ fn spec_of(
     parent: Option<&str>,
     role: &str,
 ) -> RunSpec {
+    // A branch-only change of the bridges leaves a dry run as it is.
+    let settings = if role == "pre-shear"
+        || (volume == 0.0 && opts.branch_set.iter().all(Setting::wet_only))
+    {
+        Vec::new()
+    } else {
+        opts.branch_set.iter().map(|s| s.to_string()).collect()
+    };
     RunSpec {
         profile: opts.profile.clone(),
         case: case.spec.name.clone(),
@@ -126,6 +144,7 @@ fn spec_of(
         }),
         keep_checkpoints: role == "pre-shear",
         role: Some(role.to_string()),
+        settings,
     }
 }
 
@@ -196,7 +215,10 @@ pub fn plan(
             opts.max_duration_s
         );
     }
-    let case = profiles::load(&opts.profile)?;
+    let case = settings::apply(&profiles::load(&opts.profile)?, &opts.set, "--set")?;
+    // The branches' laws, checked before anything runs.
+    let variant = settings::apply(&case, &opts.branch_set, "--branch-set")?;
+    shearcell::check_branchable(&case, &variant).context("--branch-set")?;
     let state_path = sweep::prepared_state(store, &case, opts.cores, log)?;
     let st = state::read(&state_path)?;
     let sha = st.hash();

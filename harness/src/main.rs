@@ -721,6 +721,17 @@ struct CampaignArgs {
     /// Run nothing: write the campaign's results as they stand.
     #[arg(long)]
     status: bool,
+    /// Change a case field for every run, KEY=VALUE (repeatable), e.g.
+    /// contact.normal.stiffness=100: the changed case gets its own
+    /// preparation and pre-shear.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Change a contact law where the branches and direct runs start,
+    /// KEY=VALUE (repeatable), e.g. contact.normal.damping=2e-3 or
+    /// contact.bridge.radius=reduced: they share the pre-shear of the case
+    /// without it.
+    #[arg(long = "branch-set", value_name = "KEY=VALUE")]
+    branch_set: Vec<String>,
 }
 
 fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
@@ -733,7 +744,11 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         );
     }
     store.checkpoint_wall_s = a.checkpoint_every;
-    let case = profiles::load(&a.profile)?;
+    use wetcell::case::settings::{self, Setting};
+    let set = Setting::parse_all(&a.set, "--set").map_err(anyhow::Error::msg)?;
+    let branch_set =
+        Setting::parse_all(&a.branch_set, "--branch-set").map_err(anyhow::Error::msg)?;
+    let case = settings::apply(&profiles::load(&a.profile)?, &set, "--set")?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
     let direct_m3 = parse_volumes(&a.direct, "--direct")?;
     check_runs(&case, &volumes_m3, Some(a.max_duration))?;
@@ -754,6 +769,8 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         threads: a.threads.clamp(1, cores.max(1)),
         snapshots: !a.no_snapshots,
         checkpoint_wall_s: a.checkpoint_every,
+        set,
+        branch_set,
     };
     let say = |s: String| {
         use std::io::Write;

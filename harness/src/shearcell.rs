@@ -677,6 +677,10 @@ pub struct Parent {
     pub time_s: f64,
     /// Step of the branch point.
     pub step: u64,
+    /// SHA-256 of the branch's own embedded case where it runs other laws
+    /// than the parent ([`ShearRun::branch_with`]); part of its identity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub case_sha256: Option<String>,
 }
 
 /// The file a run writes its latest plateau check into.
@@ -709,6 +713,9 @@ pub fn run_identity(state_hash: &str, volume_m3: f64, parent: Option<&Parent>) -
     if let Some(p) = parent {
         h.update(p.run_id.as_bytes());
         h.update(p.step.to_le_bytes());
+        if let Some(c) = &p.case_sha256 {
+            h.update(c.as_bytes());
+        }
     }
     h.finalize()
         .iter()
@@ -1023,6 +1030,40 @@ struct RunFile {
     case_sha256: Option<String>,
 }
 
+/// Whether a run of `variant` may start from a state or checkpoint of
+/// `base`: the same geometry, particles, time step, output intervals and
+/// run settings; only the contact laws (and the description) may differ.
+pub fn check_branchable(base: &Case, variant: &Case) -> Result<()> {
+    let (b, v) = (&base.spec, &variant.spec);
+    let mut diff = Vec::new();
+    if b.geometry != v.geometry {
+        diff.push("the geometry".to_string());
+    }
+    if b.particles != v.particles {
+        diff.push("the particles".to_string());
+    }
+    if base.dt != variant.dt {
+        diff.push(format!(
+            "the time step ({:.6e} s to {:.6e} s; it follows the normal stiffness)",
+            base.dt, variant.dt
+        ));
+    }
+    if b.output != v.output {
+        diff.push("the output intervals".to_string());
+    }
+    // The skin as resolved (a written case names it, a profile may not).
+    if b.run.seed != v.run.seed || b.run.gravity != v.run.gravity || base.skin != variant.skin {
+        diff.push("the run settings (seed, gravity, skin)".to_string());
+    }
+    if diff.is_empty() {
+        return Ok(());
+    }
+    bail!(
+        "the changed case changes {}: a run started from a state or checkpoint of another case may change its contact laws only (a change of these needs its own preparation: a case file, or `campaign --set`)",
+        diff.join(", ")
+    )
+}
+
 fn read_case(st: &State, path: &Path) -> Result<Case> {
     let case = crate::case::parse(
         &format!("{} (embedded case)", path.display()),
@@ -1235,10 +1276,30 @@ impl ShearRun {
         opts: ShearOptions,
         dir: &Path,
     ) -> Result<ShearRun> {
+        Self::branch_with(parent, at, None, opts, dir)
+    }
+
+    /// [`ShearRun::branch`], the branch running `laws_of` (the parent's case
+    /// with other contact laws, [`check_branchable`]) instead of the
+    /// parent's case: a setting switched on at the branch point, as the
+    /// authors' driver switches the normal damping after filling.
+    pub fn branch_with(
+        parent: &Path,
+        at: Option<f64>,
+        laws_of: Option<&Case>,
+        opts: ShearOptions,
+        dir: &Path,
+    ) -> Result<ShearRun> {
         opts.validate()?;
         let pstate = parent.join("state.csv");
-        let st = state::read(&pstate)?;
-        let case = read_case(&st, &pstate)?;
+        let mut st = state::read(&pstate)?;
+        let mut case = read_case(&st, &pstate)?;
+        if let Some(v) = laws_of {
+            check_branchable(&case, v)
+                .with_context(|| format!("branching from {}", parent.display()))?;
+            case = v.clone();
+            st.case_toml = v.to_toml();
+        }
         opts.check_with(&case)?;
         laws_with_volume(&case, opts.volume_m3)?;
         let pfile = read_run_file(parent)?;
@@ -1315,6 +1376,10 @@ impl ShearRun {
             volume_nl: pfile.opts.volume_m3 * 1e12,
             time_s: cp.step as f64 * case.dt,
             step: cp.step,
+            case_sha256: laws_of.map(|_| {
+                use sha2::{Digest, Sha256};
+                format!("{:x}", Sha256::digest(st.case_toml.as_bytes()))
+            }),
         };
         let run_id = run_identity(&st.hash(), opts.volume_m3, Some(&parent_ref));
         let mut opts = opts;

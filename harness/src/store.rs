@@ -80,6 +80,12 @@ pub struct RunSpec {
     /// The run's role in a campaign (`pre-shear`, `branch`, `direct`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub role: Option<String>,
+    /// Contact-law settings (`KEY=VALUE`, [`crate::case::settings`])
+    /// switched on where the run starts, over the case it starts from (the
+    /// parent's, or the prepared state's): `campaign --branch-set`.
+    /// `case_sha256` stays the prepared state's case.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settings: Vec<String>,
 }
 
 impl RunSpec {
@@ -149,7 +155,7 @@ impl RunSpec {
     /// A line for tables: code, laws, volume, replica.
     pub fn describe(&self) -> String {
         format!(
-            "{}{} ({} laws) {} nl r{}",
+            "{}{} ({} laws) {} nl r{}{}",
             self.role
                 .as_ref()
                 .map(|r| format!("{r} "))
@@ -157,8 +163,24 @@ impl RunSpec {
             self.code,
             self.laws,
             self.volume_nl,
-            self.replica
+            self.replica,
+            if self.settings.is_empty() {
+                String::new()
+            } else {
+                format!(" with {}", self.settings.join(", "))
+            }
         )
+    }
+
+    /// The case this run runs: `base` (the case its start point holds)
+    /// with the spec's settings, checked to change contact laws only.
+    pub fn case_over(&self, base: &crate::case::Case) -> Result<crate::case::Case> {
+        use crate::case::settings::{self, Setting};
+        let s = Setting::parse_all(&self.settings, "run spec settings")
+            .map_err(|e| anyhow::anyhow!(e))?;
+        let v = settings::apply(base, &s, "run spec settings")?;
+        shearcell::check_branchable(base, &v)?;
+        Ok(v)
     }
 }
 
@@ -852,12 +874,23 @@ fn execute_inner(
                     if store.status(pk)?.state != RunState::Done {
                         bail!("its parent run {pk} ({}) is not done", pspec.describe());
                     }
-                    ShearRun::branch(&store.run_dir(&pspec), None, opts, &dir)?
+                    let pdir = store.run_dir(&pspec);
+                    let variant = if spec.settings.is_empty() {
+                        None
+                    } else {
+                        let p = pdir.join("state.csv");
+                        Some(spec.case_over(&embedded_case(&state::read(&p)?, &p)?)?)
+                    };
+                    ShearRun::branch_with(&pdir, None, variant.as_ref(), opts, &dir)?
                 }
                 None => {
                     let start_state = store.run_root(&spec.key()).join("initial-state.csv");
                     let st = state::read(&st_path)?;
-                    state::write(&start_state, &replica_state(&st, spec.seed))?;
+                    let mut st0 = replica_state(&st, spec.seed);
+                    if !spec.settings.is_empty() {
+                        st0.case_toml = spec.case_over(&embedded_case(&st, &st_path)?)?.to_toml();
+                    }
+                    state::write(&start_state, &st0)?;
                     ShearRun::start(&start_state, opts, &dir)?
                 }
             }
@@ -867,11 +900,7 @@ fn execute_inner(
     }
     // The job-based codes: from the first step, in a fresh work folder.
     let st = replica_state(&state::read(&st_path)?, spec.seed);
-    let case = crate::case::parse(
-        &format!("{} (embedded case)", st_path.display()),
-        &st.case_toml,
-    )?;
-    crate::shearcell::check_state(&st, &case, &st_path)?;
+    let case = spec.case_over(&embedded_case(&st, &st_path)?)?;
     let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
     let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
     let job = laws.apply(&base);
@@ -889,6 +918,13 @@ fn execute_inner(
     std::fs::remove_dir_all(&work).ok();
     progress(job.steps, job.steps);
     Ok(s)
+}
+
+/// The case a state file holds, checked against its particles.
+fn embedded_case(st: &state::State, path: &Path) -> Result<crate::case::Case> {
+    let case = crate::case::parse(&format!("{} (embedded case)", path.display()), &st.case_toml)?;
+    shearcell::check_state(st, &case, path)?;
+    Ok(case)
 }
 
 impl Store {
@@ -957,6 +993,7 @@ mod tests {
             until_steady: None,
             keep_checkpoints: false,
             role: None,
+            settings: Vec::new(),
         }
     }
 

@@ -225,6 +225,7 @@ pub fn plan(
                         until_steady: None,
                         keep_checkpoints: false,
                         role: None,
+                        settings: Vec::new(),
                     };
                     let key = store.add(&spec)?;
                     runs.push((key, spec));
