@@ -215,9 +215,19 @@ pub fn plan(
             opts.max_duration_s
         );
     }
-    let case = settings::apply(&profiles::load(&opts.profile)?, &opts.set, "--set")?;
+    let case = settings::apply(
+        &profiles::load(&opts.profile)?,
+        &opts.set,
+        "--set",
+        settings::Step::Rule,
+    )?;
     // The branches' laws, checked before anything runs.
-    let variant = settings::apply(&case, &opts.branch_set, "--branch-set")?;
+    let variant = settings::apply(
+        &case,
+        &opts.branch_set,
+        "--branch-set",
+        settings::Step::Kept,
+    )?;
     shearcell::check_branchable(&case, &variant).context("--branch-set")?;
     let state_path = sweep::prepared_state(store, &case, opts.cores, log)?;
     let st = state::read(&state_path)?;
@@ -412,6 +422,9 @@ pub struct RunResult {
     pub wall_per_sim_s: f64,
     /// The latest plateau check.
     pub check: Option<plateau::Check>,
+    /// Contact-law settings switched on at its start (`--branch-set`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settings: Vec<String>,
 }
 
 /// The branch shortcut against a direct run of the same volume.
@@ -501,6 +514,7 @@ fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
                 .ok()
             })
             .or(rec.map(|r| r.check)),
+        settings: spec.settings.clone(),
     }
 }
 
@@ -632,6 +646,14 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
     }
 }
 
+fn settings_note(s: &[String]) -> String {
+    if s.is_empty() {
+        String::new()
+    } else {
+        format!(" with {}", s.join(", "))
+    }
+}
+
 /// `campaign.md`: the runs, the shortcut and the cost.
 pub fn markdown(s: &Summary, command: &str) -> String {
     use std::fmt::Write;
@@ -655,9 +677,10 @@ pub fn markdown(s: &Summary, command: &str) -> String {
             Some(c) => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}` | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {} | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
+                    "| {} `{}`{} | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {} | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
+                    settings_note(&r.settings),
                     r.volume_nl,
                     r.state,
                     r.start_s,
@@ -684,9 +707,10 @@ pub fn markdown(s: &Summary, command: &str) -> String {
             None => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}` | {} | {} | | | | | | | | | | | | | | |",
+                    "| {} `{}`{} | {} | {} | | | | | | | | | | | | | | |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
+                    settings_note(&r.settings),
                     r.volume_nl,
                     r.state
                 );

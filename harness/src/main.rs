@@ -748,7 +748,12 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     let set = Setting::parse_all(&a.set, "--set").map_err(anyhow::Error::msg)?;
     let branch_set =
         Setting::parse_all(&a.branch_set, "--branch-set").map_err(anyhow::Error::msg)?;
-    let case = settings::apply(&profiles::load(&a.profile)?, &set, "--set")?;
+    let case = settings::apply(
+        &profiles::load(&a.profile)?,
+        &set,
+        "--set",
+        settings::Step::Rule,
+    )?;
     let volumes_m3 = sweep_volumes(&case, &a.vb)?;
     let direct_m3 = parse_volumes(&a.direct, "--direct")?;
     check_runs(&case, &volumes_m3, Some(a.max_duration))?;

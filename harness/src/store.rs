@@ -178,7 +178,7 @@ impl RunSpec {
         use crate::case::settings::{self, Setting};
         let s = Setting::parse_all(&self.settings, "run spec settings")
             .map_err(|e| anyhow::anyhow!(e))?;
-        let v = settings::apply(base, &s, "run spec settings")?;
+        let v = settings::apply(base, &s, "run spec settings", settings::Step::Kept)?;
         shearcell::check_branchable(base, &v)?;
         Ok(v)
     }
@@ -922,7 +922,10 @@ fn execute_inner(
 
 /// The case a state file holds, checked against its particles.
 fn embedded_case(st: &state::State, path: &Path) -> Result<crate::case::Case> {
-    let case = crate::case::parse(&format!("{} (embedded case)", path.display()), &st.case_toml)?;
+    let case = crate::case::parse(
+        &format!("{} (embedded case)", path.display()),
+        &st.case_toml,
+    )?;
     shearcell::check_state(st, &case, path)?;
     Ok(case)
 }

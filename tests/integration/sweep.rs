@@ -857,3 +857,113 @@ fn campaign_killed_and_started_again_ends_with_the_bits_of_an_uninterrupted_one(
         }
     }
 }
+
+fn spec_json(store: &Path, key: &str) -> serde_json::Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(store.join("runs").join(key).join("spec.json")).unwrap(),
+    )
+    .unwrap()
+}
+
+fn branch_set_args(store: &Path, vb: &str, extra: &[&str]) -> Vec<String> {
+    let mut a = campaign_args_at(store, "0.3", "0.3");
+    let at = a.iter().position(|x| x == "--vb").unwrap();
+    a[at + 1] = vb.to_string();
+    let at = a.iter().position(|x| x == "--direct").unwrap();
+    a.drain(at..at + 2);
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+#[test]
+fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    let o = run(&branch_set_args(&store, "0nl,200nl", &[]));
+    assert!(o.status.success(), "{}", text(&o));
+    let before: Vec<String> = ls(&store).into_iter().map(|x| x.0).collect();
+    assert_eq!(before.len(), 3, "{before:?}");
+    // The bridge radius only changes wet runs: one new run, the 200 nl
+    // branch; the pre-shear and the dry branch are the unchanged case's.
+    let o = run(&branch_set_args(
+        &store,
+        "0nl,200nl",
+        &["--branch-set", "contact.bridge.radius=reduced"],
+    ));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let after: Vec<String> = ls(&store).into_iter().map(|x| x.0).collect();
+    let new: Vec<&String> = after.iter().filter(|k| !before.contains(k)).collect();
+    assert_eq!(new.len(), 1, "{before:?} -> {after:?}");
+    let spec = spec_json(&store, new[0]);
+    assert_eq!(spec["volume_nl"], 200.0);
+    assert_eq!(spec["settings"][0], "contact.bridge.radius=reduced");
+    assert!(before.contains(&spec["parent"].as_str().unwrap().to_string()));
+    assert!(out.contains("with contact.bridge.radius=reduced"), "{out}");
+    // Its state holds the changed law; its torques leave the unchanged
+    // 200 nl branch's after the branch point (half the bridge force).
+    let dirs = run_dirs(&store);
+    let dir_of = |k: &str| dirs.iter().find(|d| d.0 == k).unwrap().1.clone();
+    let reduced = dir_of(new[0]);
+    let st = std::fs::read_to_string(reduced.join("state.csv")).unwrap();
+    assert!(st.contains("radius = \"reduced\""));
+    let harmonic_key = before
+        .iter()
+        .find(|k| spec_json(&store, k)["volume_nl"] == 200.0)
+        .unwrap();
+    let series = |d: &Path| wetcell::shearcell::read_timeseries(&d.join("timeseries.csv")).unwrap();
+    let (a, b) = (series(&dir_of(harmonic_key)), series(&reduced));
+    assert_eq!(a.t[0], b.t[0], "both start at the branch point");
+    let n = a.t.len().min(b.t.len());
+    assert!(n > 5);
+    assert!(
+        (1..n).any(|i| a.torque_full[i] != b.torque_full[i]),
+        "the reduced radius changed no torque"
+    );
+    // A dry-law change makes a dry branch of its own, still from the same
+    // pre-shear.
+    let o = run(&branch_set_args(
+        &store,
+        "0nl",
+        &["--branch-set", "contact.normal.damping=2e-3"],
+    ));
+    assert!(o.status.success(), "{}", text(&o));
+    let third: Vec<String> = ls(&store).into_iter().map(|x| x.0).collect();
+    assert_eq!(third.len(), 5, "{third:?}");
+}
+
+#[test]
+fn campaign_branch_set_of_what_needs_its_own_preparation_is_refused_before_any_work() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    for (extra, want) in [
+        (
+            ["--branch-set", "particles.density=2500"],
+            vec!["--branch-set", "the particles", "--set"],
+        ),
+        (
+            ["--branch-set", "geometry.fill_height=0.05"],
+            vec!["the geometry"],
+        ),
+        (
+            ["--set", "contact.normal.dampnig=1e-3"],
+            vec!["--set contact.normal.dampnig=1e-3", "dampnig"],
+        ),
+        (
+            ["--branch-set", "contact.normal.damping"],
+            vec!["KEY=VALUE"],
+        ),
+    ] {
+        let o = run(&branch_set_args(&store, "0nl", &extra));
+        let out = text(&o);
+        assert!(!o.status.success(), "{extra:?}: {out}");
+        for w in want {
+            assert!(out.contains(w), "{extra:?}: wanted `{w}` in {out}");
+        }
+        assert!(
+            !store.join("states").exists()
+                || std::fs::read_dir(store.join("states")).unwrap().count() == 0,
+            "{extra:?}: prepared before refusing"
+        );
+    }
+}

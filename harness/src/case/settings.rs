@@ -86,11 +86,23 @@ pub fn describe(settings: &[Setting]) -> String {
         .join(", ")
 }
 
+/// What happens to a time step written as a rule ("0.02 t_c").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// The rule is resolved again with the changed laws (a case of its own:
+    /// `--set`, as its own case file would be).
+    Rule,
+    /// The time step stays the one the case resolved to (a run that
+    /// continues another's state: `--branch-set`, as the authors' driver
+    /// keeps its step when it switches the damping after filling).
+    Kept,
+}
+
 /// `case` with `settings` applied (validated again as a whole); `flag`
 /// names the option in errors. Without settings the case comes back as it
 /// is. The description records the change, so the changed case (and every
 /// state and run made from it) says what it is.
-pub fn apply(case: &Case, settings: &[Setting], flag: &str) -> Result<Case, CaseError> {
+pub fn apply(case: &Case, settings: &[Setting], flag: &str, step: Step) -> Result<Case, CaseError> {
     if settings.is_empty() {
         return Ok(case.clone());
     }
@@ -125,7 +137,9 @@ pub fn apply(case: &Case, settings: &[Setting], flag: &str) -> Result<Case, Case
         if let Some(m) = missing {
             errs.push(named(
                 s,
-                format!("the case has no table [{m}]; a setting changes a field of an existing table"),
+                format!(
+                    "the case has no table [{m}]; a setting changes a field of an existing table"
+                ),
             ));
             continue;
         }
@@ -135,16 +149,19 @@ pub fn apply(case: &Case, settings: &[Setting], flag: &str) -> Result<Case, Case
         }
         let table = item.as_table_like_mut().expect("checked table-like");
         if table.get(last).is_some_and(|i| i.is_table_like()) {
-            errs.push(named(
-                s,
-                format!("`{}` is a table, not a field", s.key),
-            ));
+            errs.push(named(s, format!("`{}` is a table, not a field", s.key)));
             continue;
         }
         table.insert(last, toml_edit::Item::Value(s.toml_value()));
     }
     if !errs.is_empty() {
         return Err(CaseError::Invalid(errs));
+    }
+    // The resolved text holds the time step in seconds; a step written as
+    // a rule ("0.02 t_c") is kept as that rule, so that it follows a changed
+    // stiffness or density as the case file's own step would.
+    if step == Step::Rule && !settings.iter().any(|s| s.key == "time.step") {
+        doc["time"]["step"] = toml_edit::value(case.spec.time.step.clone());
     }
     let note = format!("changed by {flag}: {}", describe(settings));
     let desc = match doc.get("description").and_then(|d| d.as_str()) {
@@ -159,7 +176,10 @@ pub fn apply(case: &Case, settings: &[Setting], flag: &str) -> Result<Case, Case
                 .map(|d| {
                     // Name the setting a problem comes from, not a line of
                     // the generated text.
-                    match settings.iter().find(|s| d.field.starts_with(&s.key) || s.key.starts_with(&d.field) && !d.field.is_empty()) {
+                    match settings.iter().find(|s| {
+                        d.field.starts_with(&s.key)
+                            || s.key.starts_with(&d.field) && !d.field.is_empty()
+                    }) {
                         Some(s) => named(s, d.message),
                         None => Diagnostic {
                             file: origin.clone(),
@@ -192,7 +212,13 @@ mod tests {
     #[test]
     fn a_setting_changes_only_its_field() {
         let base = paper();
-        let v = apply(&base, &set(&["contact.normal.damping=2e-3"]), "--set").unwrap();
+        let v = apply(
+            &base,
+            &set(&["contact.normal.damping=2e-3"]),
+            "--branch-set",
+            Step::Kept,
+        )
+        .unwrap();
         assert_eq!(v.laws().normal.damping, 2e-3);
         let mut back = v.laws();
         back.normal.damping = base.laws().normal.damping;
@@ -206,15 +232,28 @@ mod tests {
         let base = paper();
         let v = apply(
             &base,
-            &set(&["contact.bridge.radius=reduced", "contact.normal.stiffness=100"]),
+            &set(&[
+                "contact.bridge.radius=reduced",
+                "contact.normal.stiffness=100",
+            ]),
             "--set",
+            Step::Rule,
         )
         .unwrap();
         assert!(format!("{:?}", v.spec.contact.bridge).contains("Reduced"));
         assert_eq!(v.laws().normal.stiffness, 100.0);
-        // k sets the time step (0.02 t_c): dt grows by sqrt(120/100).
+        // k sets the time step (0.02 t_c): dt grows by sqrt(120/100), to
+        // 1e-4 (t_c is the damped period: gamma_0^2 / (4 k m) ~ 1e-4).
         let ratio = v.dt / base.dt;
-        assert!((ratio - (1.2f64).sqrt()).abs() < 1e-12, "{ratio}");
+        assert!((ratio - (1.2f64).sqrt()).abs() < 1e-4, "{ratio}");
+        let kept = apply(
+            &base,
+            &set(&["contact.normal.stiffness=100"]),
+            "--branch-set",
+            Step::Kept,
+        )
+        .unwrap();
+        assert_eq!(kept.dt, base.dt);
     }
 
     #[test]
@@ -227,7 +266,9 @@ mod tests {
             ("contakt.normal.damping=1e-3", "no table [contakt]"),
             ("contact.normal=1", "is a table"),
         ] {
-            let e = apply(&base, &set(&[arg]), "--branch-set").unwrap_err().to_string();
+            let e = apply(&base, &set(&[arg]), "--branch-set", Step::Kept)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("--branch-set"), "{arg}: {e}");
             assert!(e.contains(want), "{arg}: {e}");
         }
@@ -239,7 +280,7 @@ mod tests {
     #[test]
     fn no_settings_keep_the_case_and_its_digest() {
         let base = paper();
-        let v = apply(&base, &[], "--set").unwrap();
+        let v = apply(&base, &[], "--set", Step::Rule).unwrap();
         assert_eq!(v.to_toml(), base.to_toml());
     }
 }
