@@ -809,3 +809,67 @@ pub fn report_dirs(store: &Store, plan: &Plan) -> Result<Vec<PathBuf>> {
     }
     Ok(v)
 }
+
+/// A `campaign.json` written by [`write`].
+pub fn read_summary(path: &Path) -> Result<Summary> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a campaign.json of this wetcell", path.display()))
+}
+
+/// A campaign's branched runs with a plateau check, as one arm of a
+/// screening table ([`crate::analysis::effects`]).
+pub fn arm(name: &str, s: &Summary) -> crate::analysis::effects::Arm {
+    use crate::analysis::effects::{Arm, Point};
+    Arm {
+        name: name.to_string(),
+        points: s
+            .runs
+            .iter()
+            .filter(|r| r.role == "branch")
+            .filter_map(|r| {
+                let c = r.check.as_ref()?;
+                Some(Point {
+                    key: r.key.clone(),
+                    volume_nl: r.volume_nl,
+                    torque_nm: c.mean,
+                    se_nm: c.se,
+                    rel_sd: c.std_dev / c.mean.abs(),
+                    tau_int_s: c.tau_int,
+                    window_s: c.window_end - c.window_start,
+                    precise: c.precise,
+                })
+            })
+            .collect(),
+    }
+}
+
+/// `wetcell effects`: the screening table of `variants` (name, the path
+/// of its `campaign.json`) against `base`, written as `effects.md` and
+/// `effects.json` into `out`; returns the Markdown.
+pub fn write_effects(
+    base: (&str, &Path),
+    variants: &[(String, PathBuf)],
+    out: &Path,
+    command: &str,
+) -> Result<String> {
+    use crate::analysis::effects;
+    let b = arm(base.0, &read_summary(base.1)?);
+    let mut vs = Vec::new();
+    for (n, p) in variants {
+        vs.push(arm(n, &read_summary(p)?));
+    }
+    let e = effects::effects(&b, &vs);
+    let md = format!(
+        "# Effects of the settings\n\nMade by `{command}`.\n\n{}",
+        effects::markdown(&e)
+    );
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::output::write_atomic(&out.join("effects.md"), md.as_bytes())?;
+    crate::output::write_atomic(
+        &out.join("effects.json"),
+        serde_json::to_string_pretty(&e)?.as_bytes(),
+    )?;
+    Ok(md)
+}

@@ -85,6 +85,19 @@ enum Command {
         #[command(flatten)]
         args: CampaignArgs,
     },
+    /// The effect of changed settings on the steady torque and the slope b:
+    /// campaigns (each `campaign.json`) against a base campaign.
+    Effects {
+        /// The base campaign, NAME=PATH of its campaign.json.
+        #[arg(long, value_name = "NAME=PATH")]
+        base: String,
+        /// A campaign with one setting changed, NAME=PATH (repeatable).
+        #[arg(long, value_name = "NAME=PATH", required = true)]
+        variant: Vec<String>,
+        /// Where effects.md and effects.json go.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Prepare and shear for each bridge volume (the prepared state is shared).
     Run {
         /// Profile name or case file.
@@ -1097,6 +1110,28 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Campaign { args } => campaign_cmd(args),
+        Command::Effects { base, variant, out } => {
+            let pair = |a: &str, flag: &str| -> Result<(String, PathBuf)> {
+                // The name may hold `=` (a setting), a path rarely does.
+                match a.rsplit_once('=') {
+                    Some((n, p)) if !n.trim().is_empty() && !p.trim().is_empty() => {
+                        Ok((n.trim().to_string(), PathBuf::from(p.trim())))
+                    }
+                    _ => anyhow::bail!(
+                        "{flag} {a}: expected NAME=PATH (a name for the table, the campaign.json)"
+                    ),
+                }
+            };
+            let (bn, bp) = pair(&base, "--base")?;
+            let vs = variant
+                .iter()
+                .map(|v| pair(v, "--variant"))
+                .collect::<Result<Vec<_>>>()?;
+            let cmd = std::env::args().collect::<Vec<_>>().join(" ");
+            let md = wetcell::campaign::write_effects((&bn, &bp), &vs, &out, &cmd)?;
+            println!("{md}");
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Run {
             profile,
             vb,

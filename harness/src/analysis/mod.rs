@@ -8,6 +8,7 @@
 
 pub mod band;
 pub mod cg;
+pub mod effects;
 pub mod fit;
 pub mod plateau;
 pub mod steady;
