@@ -29,6 +29,13 @@ pub struct BandOptions {
     /// Optional radial range [r_lo, r_hi] (m) to which rows are restricted
     /// (e.g. to keep wall layers out); `None`: the whole row.
     pub r_range: Option<[f64; 2]>,
+    /// Rows below this height (m) are left out: the layers next to the
+    /// bottom's wall particles, where tau/P rises (session 10: at 0.6 mm
+    /// 42 % of P comes from contacts with bottom wall particles at packing
+    /// fraction 0.45), as the side walls are left out by `r_range`.
+    /// `None`: every row.
+    #[serde(default)]
+    pub z_min: Option<f64>,
 }
 
 impl Default for BandOptions {
@@ -37,6 +44,7 @@ impl Default for BandOptions {
             fraction: 0.8,
             p_min: 100.0,
             r_range: None,
+            z_min: None,
         }
     }
 }
@@ -123,8 +131,14 @@ pub fn select_band(
         None => true,
         Some([lo, hi]) => r >= lo && r <= hi,
     };
+    if opts.z_min.is_some_and(f64::is_nan) {
+        return Err("z_min is NaN".into());
+    }
     let mut out = Vec::new();
     for iz in 0..grid.nz {
+        if opts.z_min.is_some_and(|z| grid.z(iz) < z) {
+            continue;
+        }
         let cols: Vec<usize> = (0..grid.nr).filter(|&ir| in_range(grid.r(ir))).collect();
         let max = cols
             .iter()
@@ -297,6 +311,78 @@ mod tests {
             max > 0.0 && gd[k] > 0.8 * max && p[k] < 100.0
         });
         assert!(excluded.count() > 0);
+    }
+
+    #[test]
+    fn bottom_rows_with_raised_tau_over_p_pull_c_negative_and_the_bottom_cut_restores_it() {
+        // The paper's c0 is about 1 Pa. Next to the bottom's wall particles
+        // (rows below 2 d = 4.4 mm) tau/P is 0.05 higher, as measured in the
+        // cells: these rows hold the largest pressures, so they tilt the
+        // line up and its intercept down, far below zero. Leaving them out
+        // gives back c to rounding.
+        let (g, gd, p, mut t, want) = fields(0.15, 1.0);
+        for &(ir, iz) in &want {
+            if g.z(iz) < 4.4e-3 {
+                let k = g.index(ir, iz);
+                t[k] = 0.20 * p[k] + 1.0;
+            }
+        }
+        let all = fit_band(&g, &gd, &p, &t, &BandOptions::default()).unwrap();
+        assert!(all.c < -5.0 && all.mu > 0.15, "c {} mu {}", all.c, all.mu);
+        let cut = BandOptions {
+            z_min: Some(4.4e-3),
+            ..Default::default()
+        };
+        let f = fit_band(&g, &gd, &p, &t, &cut).unwrap();
+        assert!(
+            (f.c - 1.0).abs() < 1e-8 && (f.mu - 0.15).abs() < 1e-12,
+            "{} {}",
+            f.c,
+            f.mu
+        );
+        assert!(f.points.iter().all(|q| q.z >= 4.4e-3));
+        assert!(f.n_points < all.n_points);
+        let nan = BandOptions {
+            z_min: Some(f64::NAN),
+            ..Default::default()
+        };
+        assert!(select_band(&g, &gd, &p, &t, &nan)
+            .unwrap_err()
+            .contains("z_min"));
+    }
+
+    #[test]
+    fn a_curved_yield_line_fitted_straight_has_the_intercept_of_its_least_squares_chord() {
+        // tau = c + mu P + k P^2 at evenly spaced P on [P1, P2]: the least-
+        // squares line's intercept is c - k (P1^2 + 4 P1 P2 + P2^2) / 6 (the
+        // line of P^2 on a uniform P: 2 m P - m^2 + h^2 / 3, m and h the
+        // middle and half width), about c - k P1 P2 for a narrow range. A
+        // yield line curving down by k = -1e-5 /Pa over 100-400 Pa moves a
+        // true c of 1 Pa to 1 + 0.55 = 1.55 Pa; curving up, to 0.45 Pa.
+        let (c, mu, p1, p2) = (1.0, 0.15, 100.0, 400.0);
+        for k in [-1e-5, 1e-5] {
+            let n = 2001;
+            let pts: Vec<BandPoint> = (0..n)
+                .map(|i| {
+                    let p = p1 + (p2 - p1) * i as f64 / (n - 1) as f64;
+                    BandPoint {
+                        ir: i,
+                        iz: 0,
+                        r: 0.0,
+                        z: 0.0,
+                        strain_rate: 1.0,
+                        pressure: p,
+                        tau: c + mu * p + k * p * p,
+                    }
+                })
+                .collect();
+            let f = fit_points(pts, &BandOptions::default()).unwrap();
+            let want = c - k * (p1 * p1 + 4.0 * p1 * p2 + p2 * p2) / 6.0;
+            // Discrete points: their variance is h^2 / 3 (n + 1) / (n - 1),
+            // which moves the intercept by 2 |k| h^2 / (3 (n - 1)) = 7.5e-5 Pa.
+            let disc = 2.0 * k.abs() * (0.5 * (p2 - p1)).powi(2) / (3.0 * (n - 1) as f64);
+            assert!((f.c - want).abs() < 1.01 * disc, "k {k}: c {} want {want}", f.c);
+        }
     }
 
     #[test]

@@ -10,6 +10,8 @@
 //!
 //! The tables are read with polars (lazy CSV scans, only the needed columns).
 
+pub mod fields;
+
 use crate::analysis::{band, cg, fit, steady, verdict};
 use crate::figures;
 use crate::shearcell::{CellInfo, ShearSummary};
@@ -35,6 +37,11 @@ pub struct Options {
     pub window_start_fraction: Option<f64>,
     /// Factor on p_min (1 in reports; the sensitivity table varies it).
     pub p_min_factor: f64,
+    /// Band rows closer than this to the bottom (z = 0, the top of its wall
+    /// particles) are left out, in mean diameters (default 2, as the side
+    /// walls are): next to wall particles tau/P rises and the straight
+    /// line's intercept goes negative (issue 16).
+    pub bottom_gap_d: f64,
 }
 
 impl Default for Options {
@@ -45,6 +52,7 @@ impl Default for Options {
             p_min: None,
             window_start_fraction: None,
             p_min_factor: 1.0,
+            bottom_gap_d: 2.0,
         }
     }
 }
@@ -94,6 +102,9 @@ pub fn variants(base: &Options) -> Vec<(String, Options)> {
         o.window_start_fraction = Some(w);
         out.push((format!("window from {w} of the run"), o));
     }
+    let mut o = base.clone();
+    o.bottom_gap_d = 0.0;
+    out.push(("rows next to the bottom kept".to_string(), o));
     out
 }
 
@@ -167,8 +178,18 @@ pub struct BandResult {
     pub se_mu: f64,
     /// Bulk cohesion c, Pa.
     pub c_pa: f64,
-    /// Its standard error, Pa.
+    /// Its standard error, Pa: the larger of the fit's and the time
+    /// blocks'.
     pub se_c_pa: f64,
+    /// The SE of c from the fit residuals over the band nodes, Pa (nodes
+    /// are correlated through the kernel: too small alone).
+    pub se_c_fit_pa: f64,
+    /// The SE of c from the spread of the fits over consecutive blocks of
+    /// the window's snapshots (same band nodes), Pa; NaN with fewer than 3
+    /// snapshots.
+    pub se_c_blocks_pa: f64,
+    /// Number of those time blocks (0: none).
+    pub time_blocks: usize,
     /// Mean pressure over the band points, Pa.
     pub p_avg_pa: f64,
     /// Band points in the fit.
@@ -493,6 +514,38 @@ pub fn grid(cell: &CellInfo) -> cg::Grid {
     }
 }
 
+/// The SEs of mu and c from the spread of the fits over up to 8
+/// consecutive blocks of the snapshots, at the band's nodes (the selection
+/// of the full window): (se_mu, se_c, blocks), or `None` with fewer than 3
+/// snapshots. Snapshots 1 s apart are nearly independent where the
+/// torque's correlation time is about 0.2 s, so the blocks are too.
+fn block_errors(
+    snaps: &[cg::Snapshot],
+    g: &cg::Grid,
+    o: &cg::CgOptions,
+    nodes: &[usize],
+) -> Option<(f64, f64, usize)> {
+    let n = snaps.len();
+    let k = n.min(8);
+    if k < 3 {
+        return None;
+    }
+    let (mut mus, mut cs) = (Vec::new(), Vec::new());
+    for b in 0..k {
+        let f = cg::coarse_grain(&snaps[b * n / k..(b + 1) * n / k], g, o).ok()?;
+        let p: Vec<f64> = nodes.iter().map(|&i| f.pressure[i]).collect();
+        let t: Vec<f64> = nodes.iter().map(|&i| f.shear_stress[i]).collect();
+        let l = fit::ols_line(&p, &t).ok()?;
+        mus.push(l.b);
+        cs.push(l.a);
+    }
+    let se = |v: &[f64]| {
+        use statrs::statistics::Statistics;
+        v.std_dev() / (v.len() as f64).sqrt()
+    };
+    Some((se(&mus), se(&cs), k))
+}
+
 /// The analysed run, and its coarse-grained fields (for the maps).
 pub struct Analysed {
     /// Results.
@@ -501,6 +554,8 @@ pub struct Analysed {
     pub fields: Option<cg::CgFields>,
     /// The band points (r, z), m.
     pub band_points: Vec<(f64, f64)>,
+    /// The band points' grid nodes (ir, iz).
+    pub band_nodes: Vec<(usize, usize)>,
 }
 
 /// Analyse one run directory.
@@ -600,8 +655,8 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             snaps.push(read_snapshot(dir, k, &cell)?);
         }
     }
-    let (mut band_res, mut band_error, mut fields, mut band_points) =
-        (None, None, None, Vec::new());
+    let (mut band_res, mut band_error, mut fields, mut band_points, mut band_nodes) =
+        (None, None, None, Vec::new(), Vec::new());
     if snaps.is_empty() {
         band_error = Some(format!(
             "no snapshot in the steady window ({:.3} to {:.3} s)",
@@ -622,15 +677,24 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
                         cell.inner_radius_m + 2.0 * cell.d_mean_m,
                         cell.outer_radius_m - 2.0 * cell.d_mean_m,
                     ]),
+                    z_min: (opts.bottom_gap_d > 0.0).then(|| opts.bottom_gap_d * cell.d_mean_m),
                 };
                 match band::shear_band_fit(&f, &bo) {
                     Ok(b) => {
+                        let nodes: Vec<usize> =
+                            b.points.iter().map(|p| g.index(p.ir, p.iz)).collect();
+                        let blocks = block_errors(&snaps, &g, &o, &nodes);
                         band_points = b.points.iter().map(|p| (p.r, p.z)).collect();
+                        band_nodes = b.points.iter().map(|p| (p.ir, p.iz)).collect();
+                        let (se_mu_t, se_c_t, k) = blocks.unwrap_or((f64::NAN, f64::NAN, 0));
                         band_res = Some(BandResult {
                             mu: b.mu,
-                            se_mu: b.se_mu,
+                            se_mu: b.se_mu.max(if k > 0 { se_mu_t } else { 0.0 }),
                             c_pa: b.c,
-                            se_c_pa: b.se_c,
+                            se_c_pa: b.se_c.max(if k > 0 { se_c_t } else { 0.0 }),
+                            se_c_fit_pa: b.se_c,
+                            se_c_blocks_pa: se_c_t,
+                            time_blocks: k,
                             p_avg_pa: b.p_avg,
                             points: b.n_points,
                             snapshots: snaps.len(),
@@ -676,6 +740,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         },
         fields,
         band_points,
+        band_nodes,
     })
 }
 
@@ -1503,6 +1568,19 @@ pub fn write_with(
             a.result.code, a.result.laws, a.result.volume_nl
         );
         figs.extend(maps(a, &name)?);
+    }
+    // The coarse-grained fields of each run, for replotting.
+    let cd = out.join("fields");
+    for (k, a) in analysed.iter().enumerate() {
+        if let Some(f) = &a.fields {
+            std::fs::create_dir_all(&cd)
+                .with_context(|| format!("cannot create {}", cd.display()))?;
+            let name = format!(
+                "{}-{}-{}nl-{k}.csv",
+                a.result.code, a.result.laws, a.result.volume_nl
+            );
+            fields::write(&cd.join(name), f, &a.band_nodes)?;
+        }
     }
     let mut names = Vec::new();
     for (name, svg) in &figs {
