@@ -349,3 +349,39 @@ fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
         "a state was prepared"
     );
 }
+
+#[test]
+fn effects_names_the_flag_of_a_bad_pair_and_the_file_it_cannot_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eff");
+    let o = out.to_str().unwrap();
+    let r = wetcell(&[
+        "effects",
+        "--base",
+        "paper",
+        "--variant",
+        "a=b.json",
+        "--out",
+        o,
+    ]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("--base paper: expected NAME=PATH"), "{err}");
+    let missing = dir.path().join("none.json");
+    let m = format!("paper={}", missing.display());
+    let r = wetcell(&["effects", "--base", &m, "--variant", &m, "--out", o]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("cannot read") && err.contains("none.json"),
+        "{err}"
+    );
+    // A file that is not a campaign.json is named as such.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\"runs\": 3}").unwrap();
+    let b = format!("contact.bridge.radius=reduced={}", bad.display());
+    let r = wetcell(&["effects", "--base", &b, "--variant", &b, "--out", o]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("not a campaign.json"), "{err}");
+    assert!(!out.join("effects.md").exists());
+}

@@ -381,7 +381,11 @@ mod tests {
             // Discrete points: their variance is h^2 / 3 (n + 1) / (n - 1),
             // which moves the intercept by 2 |k| h^2 / (3 (n - 1)) = 7.5e-5 Pa.
             let disc = 2.0 * k.abs() * (0.5 * (p2 - p1)).powi(2) / (3.0 * (n - 1) as f64);
-            assert!((f.c - want).abs() < 1.01 * disc, "k {k}: c {} want {want}", f.c);
+            assert!(
+                (f.c - want).abs() < 1.01 * disc,
+                "k {k}: c {} want {want}",
+                f.c
+            );
         }
     }
 

@@ -295,6 +295,12 @@ pub struct LawFit {
     /// Eq. 12: c' fitted through the origin of T against M (mu P_avg + c),
     /// with its standard error; M in m^3.
     pub c_prime: Option<(f64, f64)>,
+    /// mu over the runs with a band fit (the paper: "approximately equal to
+    /// 0.15", one value for every volume): (mean, SE, dof) with SE the s.d.
+    /// of the runs' mu over sqrt(n) (the spread between volumes, larger
+    /// than each fit's SE), or the one run's SE.
+    #[serde(default)]
+    pub mu: Option<(f64, f64, usize)>,
     /// M of eq. 12, m^3.
     pub lever_m3: f64,
     /// T_macro = c' M (mu P_avg + c) per volume (nl, N m), for fig. 5.
@@ -799,6 +805,7 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
             b_ratio: None,
             a_ratio: None,
             c_prime: None,
+            mu: None,
             lever_m3: rs.first().map(|r| r.lever_m3).unwrap_or(f64::NAN),
             t_macro: Vec::new(),
             notes: Vec::new(),
@@ -846,6 +853,19 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
                 with_band.len()
             )),
         }
+        let mus: Vec<f64> = with_band
+            .iter()
+            .map(|r| r.band.as_ref().unwrap().mu)
+            .collect();
+        lf.mu = match mus.len() {
+            0 => None,
+            1 => Some((mus[0], with_band[0].band.as_ref().unwrap().se_mu, 1)),
+            n => {
+                use statrs::statistics::Statistics;
+                let m = mus.iter().mean();
+                Some((m, mus.iter().std_dev() / (n as f64).sqrt(), n - 1))
+            }
+        };
         // Eq. 12 over the runs with a band fit.
         let tr: Vec<fit::TorqueRun> = with_band
             .iter()
@@ -924,7 +944,14 @@ pub fn compare_paper(laws: &[LawFit], paper: &crate::reference::PaperReference) 
     let mut out = Vec::new();
     for lf in laws.iter().filter(|l| l.case == "paper") {
         type Estimate = Option<(f64, f64, usize)>;
-        let items: [(&str, Estimate); 6] = [
+        let n_band = lf.t_macro.len();
+        let items: [(&str, Estimate); 8] = [
+            ("mu", lf.mu),
+            (
+                "c_prime",
+                lf.c_prime
+                    .map(|(k, se)| (k, se, n_band.saturating_sub(1).max(1))),
+            ),
             (
                 "c0",
                 lf.c_vs_vb
@@ -1389,7 +1416,7 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
             x.code_version
         ));
     }
-    s.push_str("\nTorque: full-cell torque of the walls on the material (eq. 8), mean over the steady window (MSER-5, White 1997) with the block-averaged standard error (Flyvbjerg and Petersen 1989). c and mu: fit of tau = mu P + c over the shear band (strain rate above 80 % of its row maximum, P >= 100 Pa scaled by the fill height / 39 mm) of the coarse-grained fields (Gaussian kernel, width 0.5 d) averaged over the window's snapshots; their errors come from the fit residuals and understate the uncertainty.\n\n");
+    s.push_str("\nTorque: full-cell torque of the walls on the material (eq. 8), mean over the steady window (MSER-5, White 1997) with the block-averaged standard error (Flyvbjerg and Petersen 1989). c and mu: fit of tau = mu P + c over the shear band (strain rate above 80 % of its row maximum, P >= 100 Pa scaled by the fill height / 39 mm) of the coarse-grained fields (Gaussian kernel, width 0.5 d) averaged over the window's snapshots, leaving out the nodes within 2 d of the side walls and of the bottom (their wall particles raise tau/P and pull the straight line's intercept negative); their errors are the larger of the fit residuals' and the spread of the fits over up to 8 time blocks of the snapshots at the same nodes. Each run's fields are in `fields/` as CSV.\n\n");
     s.push_str("## Laws (weighted least squares; 90 % CI from Student t)\n\n| code | laws | case | law | intercept | slope | slope 90 % CI | chi2/dof |\n|---|---|---|---|---|---|---|---|\n");
     for l in &r.laws {
         for (name, fit) in [
