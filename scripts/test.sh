@@ -35,4 +35,6 @@ fi
 
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
-cargo test --release --locked
+# The tests that need LIGGGHTS, YADE or LAMMPS are #[ignore]d (a plain
+# `cargo test` lists them as ignored); here they are installed, so run them.
+cargo test --release --locked -- --include-ignored

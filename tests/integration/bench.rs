@@ -161,14 +161,13 @@ fn tiled_bed_is_the_same_bed_repeated() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS, YADE, LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
     let dir = tempfile::tempdir().unwrap();
     let state = small_bed(dir.path());
     for code in ["liggghts", "yade", "lammps"] {
         if let Err(e) = bench::external(code, 1).unwrap().version() {
-            assert!(std::env::var_os("CI").is_none(), "CI installs {code}: {e}");
-            eprintln!("skipped: {e}");
-            continue;
+            panic!("{code} is not installed ({e}): scripts/test.sh installs it");
         }
         let p = bench::parity(Work::Bed, &state, code, 100, &dir.path().join(code)).unwrap();
         assert!(
@@ -188,11 +187,10 @@ fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
 /// `g dt t / 2` (1.5e-4 d after 400 steps); aligned (`bench::parity`), the
 /// difference must stay below a tenth of that.
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_behind() {
     if let Err(e) = bench::external("yade", 1).unwrap().version() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs yade: {e}");
-        eprintln!("skipped: {e}");
-        return;
+        panic!("YADE is not installed ({e}): scripts/test.sh installs it");
     }
     let dir = tempfile::tempdir().unwrap();
     let state = small_bed(dir.path());

@@ -152,19 +152,16 @@ fn codes_that_bound_only_the_spring_refuse_a_total_coulomb_limit_naming_the_sett
     assert!(wetcell_adapters::yade::script(&job).is_ok());
 }
 
-/// The code when its program is installed; otherwise why not, printed, and
-/// `None` (CI installs every code: there a missing one fails the test).
-pub fn installed<C: wetcell_adapters::Code>(code: C) -> Option<C> {
-    match code.version() {
-        Ok(_) => Some(code),
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI installs {} (scripts/test.sh): {e}",
-                code.name()
-            );
-            eprintln!("skipped: {e}");
-            None
-        }
+/// The code, whose program must be installed: the tests that call this are
+/// `#[ignore]`d with the reason (a plain `cargo test` lists them as
+/// ignored), and scripts/test.sh installs every code and runs them with
+/// `--include-ignored`, where a missing program fails the test.
+pub fn installed<C: wetcell_adapters::Code>(code: C) -> C {
+    if let Err(e) = code.version() {
+        panic!(
+            "{} is not installed ({e}): scripts/test.sh installs it (apt-get install -y liggghts yade lammps)",
+            code.name()
+        );
     }
+    code
 }

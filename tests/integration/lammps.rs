@@ -7,26 +7,26 @@ use wetcell::micro;
 use wetcell_adapters::lammps::{self, Lammps};
 use wetcell_adapters::{run_job, AdapterError, Code};
 
-fn lammps() -> Option<Lammps> {
+fn lammps() -> Lammps {
     crate::crosscode::installed(Lammps::default())
 }
 
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_is_installed_for_ci() {
-    if std::env::var_os("CI").is_some() {
-        let v = Lammps::default()
-            .version()
-            .expect("CI installs LAMMPS (scripts/test.sh)");
-        assert!(v.contains("2021"), "{v}");
-    }
+    let v = Lammps::default()
+        .version()
+        .expect("CI installs LAMMPS (scripts/test.sh)");
+    assert!(v.contains("2021"), "{v}");
 }
 
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_impacts_match_native_to_round_off() {
     // The same scheme (velocity Verlet; the dashpot sees the half-step
     // velocity) and the same normal law: the contact times and restitution
     // coefficients agree with native far below the analytic tolerance.
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     crate::crosscode::assert_micro_matches_native(&l, "impact", 12, 1e-9);
 }
 
@@ -36,8 +36,9 @@ fn lammps_impacts_match_native_to_round_off() {
 /// velocity (native: r - delta/2), which is the rigid-sphere theory of the
 /// analytic values: its rows are closer to them than native's.
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_oblique_impacts_and_the_elastic_case_pass_as_native_does() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     for (filter, n) in [("oblique", 24), ("energy", 1)] {
         let (rows, skipped) = micro::run_all_external(&l, Some(filter)).unwrap();
         assert!(skipped.is_empty(), "{skipped:?}");
@@ -50,8 +51,9 @@ fn lammps_oblique_impacts_and_the_elastic_case_pass_as_native_does() {
 }
 
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn cases_lammps_cannot_express_are_skipped_with_the_reason() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     let (rows, skipped) = micro::run_all_external(&l, Some("pulloff-easo")).unwrap();
     assert!(rows.is_empty());
     assert_eq!(skipped.len(), 2);
@@ -87,8 +89,9 @@ fn missing_lammps_says_how_to_install_it() {
 }
 
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_crash_reports_exit_status_and_the_error_line_and_keeps_the_directory() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -120,8 +123,9 @@ fn lammps_crash_reports_exit_status_and_the_error_line_and_keeps_the_directory()
 }
 
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_lammps_output_is_an_error_naming_the_file() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -196,8 +200,9 @@ fn lammps_refuses_laws_it_does_not_have_naming_the_setting() {
 /// largest (measured 2.4e-6), and the torque balance holds in each code
 /// to rounding.
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     let (c, st) = crate::crosscode::tiny360_easo();
     let mut job =
         lammps_parity(&wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap());
@@ -257,8 +262,9 @@ fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
 /// second half agree within 3 combined standard errors (measured here:
 /// 6.08811e-4 and 6.08807e-4 N m, s.e. 3.6e-5 and 1.9e-5).
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn crosscode_smoke_native_and_lammps_agree_on_the_dry_torque() {
-    let Some(l) = lammps() else { return };
+    let l = lammps();
     let (c, st) = crate::crosscode::crosscode_smoke();
     let job = lammps_parity(
         &wetcell::shearcell::crosscode_job(c, st, 0.0, c.spec.time.duration).unwrap(),

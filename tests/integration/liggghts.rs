@@ -6,39 +6,41 @@ use wetcell::micro;
 use wetcell_adapters::liggghts::Liggghts;
 use wetcell_adapters::{run_job, AdapterError, Code};
 
-fn liggghts() -> Option<Liggghts> {
+fn liggghts() -> Liggghts {
     crate::crosscode::installed(Liggghts::default())
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_is_installed_for_ci() {
-    if std::env::var_os("CI").is_some() {
-        let v = Liggghts::default()
-            .version()
-            .expect("CI installs LIGGGHTS (scripts/test.sh)");
-        assert!(v.contains("3.8.0"), "{v}");
-    }
+    let v = Liggghts::default()
+        .version()
+        .expect("CI installs LIGGGHTS (scripts/test.sh)");
+    assert!(v.contains("3.8.0"), "{v}");
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_impacts_match_the_analytic_values_as_tightly_as_native() {
     // Same scheme (velocity Verlet, half-step velocities in the damping):
     // the two codes agree far below the tolerance.
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     crate::crosscode::assert_micro_matches_native(&l, "impact", 12, 1e-9);
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_conserves_energy_of_an_elastic_impact() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let (rows, _) = micro::run_all_external(&l, Some("energy")).unwrap();
     assert_eq!(rows.len(), 1);
     assert!(rows[0].pass, "{rows:?}");
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn cases_liggghts_cannot_express_are_skipped_with_the_reason() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let (_, skipped) = micro::run_all_external(&l, Some("pulloff-yade")).unwrap();
     assert_eq!(skipped.len(), 2);
     assert!(
@@ -66,8 +68,9 @@ fn missing_liggghts_says_how_to_install_it() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_crash_reports_exit_code_and_log_tail_and_keeps_the_directory() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -100,8 +103,9 @@ fn liggghts_crash_reports_exit_code_and_log_tail_and_keeps_the_directory() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_liggghts_output_is_an_error_naming_the_file() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -141,14 +145,16 @@ fn compare_shear(l: &Liggghts, label: &str, volume: f64) {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_and_liggghts_shear_the_same_cell_to_the_same_torque() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     compare_shear(&l, "dry", 0.0);
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     compare_shear(&l, "wet easo 20 nl", 20e-12);
 }
 
@@ -157,8 +163,9 @@ fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
 /// same velocity Verlet scheme give the same numbers until chaos amplifies
 /// the rounding differences, far later than 60 steps.
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_and_liggghts_shear_a_wet_cell_step_by_step_and_balance_torque() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let (c, st) = crate::crosscode::tiny360_easo();
     let mut job = wetcell::shearcell::crosscode_job(c, st, 20e-12, 60.0 * c.dt).unwrap();
     job.every = 1;
@@ -221,8 +228,9 @@ fn native_and_liggghts_shear_a_wet_cell_step_by_step_and_balance_torque() {
 /// LIGGGHTS from the same state file: mean full-cell torques over the second
 /// half agree within 3 combined standard errors.
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn crosscode_smoke_native_and_liggghts_agree_on_the_wet_torque() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let (c, st) = crate::crosscode::crosscode_smoke();
     let job = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
     let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
@@ -238,8 +246,9 @@ fn crosscode_smoke_native_and_liggghts_agree_on_the_wet_torque() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn sector_cells_are_refused_naming_the_360_degree_profiles() {
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let c = wetcell::case::load_file(&crate::root().join("tests/data/tiny-cell.toml")).unwrap();
     // The 90 degree case's configuration (a sector boundary) on any state.
     let (_, st) = crate::crosscode::tiny360_easo();
@@ -252,11 +261,12 @@ fn sector_cells_are_refused_naming_the_360_degree_profiles() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
     // Both codes are measured against the same easo formula (written out in
     // micro.rs); each within 1e-6 means the two curves agree to 2e-6, and in
     // practice LIGGGHTS is at 2e-10 and native at 5e-16.
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     let (rows, skipped) = micro::run_all_external(&l, Some("pulloff-easo")).unwrap();
     assert!(skipped.is_empty(), "{skipped:?}");
     assert_eq!(rows.len(), 10);
@@ -281,6 +291,7 @@ fn native_easo_and_liggghts_easo_give_the_same_force_curve() {
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // Chung and Ooi tests 4 to 6 against `fix wall/gran ... primitive type 1
     // zplane 0`: the same laws and contact geometry as the native plane
@@ -289,7 +300,7 @@ fn liggghts_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // at most (RESEARCH.md, case 4); 1e-12 leaves room for another compiler
     // or libm and is still 1e8 below what a different contact geometry gives
     // (a lever arm of r instead of r - delta/2 moves the spin by ~1e-4).
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     crate::crosscode::assert_micro_matches_native(&l, "oblique", 24, 1e-12);
 }
 
@@ -359,9 +370,10 @@ pub(crate) fn trajectory_difference(
 }
 
 #[test]
+#[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_planes_facing_down_or_along_x_match_native_and_others_are_refused() {
     use wetcell_engine::{DVec3, Wall};
-    let Some(l) = liggghts() else { return };
+    let l = liggghts();
     // A plane z = 3 mm facing down (turned 180 degrees about x), and a plane
     // x = -2 mm facing +x (turned 90 degrees about y): xplane and zplane
     // primitives on either side, whole trajectories equal to rounding.

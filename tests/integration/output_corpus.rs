@@ -328,13 +328,12 @@ fn lammps_broken_outputs_fail_naming_file_and_line() {
 /// them into tests/data/broken/lammps; `tests/data/make_broken_lammps.py`
 /// derives the broken ones).
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_corpus_good_files_are_what_lammps_writes() {
     use wetcell_adapters::Code;
     let l = lammps::Lammps::default();
     if let Err(e) = l.version() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS: {e}");
-        eprintln!("skipped: {e}");
-        return;
+        panic!("LAMMPS is not installed ({e}): scripts/test.sh installs it");
     }
     let job = job("output-corpus-lammps", 20);
     let dir = tempfile::tempdir().unwrap();

@@ -367,11 +367,10 @@ fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
 /// the rest of the sweep runs as before. The report compares native and
 /// LAMMPS with the same laws.
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn sweep_with_lammps_runs_it_dry_beside_its_native_twin_and_skips_wet_volumes() {
     if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS");
-        eprintln!("skipped: no lmp");
-        return;
+        panic!("LAMMPS is not installed: scripts/test.sh installs it");
     }
     let d = tempfile::tempdir().unwrap();
     let case = d.path().join("tiny360.toml");
@@ -634,11 +633,10 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
 /// LAMMPS' dry runs join the nightly history: its torque with its laws,
 /// native's twin, and the native/LAMMPS ratio, one row each per night.
 #[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn nightly_history_carries_lammps_dry_runs_and_the_native_lammps_ratio() {
     if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs LAMMPS");
-        eprintln!("skipped: no lmp");
-        return;
+        panic!("LAMMPS is not installed: scripts/test.sh installs it");
     }
     let d = tempfile::tempdir().unwrap();
     let case = d.path().join("tiny360.toml");

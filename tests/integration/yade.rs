@@ -5,13 +5,14 @@ use wetcell::micro;
 use wetcell_adapters::yade::Yade;
 use wetcell_adapters::{run_job, AdapterError, Code};
 
-fn yade() -> Option<Yade> {
+fn yade() -> Yade {
     crate::crosscode::installed(Yade::default())
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_impacts_match_the_clipped_analytic_values() {
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (rows, skipped) = micro::run_all_external(&y, Some("impact")).unwrap();
     assert!(skipped.is_empty(), "{skipped:?}");
     assert_eq!(rows.len(), 12);
@@ -35,8 +36,9 @@ fn missing_yade_says_how_to_install_it() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn python_exception_in_the_script_is_exit_1_with_its_traceback() {
-    let Some(y) = yade() else { return };
+    let y = yade();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -59,8 +61,9 @@ fn python_exception_in_the_script_is_exit_1_with_its_traceback() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_yade_output_is_an_error_naming_the_file() {
-    let Some(y) = yade() else { return };
+    let y = yade();
     let mc = micro::cases()
         .into_iter()
         .find(|c| c.name() == "impact-equal-coarse")
@@ -76,12 +79,13 @@ fn truncated_yade_output_is_an_error_naming_the_file() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_and_yade_shear_the_same_dry_cell_to_the_same_torque() {
     // The tiny cell as a full 360 degree cell, prepared natively, dry, 0.2 s
     // in both codes from the same job, with YADE's laws in both: the normal
     // force clipped at zero and the Coulomb limit on the spring only. Mean
     // full-cell torques within 3 combined standard errors.
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (c, st) = crate::crosscode::tiny360_easo();
     let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 0.2).unwrap();
     job.config.laws.normal.clip_at_zero = true;
@@ -92,13 +96,14 @@ fn native_and_yade_shear_the_same_dry_cell_to_the_same_torque() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_torque_balances_the_angular_momentum_of_the_material() {
     // YADE's leapfrog with the PyRunner before the integrator: the recorded
     // L(n) uses the positions of step n and the velocities half a step
     // behind, so L(n+1) - L(n) = dt T(n) exactly, T the torque of the walls
     // on the material (minus the torque on the wall groups). Rounding only:
     // 1e-9 of the largest impulse per step.
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (c, st) = crate::crosscode::tiny360_easo();
     let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap();
     job.config.laws.normal.clip_at_zero = true;
@@ -132,13 +137,14 @@ fn yade_torque_balances_the_angular_momentum_of_the_material() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_yade_compatible_bridge_and_yade_give_the_same_force_curve() {
     // The pull-off with `law = "willett_yade"` (no force in contact, eq. 2
     // with the harmonic radius when separated, rupture at Willett's eq. 15),
     // both codes with the normal force clipped: each is measured against the
     // law written out in micro.rs to 1e-9, so the two curves agree to 2e-9;
     // both rupture at the same step.
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (rows, skipped) = micro::run_all_external(&y, Some("pulloff-yade")).unwrap();
     assert!(skipped.is_empty(), "{skipped:?}");
     assert_eq!(rows.len(), 10);
@@ -166,8 +172,9 @@ fn native_yade_compatible_bridge_and_yade_give_the_same_force_curve() {
 /// the same state file: mean full-cell torques over the second half agree
 /// within 3 combined standard errors.
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (c, st) = crate::crosscode::crosscode_smoke();
     let base = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
     let job = wetcell::codes::yade_parity(&base);
@@ -188,10 +195,11 @@ fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_with_the_normal_force_clipped_and_yade_give_the_same_impacts() {
     // The impacts with YADE's normal law in both codes (the native case with
     // clip_at_zero = true): contact time and restitution agree to 1e-6.
-    let Some(y) = yade() else { return };
+    let y = yade();
     let (rows, _) = micro::run_all_external(&y, Some("impact")).unwrap();
     let mut worst = 0.0f64;
     for mut mc in micro::cases()
@@ -220,6 +228,7 @@ fn native_with_the_normal_force_clipped_and_yade_give_the_same_impacts() {
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // Chung and Ooi tests 4 to 6 with the plane as a facet of the spheres'
     // own ViscElMat (twice the pair values in series with twice the pair
@@ -231,11 +240,12 @@ fn yade_oblique_impacts_on_a_plane_match_the_analytic_values_and_native() {
     // at most (RESEARCH.md, case 4); 1e-12 leaves room for rounding and is
     // far below what another contact geometry gives (Ig2_Wall_Sphere_ScGeom's
     // lever arm r - delta moves the spin by ~1e-4).
-    let Some(y) = yade() else { return };
+    let y = yade();
     crate::crosscode::assert_micro_matches_native(&y, "oblique", 24, 1e-12);
 }
 
 #[test]
+#[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_tilted_plane_matches_native_and_cylinders_are_refused() {
     use wetcell_engine::{DVec3, Wall};
     // The sticking spin case turned so that the plane's normal is (0.6, 0,
@@ -245,7 +255,7 @@ fn yade_tilted_plane_matches_native_and_cylinders_are_refused() {
     // 6e-16. The facet's corners lie ~0.02 m from the contact and are
     // rounded there, which puts the plane ~1e-18 m off: 1e-12 of the 6e-7 m
     // overlap, hence 1e-10 for velocities and spins.
-    let Some(y) = yade() else { return };
+    let y = yade();
     let tilted = |v: DVec3| DVec3::new(v.x * 0.8 + v.z * 0.6, v.y, -v.x * 0.6 + v.z * 0.8);
     let mc = crate::liggghts::turned_oblique_case(
         "oblique-t6-spin8-stick",

@@ -683,7 +683,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
                         cell.inner_radius_m + 2.0 * cell.d_mean_m,
                         cell.outer_radius_m - 2.0 * cell.d_mean_m,
                     ]),
-                    z_min: (opts.bottom_gap_d > 0.0).then(|| opts.bottom_gap_d * cell.d_mean_m),
+                    z_min: (opts.bottom_gap_d > 0.0).then_some(opts.bottom_gap_d * cell.d_mean_m),
                 };
                 match band::shear_band_fit(&f, &bo) {
                     Ok(b) => {
