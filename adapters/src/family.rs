@@ -346,7 +346,6 @@ pub fn torque_print(d: &mut String, job: &Job, file: &str) {
         let _ = writeln!(d, "variable T{k} equal c_T{k}");
         fields.push(format!("${{T{k}}}"));
     }
-    let mut names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
     if !job.momentum_group.is_empty() {
         let ids: Vec<String> = job
             .momentum_group
@@ -362,15 +361,24 @@ pub fn torque_print(d: &mut String, job: &Job, file: &str) {
         let _ = writeln!(d, "compute Lz lgroup reduce sum v_lz");
         let _ = writeln!(d, "variable Lz equal c_Lz");
         fields.push("${Lz}".into());
-        names.push("L_z");
     }
     let _ = writeln!(
         d,
-        "fix tprint all print {} \"{}\" file {file} screen no title \"# step {}\"",
+        "fix tprint all print {} \"{}\" file {file} screen no title \"{}\"",
         job.every.max(1),
         fields.join(" "),
-        names.join(" ")
+        torque_title(job)
     );
+}
+
+/// The title line of the `fix print` torque file: `# step`, the torque
+/// groups' names and `L_z` where the job records the angular momentum.
+pub fn torque_title(job: &Job) -> String {
+    let mut names: Vec<&str> = job.torque_groups.iter().map(|g| g.0.as_str()).collect();
+    if !job.momentum_group.is_empty() {
+        names.push("L_z");
+    }
+    format!("# step {}", names.join(" "))
 }
 
 /// The particle snapshot dump (`dump custom id radius x y z vx vy vz omegax

@@ -378,7 +378,12 @@ pub fn log_loop_time(file: &Path, bytes: &[u8]) -> Result<(f64, u64), AdapterErr
 /// also prints at the set-up of the run (step 0), where the other codes
 /// start at the first output interval: that row is left out.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
-    let mut t = crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize + 1)?;
+    let mut t = crate::parse_torque_table(
+        job,
+        path,
+        &crate::family::torque_title(job),
+        (job.steps / job.every.max(1)) as usize + 1,
+    )?;
     if t.t.first() == Some(&0.0) {
         t.t.remove(0);
         t.values.remove(0);

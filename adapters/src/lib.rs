@@ -278,12 +278,14 @@ pub(crate) fn run_logged(
     Ok((status, tail))
 }
 
-/// Parse a torque file: `#` comment lines, then `step T0 T1 ...` rows (one
-/// torque per group of the job), at least `expected` of them. Errors name
-/// the file and line.
+/// Parse a torque file: its title line `title` (the one wetcell's deck or
+/// script writes, so that a file of another job or program is refused),
+/// `#` comment lines, then `step T0 T1 ...` rows (one torque per group of
+/// the job), at least `expected` of them. Errors name the file and line.
 pub(crate) fn parse_torque_table(
     job: &Job,
     path: &Path,
+    title: &str,
     expected: usize,
 ) -> Result<TorqueTable, AdapterError> {
     let bytes = std::fs::read(path).map_err(|e| AdapterError::io(path, e))?;
@@ -298,6 +300,14 @@ pub(crate) fn parse_torque_table(
             text.lines().count(),
             "the file ends in the middle of a line (truncated)".into(),
         ));
+    }
+    if let Some(first) = text.lines().next() {
+        if first.trim_end() != title {
+            return Err(err(
+                1,
+                format!("expected the title `{title}` (what wetcell's job writes first), found `{first}`"),
+            ));
+        }
     }
     let ng = job.torque_groups.len();
     let nl = usize::from(!job.momentum_group.is_empty());

@@ -391,7 +391,12 @@ pub use crate::family::trajectory;
 /// Parse the `fix print` torque file: a `#` title line, then `step T0 T1 ...`,
 /// one row per output interval.
 pub fn torques(job: &Job, path: &Path) -> Result<TorqueTable, AdapterError> {
-    crate::parse_torque_table(job, path, (job.steps / job.every.max(1)) as usize)
+    crate::parse_torque_table(
+        job,
+        path,
+        &crate::family::torque_title(job),
+        (job.steps / job.every.max(1)) as usize,
+    )
 }
 
 /// Parse the snapshot dumps: particles (`dump custom id radius x y z vx vy

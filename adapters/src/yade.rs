@@ -479,7 +479,7 @@ def rec():
         let _ = writeln!(s, "rec()\nfor n in range({}):\n    O.step()\n    if O.iter % {every} == 0:\n        rec()", job.steps);
         let _ = writeln!(
             s,
-            "tmp = '{TRAJ}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('# iter, then per body: x y z vx vy vz wx wy wz fx fy fz\\n')\n    f.write('\\n'.join(rows) + '\\n')\nos.rename(tmp, '{TRAJ}')"
+            "tmp = '{TRAJ}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('{TRAJ_TITLE}\\n')\n    f.write('\\n'.join(rows) + '\\n')\nos.rename(tmp, '{TRAJ}')"
         );
     } else {
         let _ = writeln!(
@@ -491,7 +491,7 @@ def rec():
     if !job.torque_groups.is_empty() {
         let _ = writeln!(
             s,
-            "tmp = '{TORQUE}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('# iter, then the torque about z on each group (sumTorques)\\n')\n    f.write(''.join(r + '\\n' for r in trows))\nos.rename(tmp, '{TORQUE}')"
+            "tmp = '{TORQUE}.tmp'\nwith open(tmp, 'w') as f:\n    f.write('{TORQUE_TITLE}\\n')\n    f.write(''.join(r + '\\n' for r in trows))\nos.rename(tmp, '{TORQUE}')"
         );
     }
     let _ = writeln!(s, "sys.exit(0)");
@@ -595,7 +595,13 @@ impl Code for Yade {
     }
 }
 
-/// Parse the script's trajectory file.
+/// The first line of the trajectory file the YADE script writes.
+pub const TRAJ_TITLE: &str = "# iter, then per body: x y z vx vy vz wx wy wz fx fy fz";
+/// The first line of its torque file.
+pub const TORQUE_TITLE: &str = "# iter, then the torque about z on each group (sumTorques)";
+
+/// Parse the script's trajectory file (its first line must be
+/// [`TRAJ_TITLE`]).
 pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajectory, AdapterError> {
     let err = |line: usize, message: String| AdapterError::Parse {
         file: file.to_path_buf(),
@@ -608,6 +614,14 @@ pub fn parse_trajectory(job: &Job, file: &Path, bytes: &[u8]) -> Result<Trajecto
             text.lines().count(),
             "the file ends in the middle of a line (truncated)".into(),
         ));
+    }
+    if let Some(first) = text.lines().next() {
+        if first.trim_end() != TRAJ_TITLE {
+            return Err(err(
+                1,
+                format!("expected the title `{TRAJ_TITLE}` (what wetcell's script writes first), found `{first}`"),
+            ));
+        }
     }
     let n = job.particles.len();
     let mut t = Trajectory::default();
@@ -670,6 +684,7 @@ pub fn parse_torques(job: &Job, file: &Path) -> Result<TorqueTable, AdapterError
     crate::parse_torque_table(
         job,
         file,
+        TORQUE_TITLE,
         (job.steps.saturating_sub(1) / job.every.max(1)) as usize,
     )
 }
