@@ -230,6 +230,29 @@ pub struct RunResult {
     pub band: Option<BandResult>,
     /// Why there is no band fit.
     pub band_error: Option<String>,
+    /// The run's cell is the paper's (R_i, R_o and R_s of
+    /// `reference/paper.toml`, to 1e-9 m, and its bridges' contact angle
+    /// when wet): its laws are compared with the paper's, whatever the
+    /// case's name.
+    pub paper_cell: bool,
+}
+
+/// Whether a cell is the paper's (see [`RunResult::paper_cell`]).
+pub fn is_paper_cell(cell: &CellInfo, wet: bool) -> bool {
+    let Ok(p) = crate::reference::paper() else {
+        return false;
+    };
+    let g = |n: &str| p.geometry(n).map(|x| x.value).unwrap_or(f64::NAN);
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9;
+    let angle = p
+        .liquid
+        .get("contact_angle")
+        .map(|x| x.value)
+        .unwrap_or(f64::NAN);
+    same(cell.inner_radius_m, g("R_i"))
+        && same(cell.outer_radius_m, g("R_o"))
+        && same(cell.split_radius_m, g("R_s"))
+        && (!wet || (cell.contact_angle_deg - angle).abs() <= 1e-9)
 }
 
 /// A fitted straight line with its 90 % confidence intervals.
@@ -307,6 +330,9 @@ pub struct LawFit {
     pub t_macro: Vec<(f64, f64)>,
     /// Why a fit is missing.
     pub notes: Vec<String>,
+    /// Every run of the group is in the paper's cell
+    /// ([`RunResult::paper_cell`]): the fit is compared with the paper.
+    pub paper_cell: bool,
 }
 
 /// A verdict row.
@@ -743,6 +769,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
             torque,
             band: band_res,
             band_error,
+            paper_cell: is_paper_cell(&cell, s.volume_nl > 0.0),
         },
         fields,
         band_points,
@@ -809,6 +836,7 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
             lever_m3: rs.first().map(|r| r.lever_m3).unwrap_or(f64::NAN),
             t_macro: Vec::new(),
             notes: Vec::new(),
+            paper_cell: rs.iter().all(|r| r.paper_cell),
         };
         let expected = fit::rupture_factor(
             rs.first()
@@ -942,7 +970,9 @@ pub fn compare_codes(runs: &[RunResult], margin: f64) -> Vec<VerdictRow> {
 /// published value (TOST with the margins of `reference/paper.toml`).
 pub fn compare_paper(laws: &[LawFit], paper: &crate::reference::PaperReference) -> Vec<VerdictRow> {
     let mut out = Vec::new();
-    for lf in laws.iter().filter(|l| l.case == "paper") {
+    // By what the cell is, not by the case's name: a renamed copy of the
+    // paper case is compared, another cell named `paper` is not.
+    for lf in laws.iter().filter(|l| l.paper_cell) {
         type Estimate = Option<(f64, f64, usize)>;
         let n_band = lf.t_macro.len();
         let items: [(&str, Estimate); 8] = [
@@ -1455,19 +1485,22 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
             s.push_str(&format!("\n- {} {}: {n}\n", l.code, l.case));
         }
     }
-    for (title, rows) in [
+    for (title, rows, none) in [
         (
             "Codes against each other (TOST on the relative torque difference)",
             &r.code_comparisons,
+            "none (no pair of codes ran the same case, volume and laws)",
         ),
         (
-            "Against the paper (TOST on the ratio; paper profile only)",
+            "Against the paper (TOST on the ratio; runs in the paper's cell only)",
             &r.paper_comparisons,
+            "none (no law fit of runs in the paper's cell: R_i, R_o, R_s and the contact angle of reference/paper.toml)",
         ),
     ] {
         s.push_str(&format!("\n## {title}\n\n"));
         if rows.is_empty() {
-            s.push_str("none (no pair of runs of the same case, volume and laws; or not the paper profile)\n");
+            s.push_str(none);
+            s.push('\n');
             continue;
         }
         s.push_str("| what | estimate | reference | ratio / rel. diff. | 90 % CI | margin | verdict | grow by |\n|---|---|---|---|---|---|---|---|\n");
@@ -1701,17 +1734,35 @@ mod tests {
     }
 
     #[test]
+    fn the_paper_comparison_follows_the_cell_not_the_case_name() {
+        use crate::shearcell::CellInfo;
+        let paper = crate::profiles::profile("paper").unwrap().unwrap();
+        let mut renamed = paper.clone();
+        renamed.spec.name = "my-copy".into();
+        assert!(is_paper_cell(&CellInfo::of(&paper).unwrap(), true));
+        assert!(is_paper_cell(&CellInfo::of(&renamed).unwrap(), true));
+        let mut smoke = crate::profiles::profile("smoke").unwrap().unwrap();
+        smoke.spec.name = "paper".into();
+        assert!(!is_paper_cell(&CellInfo::of(&smoke).unwrap(), true));
+        // Another contact angle is another law: compared only when dry.
+        let mut cell = CellInfo::of(&paper).unwrap();
+        cell.contact_angle_deg = 30.0;
+        assert!(!is_paper_cell(&cell, true) && is_paper_cell(&cell, false));
+    }
+
+    #[test]
     fn sensitivity_variants_change_one_choice_each() {
         let base = Options::default();
         let v = variants(&base);
         assert_eq!(v[0].1, base, "the first row is the report's own analysis");
-        assert_eq!(v.len(), 9);
+        assert_eq!(v.len(), 10);
         for (name, o) in &v[1..] {
             let changed = [
                 o.cg_width_d != base.cg_width_d,
                 o.band_fraction != base.band_fraction,
                 o.p_min_factor != base.p_min_factor,
                 o.window_start_fraction != base.window_start_fraction,
+                o.bottom_gap_d != base.bottom_gap_d,
             ];
             assert_eq!(
                 changed.iter().filter(|c| **c).count(),

@@ -1,0 +1,17 @@
+#!/bin/bash
+# Writes this folder from the run stores of session 10 (nothing is run:
+# every campaign with --status). Stores: /work/store (the paper campaign and
+# its --branch-set arms), /work/stores/fill39 (the 39 mm fill).
+set -e
+cd "$(dirname "$0")/../.."
+W=${WETCELL:-target/release/wetcell}
+O=reports/paper-settings
+$W campaign --profile paper --store /work/store --vb 0nl,4.2nl,14nl,75nl,140nl,200nl --direct 200nl --precision 0.035 --status --out $O/base
+$W campaign --profile paper --store /work/store --vb 0nl,200nl --branch-set contact.bridge.radius=reduced --precision 0.045 --status --out $O/radius-reduced
+$W campaign --profile paper --store /work/store --vb 0nl,200nl --branch-set contact.normal.damping=2e-3 --precision 0.045 --status --out $O/damping-2e-3
+$W campaign --profile harness/profiles/variants/paper-fill39.toml --store /work/stores/fill39 --vb 0nl,200nl --precision 0.06 --pre-precision 0.06 --status --out $O/fill-39mm
+$W effects --base paper=$O/base/campaign.json \
+  --variant "contact.bridge.radius=reduced=$O/radius-reduced/campaign.json" \
+  --variant "contact.normal.damping=2e-3=$O/damping-2e-3/campaign.json" \
+  --variant "fill 39 mm (paper-fill39.toml)=$O/fill-39mm/campaign.json" \
+  --out $O
