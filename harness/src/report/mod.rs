@@ -39,8 +39,9 @@ pub struct Options {
     pub p_min_factor: f64,
     /// Band rows closer than this to the bottom (z = 0, the top of its wall
     /// particles) are left out, in mean diameters (default 2, as the side
-    /// walls are): next to wall particles tau/P rises and the straight
-    /// line's intercept goes negative (issue 16).
+    /// walls are; at most a third of the fill height): next to wall
+    /// particles tau/P rises and the straight line's intercept goes
+    /// negative (issue 16).
     pub bottom_gap_d: f64,
 }
 
@@ -709,7 +710,12 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
                         cell.inner_radius_m + 2.0 * cell.d_mean_m,
                         cell.outer_radius_m - 2.0 * cell.d_mean_m,
                     ]),
-                    z_min: (opts.bottom_gap_d > 0.0).then_some(opts.bottom_gap_d * cell.d_mean_m),
+                    // At most a third of the fill: a cell shallower than
+                    // 6 d keeps rows for its band (the tiny test cell is
+                    // 2.6 d deep).
+                    z_min: (opts.bottom_gap_d > 0.0).then_some(
+                        (opts.bottom_gap_d * cell.d_mean_m).min(cell.fill_height_m / 3.0),
+                    ),
                 };
                 match band::shear_band_fit(&f, &bo) {
                     Ok(b) => {
@@ -1446,7 +1452,7 @@ pub fn markdown(r: &Report, figure_files: &[String]) -> String {
             x.code_version
         ));
     }
-    s.push_str("\nTorque: full-cell torque of the walls on the material (eq. 8), mean over the steady window (MSER-5, White 1997) with the block-averaged standard error (Flyvbjerg and Petersen 1989). c and mu: fit of tau = mu P + c over the shear band (strain rate above 80 % of its row maximum, P >= 100 Pa scaled by the fill height / 39 mm) of the coarse-grained fields (Gaussian kernel, width 0.5 d) averaged over the window's snapshots, leaving out the nodes within 2 d of the side walls and of the bottom (their wall particles raise tau/P and pull the straight line's intercept negative); their errors are the larger of the fit residuals' and the spread of the fits over up to 8 time blocks of the snapshots at the same nodes. Each run's fields are in `fields/` as CSV.\n\n");
+    s.push_str("\nTorque: full-cell torque of the walls on the material (eq. 8), mean over the steady window (MSER-5, White 1997) with the block-averaged standard error (Flyvbjerg and Petersen 1989). c and mu: fit of tau = mu P + c over the shear band (strain rate above 80 % of its row maximum, P >= 100 Pa scaled by the fill height / 39 mm) of the coarse-grained fields (Gaussian kernel, width 0.5 d) averaged over the window's snapshots, leaving out the nodes within 2 d of the side walls and of the bottom (at most H / 3; their wall particles raise tau/P and pull the straight line's intercept negative); their errors are the larger of the fit residuals' and the spread of the fits over up to 8 time blocks of the snapshots at the same nodes. Each run's fields are in `fields/` as CSV.\n\n");
     s.push_str("## Laws (weighted least squares; 90 % CI from Student t)\n\n| code | laws | case | law | intercept | slope | slope 90 % CI | chi2/dof |\n|---|---|---|---|---|---|---|---|\n");
     for l in &r.laws {
         for (name, fit) in [
