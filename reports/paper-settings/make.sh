@@ -15,3 +15,11 @@ $W effects --base paper=$O/base/campaign.json \
   --variant "contact.normal.damping=2e-3=$O/damping-2e-3/campaign.json" \
   --variant "fill 39 mm (paper-fill39.toml)=$O/fill-39mm/campaign.json" \
   --out $O
+# Kept small for the repository: the arms' maps, HTML and field tables are
+# left out (make.sh writes them again); the base keeps its report and the
+# fields of its dry and 200 nl runs as the example for replotting.
+for a in radius-reduced damping-2e-3 fill-39mm; do
+  rm -f $O/$a/report/index.html $O/$a/report/figures/map_* $O/$a/report/fields/*
+done
+rm -f $O/base/report/figures/map_* $O/base/report/index.html
+find $O/base/report/fields -name '*.csv' ! -name '*-0nl-*' ! -name '*-200nl-*' -delete
