@@ -249,7 +249,7 @@ pub fn plan(
             log(format!(
                 "the pre-shear {} is done at {} % (n_eff >= {}): kept as it is, since the branches start from its end (another --pre-precision needs another --store)",
                 pre.key(),
-                100.0 * p.precision,
+                crate::units::percent(p.precision),
                 p.min_n_eff
             ));
             pre = old;
@@ -665,7 +665,7 @@ pub fn markdown(s: &Summary, command: &str) -> String {
         "Plateau rule (`harness/src/analysis/plateau.rs`): MSER-5 start, SE = max(block SE, s sqrt(tau_int/n), SE of the means of 3 to 8 windows of at least 5 tau_int), n_eff >= {}, |trend| < {} SE, SE/mean <= {} %.\n",
         s.criteria.min_n_eff,
         s.criteria.trend_z,
-        100.0 * s.criteria.precision
+        crate::units::percent(s.criteria.precision)
     );
     let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | SE from k window means (k) | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s |");
     let _ = writeln!(

@@ -814,7 +814,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         plan.pre.0,
         plan.branches.len(),
         plan.direct.len(),
-        100.0 * opts.criteria.precision,
+        wetcell::units::percent(opts.criteria.precision),
         opts.max_duration_s,
         cores,
         opts.threads,

@@ -93,9 +93,24 @@ pub fn fmt_num(x: f64) -> String {
     s
 }
 
+/// A fraction as a percentage for people: 100 x rounded to 9 decimals, so
+/// that 0.035 prints as `3.5`, not `3.5000000000000004`.
+pub fn percent(fraction: f64) -> String {
+    let p = (100.0 * fraction * 1e9).round() / 1e9;
+    format!("{p}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn percent_prints_what_was_asked() {
+        assert_eq!(percent(0.035), "3.5");
+        assert_eq!(percent(0.02), "2");
+        assert_eq!(percent(0.045), "4.5");
+        assert_eq!(percent(0.123456), "12.3456");
+    }
 
     #[test]
     fn volumes() {
