@@ -1579,6 +1579,24 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
         },
         Command::Micro { case, out, code } => {
+            if let Some(f) = &case {
+                let names: Vec<String> = micro::cases()
+                    .iter()
+                    .map(|c| c.name().to_string())
+                    .collect();
+                if !names.iter().any(|n| n.contains(f.as_str())) {
+                    let mut kinds: Vec<&str> = names
+                        .iter()
+                        .map(|n| n.split('-').next().unwrap_or(n))
+                        .collect();
+                    kinds.dedup();
+                    anyhow::bail!(
+                        "--case {f}: selects none of the {} micro cases (a text their names contain, e.g. {}; `wetcell micro --case impact`); --case is not a case file",
+                        names.len(),
+                        kinds.join(", ")
+                    );
+                }
+            }
             let all = code.trim() == "all";
             let names = CodeName::parse_list(&code, "--code")?;
             let codes: Vec<&str> = names.iter().map(|c| c.as_str()).collect();

@@ -385,3 +385,25 @@ fn effects_names_the_flag_of_a_bad_pair_and_the_file_it_cannot_read() {
     assert!(err.contains("not a campaign.json"), "{err}");
     assert!(!out.join("effects.md").exists());
 }
+
+/// Regression: `wetcell micro --case pair.toml` printed an empty table,
+/// "0 passed, 0 failed" and exited 0.
+#[test]
+fn micro_case_that_selects_nothing_is_an_error_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    let r = wetcell(&[
+        "micro",
+        "--case",
+        "pair.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--case pair.toml: selects none of the") && err.contains("impact"),
+        "{err}"
+    );
+    assert!(!out.exists(), "wrote an empty table");
+}
