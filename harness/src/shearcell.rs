@@ -1064,7 +1064,8 @@ pub fn check_branchable(base: &Case, variant: &Case) -> Result<()> {
     )
 }
 
-fn read_case(st: &State, path: &Path) -> Result<Case> {
+/// The case a state file embeds, checked against its particles.
+pub fn read_case(st: &State, path: &Path) -> Result<Case> {
     let case = crate::case::parse(
         &format!("{} (embedded case)", path.display()),
         &st.case_toml,

@@ -879,7 +879,7 @@ fn execute_inner(
                         None
                     } else {
                         let p = pdir.join("state.csv");
-                        Some(spec.case_over(&embedded_case(&state::read(&p)?, &p)?)?)
+                        Some(spec.case_over(&shearcell::read_case(&state::read(&p)?, &p)?)?)
                     };
                     ShearRun::branch_with(&pdir, None, variant.as_ref(), opts, &dir)?
                 }
@@ -888,7 +888,9 @@ fn execute_inner(
                     let st = state::read(&st_path)?;
                     let mut st0 = replica_state(&st, spec.seed);
                     if !spec.settings.is_empty() {
-                        st0.case_toml = spec.case_over(&embedded_case(&st, &st_path)?)?.to_toml();
+                        st0.case_toml = spec
+                            .case_over(&shearcell::read_case(&st, &st_path)?)?
+                            .to_toml();
                     }
                     state::write(&start_state, &st0)?;
                     ShearRun::start(&start_state, opts, &dir)?
@@ -900,7 +902,7 @@ fn execute_inner(
     }
     // The job-based codes: from the first step, in a fresh work folder.
     let st = replica_state(&state::read(&st_path)?, spec.seed);
-    let case = spec.case_over(&embedded_case(&st, &st_path)?)?;
+    let case = spec.case_over(&shearcell::read_case(&st, &st_path)?)?;
     let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
     let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
     let job = laws.apply(&base);
@@ -918,16 +920,6 @@ fn execute_inner(
     std::fs::remove_dir_all(&work).ok();
     progress(job.steps, job.steps);
     Ok(s)
-}
-
-/// The case a state file holds, checked against its particles.
-fn embedded_case(st: &state::State, path: &Path) -> Result<crate::case::Case> {
-    let case = crate::case::parse(
-        &format!("{} (embedded case)", path.display()),
-        &st.case_toml,
-    )?;
-    shearcell::check_state(st, &case, path)?;
-    Ok(case)
 }
 
 impl Store {

@@ -330,11 +330,7 @@ fn lammps_broken_outputs_fail_naming_file_and_line() {
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_corpus_good_files_are_what_lammps_writes() {
-    use wetcell_adapters::Code;
-    let l = lammps::Lammps::default();
-    if let Err(e) = l.version() {
-        panic!("LAMMPS is not installed ({e}): scripts/test.sh installs it");
-    }
+    let l = crate::crosscode::installed(lammps::Lammps::default());
     let job = job("output-corpus-lammps", 20);
     let dir = tempfile::tempdir().unwrap();
     let out = wetcell_adapters::run_job(&l, &job, Some(dir.path())).unwrap();

@@ -369,9 +369,7 @@ fn sweep_with_a_failing_external_code_reports_it_and_retries_only_that_run() {
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn sweep_with_lammps_runs_it_dry_beside_its_native_twin_and_skips_wet_volumes() {
-    if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
-        panic!("LAMMPS is not installed: scripts/test.sh installs it");
-    }
+    crate::crosscode::installed(wetcell_adapters::lammps::Lammps::default());
     let d = tempfile::tempdir().unwrap();
     let case = d.path().join("tiny360.toml");
     std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
@@ -635,9 +633,7 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn nightly_history_carries_lammps_dry_runs_and_the_native_lammps_ratio() {
-    if wetcell_adapters::Code::version(&wetcell_adapters::lammps::Lammps::default()).is_err() {
-        panic!("LAMMPS is not installed: scripts/test.sh installs it");
-    }
+    crate::crosscode::installed(wetcell_adapters::lammps::Lammps::default());
     let d = tempfile::tempdir().unwrap();
     let case = d.path().join("tiny360.toml");
     std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();

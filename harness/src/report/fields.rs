@@ -4,7 +4,7 @@
 //! window. Stresses are compression positive, in cylindrical components
 //! (r, theta, z); floats in shortest round-trip form.
 
-use crate::analysis::cg::CgFields;
+use crate::analysis::cg::{self, CgFields};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -51,7 +51,6 @@ pub fn write(path: &Path, f: &CgFields, band: &[(usize, usize)]) -> Result<()> {
         for ir in 0..g.nr {
             let k = g.index(ir, iz);
             let s = f.stress[k];
-            let tr = |t: &[[f64; 3]; 3]| (t[0][0] + t[1][1] + t[2][2]) / 3.0;
             w.serialize(Row {
                 r_m: g.r(ir),
                 z_m: g.z(iz),
@@ -72,8 +71,8 @@ pub fn write(path: &Path, f: &CgFields, band: &[(usize, usize)]) -> Result<()> {
                 sigma_zr_pa: s[2][0],
                 sigma_ztheta_pa: s[2][1],
                 sigma_zz_pa: s[2][2],
-                pressure_contact_pa: tr(&f.stress_contact[k]),
-                pressure_kinetic_pa: tr(&f.stress_kinetic[k]),
+                pressure_contact_pa: cg::pressure(&f.stress_contact[k]),
+                pressure_kinetic_pa: cg::pressure(&f.stress_kinetic[k]),
                 pressure_pa: f.pressure[k],
                 tau_pa: f.shear_stress[k],
                 band: u8::from(band.contains(&(ir, iz))),

@@ -323,7 +323,6 @@ pub struct LawFit {
     /// 0.15", one value for every volume): (mean, SE, dof) with SE the s.d.
     /// of the runs' mu over sqrt(n) (the spread between volumes, larger
     /// than each fit's SE), or the one run's SE.
-    #[serde(default)]
     pub mu: Option<(f64, f64, usize)>,
     /// M of eq. 12, m^3.
     pub lever_m3: f64,
