@@ -772,6 +772,29 @@ pub fn markdown(s: &Summary, command: &str) -> String {
     o
 }
 
+/// The file name of a run's time series in a campaign's `timeseries/`.
+pub fn timeseries_name(role: &str, volume_nl: f64) -> String {
+    format!("{role}-{volume_nl}nl.csv")
+}
+
+/// A campaign's runs with their time series as [`write`] left them
+/// (`campaign.json` beside `timeseries/`); runs without a series are left
+/// out.
+pub fn read_with_series(path: &Path) -> Result<(Summary, Vec<(usize, shearcell::TimeSeries)>)> {
+    let s = read_summary(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut v = Vec::new();
+    for (k, r) in s.runs.iter().enumerate() {
+        let p = dir
+            .join("timeseries")
+            .join(timeseries_name(&r.role, r.volume_nl));
+        if p.exists() {
+            v.push((k, shearcell::read_timeseries(&p)?));
+        }
+    }
+    Ok((s, v))
+}
+
 /// Write `campaign.json` and `campaign.md` into `out`, and each run's torque
 /// time series (`timeseries/<role>-<V>nl.csv`, the run's own rows).
 pub fn write(out: &Path, store: &Store, plan: &Plan, s: &Summary, command: &str) -> Result<()> {
@@ -785,11 +808,7 @@ pub fn write(out: &Path, store: &Store, plan: &Plan, s: &Summary, command: &str)
     for (_, spec) in plan.all() {
         let src = store.run_dir(&spec).join("timeseries.csv");
         if src.exists() {
-            let name = format!(
-                "{}-{}nl.csv",
-                spec.role.clone().unwrap_or_default(),
-                spec.volume_nl
-            );
+            let name = timeseries_name(spec.role.as_deref().unwrap_or_default(), spec.volume_nl);
             let text =
                 std::fs::read(&src).with_context(|| format!("cannot read {}", src.display()))?;
             crate::output::write_atomic(&out.join("timeseries").join(name), &text)?;

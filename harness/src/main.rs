@@ -160,6 +160,25 @@ enum Command {
         #[arg(long, value_delimiter = ',', requires = "write_golden")]
         replica_reports: Vec<PathBuf>,
     },
+    /// Write a golden file for short runs from the prepared state (the
+    /// nightly check) from a campaign's long runs: each value from the
+    /// campaign's run of the same protocol (pre-shear at 0 nl, direct runs),
+    /// each tolerance from the measured spread of a mean over --window-s.
+    Golden {
+        /// The campaign's `campaign.json` (with its `timeseries/` beside it).
+        #[arg(long)]
+        campaign: PathBuf,
+        /// Length of the short runs' steady window, s (their simulated time
+        /// less the transient before their MSER-5 start).
+        #[arg(long)]
+        window_s: f64,
+        /// Tolerance in combined standard deviations.
+        #[arg(long, default_value_t = 3.0)]
+        sigmas: f64,
+        /// The golden file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Prepare, shear every bridge volume (every available code on 360 degree
     /// profiles), report and gate, in one go.
     Reproduce {
@@ -473,13 +492,6 @@ fn default_volumes(name: &str) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
-/// The golden file of a profile, if the repository has one.
-fn golden_path(profile: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../reference/golden")
-        .join(format!("{profile}.json"))
-}
-
 fn gate(
     report: &std::path::Path,
     golden: Option<PathBuf>,
@@ -509,19 +521,23 @@ fn gate(
         println!("wrote {} ({} values)", p.display(), g.values.len());
         return Ok(ExitCode::SUCCESS);
     }
-    let gpath = golden.or_else(|| Some(golden_path(&profile)).filter(|p| p.exists()));
-    let g = match &gpath {
-        Some(p) => {
-            let g = wetcell::gate::read_golden(p)?;
-            wetcell::gate::applies(&r, &g, &profile)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-            Some(g)
-        }
-        None => {
-            println!("no golden file for profile `{profile}` (reference/golden/{profile}.json): only the verdicts are checked");
-            None
-        }
+    let (g, gname) = match &golden {
+        Some(p) => (
+            Some(wetcell::gate::read_golden(p)?),
+            p.display().to_string(),
+        ),
+        None => (
+            wetcell::gate::built_in(&profile)?,
+            format!("reference/golden/{profile}.json, built in"),
+        ),
     };
+    match &g {
+        Some(g) => wetcell::gate::applies(&r, g, &profile)
+            .map_err(|e| anyhow::anyhow!("{gname}: {e}"))?,
+        None => println!(
+            "no golden file for profile `{profile}` (none built in, no --golden): only the verdicts are checked"
+        ),
+    }
     let mut checks = wetcell::gate::checks(&r, g.as_ref());
     checks.extend(extra);
     let failed = checks.iter().filter(|c| c.failure.is_some()).count();
@@ -542,9 +558,7 @@ fn gate(
     println!(
         "gate: {} checks, {failed} failed{}",
         checks.len(),
-        gpath
-            .map(|p| format!(" (golden {})", p.display()))
-            .unwrap_or_default()
+        g.map(|_| format!(" (golden {gname})")).unwrap_or_default()
     );
     Ok(if failed == 0 {
         ExitCode::SUCCESS
@@ -637,12 +651,7 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
         say("no finished runs: no report".into());
     } else {
         let rdir = store.root.join("report");
-        let gpath = golden_path(&plan.case.spec.name);
-        let golden = if gpath.exists() {
-            Some(wetcell::gate::read_golden(&gpath)?)
-        } else {
-            None
-        };
+        let golden = wetcell::gate::built_in(&plan.case.spec.name)?;
         match sweep::report(&dirs, &rdir, golden.as_ref(), nightly) {
             Ok(history_checks) => {
                 if let Some(n) = nightly {
@@ -840,27 +849,13 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     let keys: Vec<String> = plan.all().iter().map(|r| r.0.clone()).collect();
     print!("{}", store.table_of(Some(&keys))?);
     let dirs = campaign::report_dirs(&store, &plan)?;
-    let mut code = ExitCode::SUCCESS;
     if dirs.len() >= 2 {
         let rdir = out.join("report");
-        let gpath = golden_path(&plan.case.spec.name);
-        let golden = if gpath.exists() {
-            Some(wetcell::gate::read_golden(&gpath)?)
-        } else {
-            None
-        };
-        sweep::report(&dirs, &rdir, golden.as_ref(), None)?;
+        // No golden gate here: the golden files hold runs from the prepared
+        // state (sweeps, reproduce, the nightly check), while a campaign's
+        // branches start from the end of its pre-shear.
+        sweep::report(&dirs, &rdir, None, None)?;
         say(format!("report: {}", rdir.join("index.html").display()));
-        if golden.is_some() {
-            code = gate(
-                &rdir,
-                None,
-                Some(&out.join("gate.xml")),
-                None,
-                3.0,
-                Vec::new(),
-            )?;
-        }
     } else {
         say(format!(
             "{} finished run(s) of the pre-shear and branches: no report yet",
@@ -874,7 +869,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(2));
     }
     drop(lock);
-    Ok(code)
+    Ok(ExitCode::SUCCESS)
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -1368,6 +1363,55 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 out.join("report.md").display(),
                 out.join("summary.json").display()
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Golden {
+            campaign,
+            window_s,
+            sigmas,
+            out,
+        } => {
+            let (summary, series) = wetcell::campaign::read_with_series(&campaign)?;
+            let series: Vec<wetcell::gate::CampaignSeries> = series
+                .into_iter()
+                .map(|(k, ts)| wetcell::gate::CampaignSeries {
+                    run: &summary.runs[k],
+                    t: ts.t,
+                    torque: ts.torque_full,
+                })
+                .collect();
+            let (g, spread) = wetcell::gate::golden_from_campaign(
+                &summary,
+                &series,
+                window_s,
+                sigmas,
+                &format!(
+                    "wetcell {} (commit {}): wetcell golden --campaign {} --window-s {window_s} --sigmas {sigmas}",
+                    env!("CARGO_PKG_VERSION"),
+                    wetcell::COMMIT,
+                    campaign.display()
+                ),
+            )
+            .map_err(|e| anyhow::anyhow!("{}: {e:#}", campaign.display()))?;
+            wetcell::output::write_atomic(&out, serde_json::to_string_pretty(&g)?.as_bytes())?;
+            println!(
+                "spread of a {window_s} s mean: {:.2} % of the value ({} windows of {} runs, {} degrees of freedom)",
+                100.0 * spread.rel_sd,
+                spread.windows,
+                spread.runs,
+                spread.dof
+            );
+            for v in &g.values {
+                println!(
+                    "  {:<28} {:>13.5e} {:<4} tolerance {:>10.3e} ({:.1} %)",
+                    v.key,
+                    v.value,
+                    v.unit,
+                    v.tolerance,
+                    100.0 * v.tolerance / v.value.abs()
+                );
+            }
+            println!("wrote {} ({} values)", out.display(), g.values.len());
             Ok(ExitCode::SUCCESS)
         }
         Command::Gate {

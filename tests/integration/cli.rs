@@ -407,3 +407,82 @@ fn micro_case_that_selects_nothing_is_an_error_exit_2() {
     );
     assert!(!out.exists(), "wrote an empty table");
 }
+
+/// `reference/golden/paper.json` is what `wetcell golden` makes of the
+/// committed paper campaign (`reports/paper-settings/base`) with the
+/// command in its `source`: same keys, values and tolerances.
+#[test]
+fn golden_paper_json_is_regenerated_from_the_committed_campaign() {
+    let root = crate::root();
+    let committed: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("reference/golden/paper.json")).unwrap(),
+    )
+    .unwrap();
+    let source = committed["source"].as_str().unwrap();
+    let window = source
+        .split("--window-s ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .expect("the source names --window-s");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper.json");
+    let run = wetcell(&[
+        "golden",
+        "--campaign",
+        root.join("reports/paper-settings/base/campaign.json")
+            .to_str()
+            .unwrap(),
+        "--window-s",
+        window,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let made: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(made["values"], committed["values"]);
+    assert_eq!(made["tolerance_rule"], committed["tolerance_rule"]);
+    let text = String::from_utf8(run.stdout).unwrap();
+    assert!(
+        text.contains("spread of a") && text.contains("degrees of freedom"),
+        "{text}"
+    );
+}
+
+/// An installed binary (copied away from the source tree, run elsewhere)
+/// gates with its built-in golden file: a report of profile `smoke` whose
+/// torque is far from the golden one fails (exit 1) and says which golden
+/// file it used.
+#[test]
+fn installed_binary_finds_its_golden_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("wetcell");
+    std::fs::copy(env!("CARGO_BIN_EXE_wetcell"), &bin).unwrap();
+    let report = dir.path().join("summary.json");
+    std::fs::write(
+        &report,
+        serde_json::json!({
+            "runs": [{"code": "native", "laws": "profile", "case": "smoke", "volume_nl": 0.0,
+                      "torque": {"mean_nm": 1.0, "se_nm": 1.0e-5}}],
+            "laws": [], "paper_comparisons": [], "code_comparisons": []
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let out = Command::new(&bin)
+        .current_dir(dir.path())
+        .args(["gate", report.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("FAIL golden.smoke")
+            && text.contains("reference/golden/smoke.json, built in"),
+        "{text}"
+    );
+}
