@@ -41,40 +41,23 @@ use plotters::prelude::*;
 use plotters_backend::{BackendCoord, DrawingErrorKind};
 
 /// Errors from drawing or writing a figure.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum FigureError {
     /// The input cannot be drawn (bad grid, bad axis range, zero size, ...).
+    #[error("invalid figure input: {0}")]
     InvalidInput(String),
     /// The plotting library failed while drawing.
+    #[error("figure rendering failed: {0}")]
     Render(String),
     /// Writing the SVG file failed.
+    #[error("cannot write figure {}: {source}", path.display())]
     Io {
         /// The file that could not be written.
         path: PathBuf,
         /// The underlying error.
+        #[source]
         source: std::io::Error,
     },
-}
-
-impl fmt::Display for FigureError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            FigureError::InvalidInput(m) => write!(f, "invalid figure input: {m}"),
-            FigureError::Render(m) => write!(f, "figure rendering failed: {m}"),
-            FigureError::Io { path, source } => {
-                write!(f, "cannot write figure {}: {source}", path.display())
-            }
-        }
-    }
-}
-
-impl std::error::Error for FigureError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            FigureError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
 }
 
 fn render_err<E: fmt::Display>(e: E) -> FigureError {
@@ -2096,6 +2079,49 @@ mod tests {
         save_xy_figure(&log_fig, out.join("cohesion_loglog.svg")).unwrap();
         save_rz_map(&strain_map(), out.join("strain_rate_map.svg")).unwrap();
         save_rz_map(&pressure, out.join("pressure_map.svg")).unwrap();
+        // Each file is a whole SVG document with its figure's title and
+        // its marks: lines for the x-y figures, a cell per grid node for
+        // the maps.
+        for (file, title, mark, at_least) in [
+            (
+                "cohesion_fig2a.svg",
+                cohesion_figure().title,
+                "<polyline",
+                10,
+            ),
+            (
+                "bridge_force_fig1.svg",
+                force_figure().title,
+                "<polyline",
+                10,
+            ),
+            ("trend_band.svg", trend_figure().title, "<polygon", 1),
+            (
+                "cohesion_loglog.svg",
+                log_fig.title.clone(),
+                "<polyline",
+                10,
+            ),
+            ("strain_rate_map.svg", strain_map().title, "<rect", 100),
+            ("pressure_map.svg", pressure.title.clone(), "<rect", 100),
+        ] {
+            let text = std::fs::read_to_string(out.join(file)).unwrap();
+            assert!(
+                text.starts_with("<svg") && text.trim_end().ends_with("</svg>"),
+                "{file}: not an SVG document"
+            );
+            let escaped = title
+                .replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;");
+            assert!(text.contains(&escaped), "{file}: no title `{title}`");
+            assert_xmlish(&text);
+            let marks = text.matches(mark).count();
+            assert!(
+                marks >= at_least,
+                "{file}: {marks} `{mark}`, expected at least {at_least}"
+            );
+        }
         if let Some(dir) = std::env::var_os("WETCELL_FIGURE_EXAMPLES_DIR") {
             let dir = PathBuf::from(dir);
             save_xy_figure(&cohesion_figure(), dir.join("cohesion_fig2a.svg")).unwrap();

@@ -1094,9 +1094,7 @@ fn git_commit() -> Option<String> {
 
 /// Host name, cores and architecture of this machine.
 pub fn machine() -> String {
-    let host = std::fs::read_to_string("/etc/hostname")
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|_| "unknown host".into());
+    let host = crate::store::hostname();
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
