@@ -1236,11 +1236,20 @@ pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
         } else {
             xmax_vb
         };
-        series.push(figures::Series::dashed_line(
-            "paper fit (paper's cell)",
-            0,
-            &[(0.0, i0), (xmax * 1e3, i0 + s * xmax)],
-        ));
+        // The paper's torque line belongs to its cell (T scales with the
+        // lever M of eq. 12): drawn only when a run is in that cell, so that
+        // another cell's torques get their own axis. Cohesion is a property
+        // of the material: its line is always drawn.
+        let title = if torque && !report.runs.iter().any(|r| r.paper_cell) {
+            format!("{title} (no run in the paper's cell: its line left out)")
+        } else {
+            series.push(figures::Series::dashed_line(
+                "paper fit (paper's cell)",
+                0,
+                &[(0.0, i0), (xmax * 1e3, i0 + s * xmax)],
+            ));
+            title.to_string()
+        };
         for (k, (name, rs)) in by_code.iter().enumerate() {
             let pts: Vec<figures::Point> = rs
                 .iter()
@@ -1261,7 +1270,10 @@ pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
         }
         let xl = if vs_sc { "S_c (mm)" } else { "V_b^(1/3) (mm)" };
         let yl = if torque { "T (N m)" } else { "c (Pa)" };
-        out.push((file.into(), figures::xy_figure(&xy(title, xl, yl, series))?));
+        out.push((
+            file.into(),
+            figures::xy_figure(&xy(&title, xl, yl, series))?,
+        ));
     }
     // Fig. 5: T and T_macro = c' M (mu P_avg + c) (eq. 12) against S_c.
     let mut series = Vec::new();
@@ -1751,6 +1763,78 @@ mod tests {
         let mut cell = CellInfo::of(&paper).unwrap();
         cell.contact_angle_deg = 30.0;
         assert!(!is_paper_cell(&cell, true) && is_paper_cell(&cell, false));
+    }
+
+    fn run_at(volume_nl: f64, torque: f64, paper_cell: bool) -> RunResult {
+        RunResult {
+            dir: PathBuf::from("r"),
+            code: "native".into(),
+            code_version: "v".into(),
+            laws: "profile".into(),
+            case: "paper".into(),
+            volume_nl,
+            rupture_distance_m: 1.17 * (volume_nl * 1e-12).cbrt(),
+            contact_angle_deg: 20.0,
+            lever_m3: 1e-5,
+            simulated_s: 1.0,
+            wall_s: 1.0,
+            torque: TorqueResult {
+                mean_nm: torque,
+                se_nm: 0.01 * torque,
+                window_start_s: 0.0,
+                window_end_s: 1.0,
+                samples: 100,
+                n_eff: 50.0,
+                warning: None,
+            },
+            band: None,
+            band_error: None,
+            paper_cell,
+        }
+    }
+
+    /// Figs. 4a and 4b of a cell other than the paper's (torques of 1e-3
+    /// N m in smoke, 0.12 N m in the paper's line) leave the paper's line
+    /// out and say so; with a run in the paper's cell it is drawn.
+    #[test]
+    fn torque_figures_draw_the_papers_line_only_for_its_cell() {
+        for paper_cell in [false, true] {
+            let report = Report {
+                wetcell_version: "0".into(),
+                commit: None,
+                machine: "m".into(),
+                options: Options::default(),
+                runs: vec![
+                    run_at(0.0, 6e-4, paper_cell),
+                    run_at(200.0, 1.2e-3, paper_cell),
+                ],
+                laws: Vec::new(),
+                code_comparisons: Vec::new(),
+                paper_comparisons: Vec::new(),
+                notes: Vec::new(),
+                sensitivity: Vec::new(),
+            };
+            let figs = law_figures(&report).unwrap();
+            for name in [
+                "fig4a_t_vs_vb.svg",
+                "fig4b_t_vs_sc.svg",
+                "fig2a_c_vs_vb.svg",
+            ] {
+                let svg = &figs.iter().find(|f| f.0 == name).unwrap().1;
+                let line = svg.contains("paper fit");
+                let cohesion = name.starts_with("fig2");
+                assert_eq!(
+                    line,
+                    paper_cell || cohesion,
+                    "{name}, paper cell {paper_cell}"
+                );
+                assert_eq!(
+                    svg.contains("its line left out"),
+                    !paper_cell && !cohesion,
+                    "{name}"
+                );
+            }
+        }
     }
 
     #[test]
