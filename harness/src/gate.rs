@@ -12,6 +12,7 @@
 //! 2 errors (unreadable report or golden file).
 
 use crate::junit::TestCase;
+use crate::report::Report;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -51,56 +52,48 @@ pub struct Golden {
 
 /// The values a report provides under golden keys: (key, value, standard
 /// error, unit).
-pub fn report_values(report: &serde_json::Value) -> Vec<(String, f64, f64, String)> {
+pub fn report_values(report: &Report) -> Vec<(String, f64, f64, String)> {
     let mut out = Vec::new();
-    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    for r in report["runs"].as_array().into_iter().flatten() {
-        let base = format!(
-            "{}/{}/{}nl",
-            r["code"].as_str().unwrap_or("?"),
-            r["laws"].as_str().unwrap_or("?"),
-            num(&r["volume_nl"])
-        );
+    for r in &report.runs {
         out.push((
-            format!("{base}/torque_nm"),
-            num(&r["torque"]["mean_nm"]),
-            num(&r["torque"]["se_nm"]),
+            format!("{}/{}/{}nl/torque_nm", r.code, r.laws, r.volume_nl),
+            r.torque.mean_nm,
+            r.torque.se_nm,
             "N m".into(),
         ));
     }
-    for l in report["laws"].as_array().into_iter().flatten() {
-        let base = format!(
-            "{}/{}",
-            l["code"].as_str().unwrap_or("?"),
-            l["laws"].as_str().unwrap_or("?")
-        );
+    for l in &report.laws {
+        let base = format!("{}/{}", l.code, l.laws);
         for (fit, i, s, iu, su) in [
-            ("t_vs_vb", "T0", "b", "N m", "N"),
-            ("c_vs_vb", "c0", "a", "Pa", "Pa/m"),
+            (&l.t_vs_vb, "T0", "b", "N m", "N"),
+            (&l.c_vs_vb, "c0", "a", "Pa", "Pa/m"),
         ] {
-            let f = &l[fit];
-            if f.is_object() {
+            if let Some(f) = fit {
                 out.push((
                     format!("{base}/{i}"),
-                    num(&f["intercept"]),
-                    num(&f["se_intercept"]),
+                    f.intercept,
+                    f.se_intercept,
                     iu.into(),
                 ));
-                out.push((
-                    format!("{base}/{s}"),
-                    num(&f["slope"]),
-                    num(&f["se_slope"]),
-                    su.into(),
-                ));
+                out.push((format!("{base}/{s}"), f.slope, f.se_slope, su.into()));
             }
         }
     }
     out
 }
 
+/// The profile (case) of a report: that of its first run.
+pub fn profile_of(report: &Report) -> String {
+    report
+        .runs
+        .first()
+        .map(|r| r.case.clone())
+        .unwrap_or_else(|| "unknown".into())
+}
+
 /// A golden file from a report: every value with the tolerance `k` times
 /// its standard error (at least `floor` relative).
-pub fn golden_from(report: &serde_json::Value, profile: &str, k: f64, source: &str) -> Golden {
+pub fn golden_from(report: &Report, profile: &str, k: f64, source: &str) -> Golden {
     Golden {
         profile: profile.into(),
         source: source.into(),
@@ -131,12 +124,7 @@ pub fn golden_from(report: &serde_json::Value, profile: &str, k: f64, source: &s
 /// and the median of their own standard errors, so that it covers the
 /// measured run-to-run spread and never falls below the statistical error
 /// of one run. Keys missing from any replica are left out.
-pub fn golden_from_replicas(
-    reports: &[serde_json::Value],
-    profile: &str,
-    k: f64,
-    source: &str,
-) -> Golden {
+pub fn golden_from_replicas(reports: &[Report], profile: &str, k: f64, source: &str) -> Golden {
     let all: Vec<Vec<(String, f64, f64, String)>> = reports.iter().map(report_values).collect();
     let mut values = Vec::new();
     if let Some(first) = all.first() {
@@ -386,11 +374,7 @@ impl Golden {
 /// Whether a golden file applies to a report of `profile`: the same
 /// profile, and at least one of its keys among the report's values (a
 /// golden file that matches nothing could never fail).
-pub fn applies(
-    report: &serde_json::Value,
-    g: &Golden,
-    profile: &str,
-) -> std::result::Result<(), String> {
+pub fn applies(report: &Report, g: &Golden, profile: &str) -> std::result::Result<(), String> {
     if g.profile != profile {
         return Err(format!(
             "field `profile` is `{}`, but the report is of profile `{profile}`: give the golden file of that profile with --golden",
@@ -410,7 +394,7 @@ pub fn applies(
 }
 
 /// Run every check of the gate.
-pub fn checks(report: &serde_json::Value, golden: Option<&Golden>) -> Vec<TestCase> {
+pub fn checks(report: &Report, golden: Option<&Golden>) -> Vec<TestCase> {
     let mut out = Vec::new();
     let have = report_values(report);
     if let Some(g) = golden {
@@ -446,25 +430,20 @@ pub fn checks(report: &serde_json::Value, golden: Option<&Golden>) -> Vec<TestCa
             out.push(tc);
         }
     }
-    for (section, class) in [
-        ("paper_comparisons", "paper"),
-        ("code_comparisons", "codes"),
+    for (rows, class) in [
+        (&report.paper_comparisons, "paper"),
+        (&report.code_comparisons, "codes"),
     ] {
-        for v in report[section].as_array().into_iter().flatten() {
-            let what = v["what"].as_str().unwrap_or("?").to_string();
-            let verdict = v["verdict"].as_str().unwrap_or("?");
+        for v in rows {
             let msg = format!(
-                "{what}: {verdict}, ratio {:.4} with 90 % CI [{:.4}, {:.4}], margin {}",
-                v["ratio"].as_f64().unwrap_or(f64::NAN),
-                v["ci90"][0].as_f64().unwrap_or(f64::NAN),
-                v["ci90"][1].as_f64().unwrap_or(f64::NAN),
-                v["margin"]
+                "{}: {}, ratio {:.4} with 90 % CI [{:.4}, {:.4}], margin {}",
+                v.what, v.verdict, v.ratio, v.ci90[0], v.ci90[1], v.margin
             );
             out.push(TestCase {
-                name: what,
+                name: v.what.clone(),
                 classname: format!("verdict.{class}"),
                 time_s: 0.0,
-                failure: (verdict == "Differs").then(|| format!("differs: {msg}")),
+                failure: (v.verdict == "Differs").then(|| format!("differs: {msg}")),
                 error: None,
                 system_out: Some(msg),
             });
@@ -473,8 +452,8 @@ pub fn checks(report: &serde_json::Value, golden: Option<&Golden>) -> Vec<TestCa
     out
 }
 
-/// Read a report's `summary.json`.
-pub fn read_report(dir: &Path) -> Result<serde_json::Value> {
+/// Read a report's `summary.json` (errors name the file and the field).
+pub fn read_report(dir: &Path) -> Result<Report> {
     let p = if dir.is_dir() {
         dir.join("summary.json")
     } else {
@@ -482,30 +461,31 @@ pub fn read_report(dir: &Path) -> Result<serde_json::Value> {
     };
     let text = std::fs::read_to_string(&p)
         .with_context(|| format!("cannot read report {}", p.display()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", p.display()))?;
-    anyhow::ensure!(
-        v["runs"].is_array(),
-        "{}: not a wetcell report summary (no `runs`)",
-        p.display()
-    );
-    Ok(v)
+    crate::json::from_str(&text).with_context(|| {
+        format!(
+            "{}: not the summary.json of a report of this wetcell ({})",
+            p.display(),
+            env!("CARGO_PKG_VERSION")
+        )
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn report() -> serde_json::Value {
-        serde_json::json!({
-            "runs": [{"code": "native", "laws": "profile", "volume_nl": 20.0,
-                      "torque": {"mean_nm": 1.0e-3, "se_nm": 1.0e-5}}],
-            "laws": [],
-            "paper_comparisons": [{"what": "T0 vs paper", "verdict": "Agrees", "ratio": 1.0,
-                                   "ci90": [0.95, 1.05], "margin": 0.15}],
-            "code_comparisons": [{"what": "T(20 nl): liggghts vs native", "verdict": "Differs",
-                                  "ratio": 0.3, "ci90": [0.25, 0.35], "margin": 0.15}]
-        })
+    fn report() -> Report {
+        use crate::report::testing::{report_of, run_at, verdict};
+        let mut r = report_of(vec![run_at(20.0, 1.0e-3, false)]);
+        r.runs[0].torque.se_nm = 1.0e-5;
+        r.paper_comparisons = vec![verdict("T0 vs paper", "Agrees", 1.0, [0.95, 1.05])];
+        r.code_comparisons = vec![verdict(
+            "T(20 nl): liggghts vs native",
+            "Differs",
+            0.3,
+            [0.25, 0.35],
+        )];
+        r
     }
 
     #[test]
@@ -547,9 +527,11 @@ mod tests {
 mod replica_tests {
     use super::*;
 
-    fn report(t: f64, se: f64) -> serde_json::Value {
-        serde_json::json!({"runs": [{"code": "native", "laws": "profile", "volume_nl": 20.0,
-            "torque": {"mean_nm": t, "se_nm": se}}], "laws": []})
+    fn report(t: f64, se: f64) -> Report {
+        use crate::report::testing::{report_of, run_at};
+        let mut r = report_of(vec![run_at(20.0, t, false)]);
+        r.runs[0].torque.se_nm = se;
+        r
     }
 
     #[test]
@@ -615,8 +597,10 @@ mod golden_checks {
         assert!(e.contains("twice"), "{e}");
         assert!(golden(vec![value(k, 1.0, 1.0)]).validate().is_ok());
         // A golden file of another profile, or whose keys match nothing.
-        let report = serde_json::json!({"runs": [{"code": "native", "laws": "profile",
-            "volume_nl": 20.0, "case": "smoke", "torque": {"mean_nm": 1.0, "se_nm": 0.1}}]});
+        let mut report = crate::report::testing::report_of(vec![crate::report::testing::run_at(
+            20.0, 1.0, false,
+        )]);
+        report.runs[0].case = "smoke".into();
         let g = golden(vec![value(k, 1.0, 1.0)]);
         assert!(applies(&report, &g, "paper")
             .unwrap_err()

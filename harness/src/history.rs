@@ -69,41 +69,35 @@ fn field(s: &str) -> String {
     }
 }
 
-/// The rows of one night from a report's `summary.json` value.
-pub fn rows_of(report: &serde_json::Value, night: &str, profile: &str) -> Vec<Row> {
+/// The rows of one night from a report.
+pub fn rows_of(report: &crate::report::Report, night: &str, profile: &str) -> Vec<Row> {
     let now = crate::store::utc_now();
     let wetcell = format!(
         "{} {}",
-        report["wetcell_version"].as_str().unwrap_or("?"),
-        report["commit"].as_str().unwrap_or("unknown")
+        report.wetcell_version,
+        report.commit.as_deref().unwrap_or("unknown")
     );
+    let row = |quantity: String, unit: String, value: f64, se: f64| Row {
+        night: night.into(),
+        recorded_utc: now.clone(),
+        wetcell: wetcell.clone(),
+        profile: profile.into(),
+        quantity,
+        unit,
+        value,
+        se,
+    };
     let mut rows: Vec<Row> = crate::gate::report_values(report)
         .into_iter()
-        .map(|(quantity, value, se, unit)| Row {
-            night: night.into(),
-            recorded_utc: now.clone(),
-            wetcell: wetcell.clone(),
-            profile: profile.into(),
-            quantity,
-            unit,
-            value,
-            se,
-        })
+        .map(|(quantity, value, se, unit)| row(quantity, unit, value, se))
         .collect();
-    for v in report["code_comparisons"].as_array().into_iter().flatten() {
-        let what = v["what"].as_str().unwrap_or("?").replace(' ', "_");
-        let num = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
-        let ci = [num(&v["ci90"][0]), num(&v["ci90"][1])];
-        rows.push(Row {
-            night: night.into(),
-            recorded_utc: now.clone(),
-            wetcell: wetcell.clone(),
-            profile: profile.into(),
-            quantity: format!("codes/{what}/ratio"),
-            unit: "1".into(),
-            value: num(&v["ratio"]),
-            se: (ci[1] - ci[0]) / 2.0 / 1.645,
-        });
+    for v in &report.code_comparisons {
+        rows.push(row(
+            format!("codes/{}/ratio", v.what.replace(' ', "_")),
+            "1".into(),
+            v.ratio,
+            (v.ci90[1] - v.ci90[0]) / 2.0 / 1.645,
+        ));
     }
     rows
 }

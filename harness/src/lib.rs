@@ -24,6 +24,7 @@ pub mod codes;
 pub mod figures;
 pub mod gate;
 pub mod history;
+pub mod json;
 pub mod junit;
 pub mod micro;
 pub mod native;

@@ -501,10 +501,7 @@ fn gate(
     extra: Vec<wetcell::junit::TestCase>,
 ) -> Result<ExitCode> {
     let r = wetcell::gate::read_report(report)?;
-    let profile = r["runs"][0]["case"]
-        .as_str()
-        .unwrap_or("unknown")
-        .to_string();
+    let profile = wetcell::gate::profile_of(&r);
     if let Some(p) = write_golden {
         let g = wetcell::gate::golden_from(
             &r,
@@ -514,7 +511,7 @@ fn gate(
                 "wetcell {} report {} (commit {})",
                 env!("CARGO_PKG_VERSION"),
                 report.display(),
-                r["commit"].as_str().unwrap_or("unknown")
+                r.commit.as_deref().unwrap_or("unknown")
             ),
         );
         wetcell::output::write_atomic(p, serde_json::to_string_pretty(&g)?.as_bytes())?;
@@ -1425,10 +1422,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for r in &replica_reports {
                 reps.push(wetcell::gate::read_report(r)?);
             }
-            let profile = reps[0]["runs"][0]["case"]
-                .as_str()
-                .unwrap_or("unknown")
-                .to_string();
+            let profile = wetcell::gate::profile_of(&reps[0]);
             let mut dirs = vec![report.display().to_string()];
             dirs.extend(replica_reports.iter().map(|r| r.display().to_string()));
             let g = wetcell::gate::golden_from_replicas(

@@ -549,9 +549,8 @@ pub fn report(
     let mut figs = Vec::new();
     let mut checks = Vec::new();
     if let Some(n) = nightly {
-        let value = serde_json::to_value(&rep)?;
         let profile = rep.runs.first().map(|r| r.case.clone()).unwrap_or_default();
-        let rows = crate::history::rows_of(&value, &n.night, &profile);
+        let rows = crate::history::rows_of(&rep, &n.night, &profile);
         let all = crate::history::append(&n.history, &rows)?;
         figs = crate::history::trend_figures(&all, &profile, golden)?;
         let td = n.history.join("trend");

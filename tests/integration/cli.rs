@@ -454,35 +454,53 @@ fn golden_paper_json_is_regenerated_from_the_committed_campaign() {
 }
 
 /// An installed binary (copied away from the source tree, run elsewhere)
-/// gates with its built-in golden file: a report of profile `smoke` whose
-/// torque is far from the golden one fails (exit 1) and says which golden
-/// file it used.
+/// gates with its built-in golden file: the committed paper report passes,
+/// and the same report with its dry torque moved far off fails (exit 1),
+/// naming the golden file it used. A report with a renamed field is an
+/// error naming the field (exit 2), not a NaN that passes or fails.
 #[test]
 fn installed_binary_finds_its_golden_file() {
     let dir = tempfile::tempdir().unwrap();
     let bin = dir.path().join("wetcell");
     std::fs::copy(env!("CARGO_BIN_EXE_wetcell"), &bin).unwrap();
-    let report = dir.path().join("summary.json");
-    std::fs::write(
-        &report,
-        serde_json::json!({
-            "runs": [{"code": "native", "laws": "profile", "case": "smoke", "volume_nl": 0.0,
-                      "torque": {"mean_nm": 1.0, "se_nm": 1.0e-5}}],
-            "laws": [], "paper_comparisons": [], "code_comparisons": []
-        })
-        .to_string(),
-    )
-    .unwrap();
-    let out = Command::new(&bin)
-        .current_dir(dir.path())
-        .args(["gate", report.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(1), "{text}");
+    let committed = crate::root().join("reports/paper-settings/base/report/summary.json");
+    let text = std::fs::read_to_string(&committed).unwrap();
+    let gate = |json: &str| {
+        let report = dir.path().join("summary.json");
+        std::fs::write(&report, json).unwrap();
+        let out = Command::new(&bin)
+            .current_dir(dir.path())
+            .args(["gate", report.to_str().unwrap()])
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).to_string()
+                + &String::from_utf8_lossy(&out.stderr),
+        )
+    };
+    let (code, out) = gate(&text);
+    assert_eq!(code, Some(0), "{out}");
     assert!(
-        text.contains("FAIL golden.smoke")
-            && text.contains("reference/golden/smoke.json, built in"),
-        "{text}"
+        out.contains("reference/golden/paper.json, built in"),
+        "{out}"
     );
+    let mut moved: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let dry = moved["runs"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|r| r["volume_nl"] == 0.0)
+        .unwrap();
+    dry["torque"]["mean_nm"] = serde_json::json!(1.0);
+    let (code, out) = gate(&moved.to_string());
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("FAIL golden.paper") && out.contains("0nl/torque_nm"),
+        "{out}"
+    );
+    let renamed = text.replacen("\"mean_nm\"", "\"mean\"", 1);
+    let (code, out) = gate(&renamed);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("missing field `mean_nm`"), "{out}");
 }

@@ -17,12 +17,12 @@ use crate::figures;
 use crate::shearcell::{CellInfo, ShearSummary};
 use anyhow::{bail, Context, Result};
 use polars::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 /// Options of the analysis.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Options {
     /// Coarse-graining width in particle diameters (default 0.5).
     pub cg_width_d: f64,
@@ -60,7 +60,7 @@ impl Default for Options {
 
 /// The law coefficients of one analysis variant (one analysis choice
 /// changed from the report's options), for the sensitivity table.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SensitivityRow {
     /// What was changed (`CG width 0.25 d`, ...).
     pub variant: String,
@@ -150,7 +150,7 @@ pub fn sensitivity(dirs: &[PathBuf], base: &Options) -> Result<Vec<SensitivityRo
 }
 
 /// The torque of one run over its steady window.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TorqueResult {
     /// Mean full-cell torque (eq. 8), N m.
     pub mean_nm: f64,
@@ -170,7 +170,7 @@ pub struct TorqueResult {
 }
 
 /// The shear band of one run and its `tau = mu P + c` fit.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BandResult {
     /// Friction coefficient mu.
     pub mu: f64,
@@ -200,7 +200,7 @@ pub struct BandResult {
 }
 
 /// One analysed run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunResult {
     /// Run directory.
     pub dir: PathBuf,
@@ -257,7 +257,7 @@ pub fn is_paper_cell(cell: &CellInfo, wet: bool) -> bool {
 }
 
 /// A fitted straight line with its 90 % confidence intervals.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Line {
     /// Intercept.
     pub intercept: f64,
@@ -293,7 +293,7 @@ impl Line {
 }
 
 /// The paper's laws fitted to the runs of one code, case and law set.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct LawFit {
     /// Code.
     pub code: String,
@@ -336,7 +336,7 @@ pub struct LawFit {
 }
 
 /// A verdict row.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct VerdictRow {
     /// What is compared (`liggghts T(20 nl) vs native`, `T0 vs paper`).
     pub what: String,
@@ -357,7 +357,7 @@ pub struct VerdictRow {
 }
 
 /// Everything the report shows.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Report {
     /// wetcell version.
     pub wetcell_version: String,
@@ -1718,6 +1718,71 @@ pub fn write_with(
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())
 }
 
+/// Reports built in code, for the unit tests of the modules that read them.
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::*;
+
+    /// A native run of the `paper` case with the given torque (SE 1 %).
+    pub fn run_at(volume_nl: f64, torque: f64, paper_cell: bool) -> RunResult {
+        RunResult {
+            dir: PathBuf::from("r"),
+            code: "native".into(),
+            code_version: "v".into(),
+            laws: "profile".into(),
+            case: "paper".into(),
+            volume_nl,
+            rupture_distance_m: 1.17 * (volume_nl * 1e-12).cbrt(),
+            contact_angle_deg: 20.0,
+            lever_m3: 1e-5,
+            simulated_s: 1.0,
+            wall_s: 1.0,
+            torque: TorqueResult {
+                mean_nm: torque,
+                se_nm: 0.01 * torque,
+                window_start_s: 0.0,
+                window_end_s: 1.0,
+                samples: 100,
+                n_eff: 50.0,
+                warning: None,
+            },
+            band: None,
+            band_error: None,
+            paper_cell,
+        }
+    }
+
+    /// A report of these runs with nothing else.
+    pub fn report_of(runs: Vec<RunResult>) -> Report {
+        Report {
+            wetcell_version: "0".into(),
+            commit: None,
+            machine: "m".into(),
+            options: Options::default(),
+            runs,
+            laws: Vec::new(),
+            code_comparisons: Vec::new(),
+            paper_comparisons: Vec::new(),
+            notes: Vec::new(),
+            sensitivity: Vec::new(),
+        }
+    }
+
+    /// A verdict row.
+    pub fn verdict(what: &str, verdict: &str, ratio: f64, ci90: [f64; 2]) -> VerdictRow {
+        VerdictRow {
+            what: what.into(),
+            estimate: ratio,
+            reference: 1.0,
+            ratio,
+            ci90,
+            margin: 0.15,
+            verdict: verdict.into(),
+            grow_factor: None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1765,55 +1830,16 @@ mod tests {
         assert!(!is_paper_cell(&cell, true) && is_paper_cell(&cell, false));
     }
 
-    fn run_at(volume_nl: f64, torque: f64, paper_cell: bool) -> RunResult {
-        RunResult {
-            dir: PathBuf::from("r"),
-            code: "native".into(),
-            code_version: "v".into(),
-            laws: "profile".into(),
-            case: "paper".into(),
-            volume_nl,
-            rupture_distance_m: 1.17 * (volume_nl * 1e-12).cbrt(),
-            contact_angle_deg: 20.0,
-            lever_m3: 1e-5,
-            simulated_s: 1.0,
-            wall_s: 1.0,
-            torque: TorqueResult {
-                mean_nm: torque,
-                se_nm: 0.01 * torque,
-                window_start_s: 0.0,
-                window_end_s: 1.0,
-                samples: 100,
-                n_eff: 50.0,
-                warning: None,
-            },
-            band: None,
-            band_error: None,
-            paper_cell,
-        }
-    }
-
     /// Figs. 4a and 4b of a cell other than the paper's (torques of 1e-3
     /// N m in smoke, 0.12 N m in the paper's line) leave the paper's line
     /// out and say so; with a run in the paper's cell it is drawn.
     #[test]
     fn torque_figures_draw_the_papers_line_only_for_its_cell() {
         for paper_cell in [false, true] {
-            let report = Report {
-                wetcell_version: "0".into(),
-                commit: None,
-                machine: "m".into(),
-                options: Options::default(),
-                runs: vec![
-                    run_at(0.0, 6e-4, paper_cell),
-                    run_at(200.0, 1.2e-3, paper_cell),
-                ],
-                laws: Vec::new(),
-                code_comparisons: Vec::new(),
-                paper_comparisons: Vec::new(),
-                notes: Vec::new(),
-                sensitivity: Vec::new(),
-            };
+            let report = testing::report_of(vec![
+                testing::run_at(0.0, 6e-4, paper_cell),
+                testing::run_at(200.0, 1.2e-3, paper_cell),
+            ]);
             let figs = law_figures(&report).unwrap();
             for name in [
                 "fig4a_t_vs_vb.svg",
