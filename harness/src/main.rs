@@ -5,9 +5,12 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use wetcell::case::profiles;
+use wetcell::cell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
 use wetcell::codes::CodeName;
-use wetcell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
-use wetcell::{bench, micro, profiles, state, sweep, units};
+use wetcell::files::state;
+use wetcell::orchestrate::sweep;
+use wetcell::{bench, micro, units};
 
 #[derive(Parser)]
 #[command(
@@ -303,7 +306,7 @@ impl SteadyArgs {
             .then(|| wetcell::analysis::plateau::Criteria {
                 precision: self
                     .precision
-                    .unwrap_or(wetcell::campaign::DEFAULT_PRECISION),
+                    .unwrap_or(wetcell::orchestrate::campaign::DEFAULT_PRECISION),
                 min_n_eff: self.min_n_eff.unwrap_or(30.0),
                 ..Default::default()
             })
@@ -498,12 +501,12 @@ fn gate(
     junit: Option<&std::path::Path>,
     write_golden: Option<&std::path::Path>,
     sigmas: f64,
-    extra: Vec<wetcell::junit::TestCase>,
+    extra: Vec<wetcell::report::junit::TestCase>,
 ) -> Result<ExitCode> {
-    let r = wetcell::gate::read_report(report)?;
-    let profile = wetcell::gate::profile_of(&r);
+    let r = wetcell::report::gate::read_report(report)?;
+    let profile = wetcell::report::gate::profile_of(&r);
     if let Some(p) = write_golden {
-        let g = wetcell::gate::golden_from(
+        let g = wetcell::report::gate::golden_from(
             &r,
             &profile,
             sigmas,
@@ -514,28 +517,28 @@ fn gate(
                 r.commit.as_deref().unwrap_or("unknown")
             ),
         );
-        wetcell::output::write_atomic(p, serde_json::to_string_pretty(&g)?.as_bytes())?;
+        wetcell::files::output::write_atomic(p, serde_json::to_string_pretty(&g)?.as_bytes())?;
         println!("wrote {} ({} values)", p.display(), g.values.len());
         return Ok(ExitCode::SUCCESS);
     }
     let (g, gname) = match &golden {
         Some(p) => (
-            Some(wetcell::gate::read_golden(p)?),
+            Some(wetcell::report::gate::read_golden(p)?),
             p.display().to_string(),
         ),
         None => (
-            wetcell::gate::built_in(&profile)?,
+            wetcell::report::gate::built_in(&profile)?,
             format!("reference/golden/{profile}.json, built in"),
         ),
     };
     match &g {
-        Some(g) => wetcell::gate::applies(&r, g, &profile)
+        Some(g) => wetcell::report::gate::applies(&r, g, &profile)
             .map_err(|e| anyhow::anyhow!("{gname}: {e}"))?,
         None => println!(
             "no golden file for profile `{profile}` (none built in, no --golden): only the verdicts are checked"
         ),
     }
-    let mut checks = wetcell::gate::checks(&r, g.as_ref());
+    let mut checks = wetcell::report::gate::checks(&r, g.as_ref());
     checks.extend(extra);
     let failed = checks.iter().filter(|c| c.failure.is_some()).count();
     for c in &checks {
@@ -549,7 +552,7 @@ fn gate(
         }
     }
     if let Some(j) = junit {
-        wetcell::junit::write(j, "wetcell gate", &checks)?;
+        wetcell::report::junit::write(j, "wetcell gate", &checks)?;
         println!("wrote {}", j.display());
     }
     println!(
@@ -565,7 +568,7 @@ fn gate(
 }
 
 fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode> {
-    use wetcell::store::Store;
+    use wetcell::orchestrate::store::Store;
     let store = Store::open(&a.store)?;
     let lock = store.lock(&format!("wetcell sweep --profile {}", a.profile))?;
     if let Some(m) = &lock.replaced_stale {
@@ -596,12 +599,12 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
         other => anyhow::bail!("--executor {other}: expected local or slurm"),
     };
     if slurm && !a.dry_run {
-        wetcell::slurm::check_available()?;
+        wetcell::orchestrate::slurm::check_available()?;
     }
     if slurm && !store.state_dir(&case).join("state.csv").exists() {
         // The preparation as a Slurm job of its own (a dry run only writes
         // its script: the runs cannot be planned without the state).
-        wetcell::slurm::prepare(&store, &a.profile, cores, a.dry_run, &say)?;
+        wetcell::orchestrate::slurm::prepare(&store, &a.profile, cores, a.dry_run, &say)?;
         if a.dry_run {
             return Ok(ExitCode::SUCCESS);
         }
@@ -624,7 +627,7 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
         a.executor
     ));
     let failures = if slurm {
-        let f = wetcell::slurm::run(&store, &todo, &plan.case, nt, a.dry_run, &say)?;
+        let f = wetcell::orchestrate::slurm::run(&store, &todo, &plan.case, nt, a.dry_run, &say)?;
         if a.dry_run {
             return Ok(ExitCode::SUCCESS);
         }
@@ -648,13 +651,15 @@ fn sweep_cmd(a: &SweepArgs, nightly: Option<&sweep::Nightly>) -> Result<ExitCode
         say("no finished runs: no report".into());
     } else {
         let rdir = store.root.join("report");
-        let golden = wetcell::gate::built_in(&plan.case.spec.name)?;
+        let golden = wetcell::report::gate::built_in(&plan.case.spec.name)?;
         match sweep::report(&dirs, &rdir, golden.as_ref(), nightly) {
             Ok(history_checks) => {
                 if let Some(n) = nightly {
                     say(format!(
                         "history: {} ({} checks of the newest night), trend figures in {}",
-                        n.history.join(wetcell::history::FILE).display(),
+                        n.history
+                            .join(wetcell::orchestrate::history::FILE)
+                            .display(),
                         history_checks.len(),
                         n.history.join("trend").display()
                     ));
@@ -706,11 +711,11 @@ struct CampaignArgs {
     #[arg(long, value_delimiter = ',')]
     direct: Vec<String>,
     /// Required standard error / mean of each run's torque (0.02: 2 %).
-    #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRECISION)]
+    #[arg(long, default_value_t = wetcell::orchestrate::campaign::DEFAULT_PRECISION)]
     precision: f64,
     /// The pre-shear's precision: it only needs a steady state to branch
     /// from (the 0 nl branch continues it until --precision).
-    #[arg(long, default_value_t = wetcell::campaign::DEFAULT_PRE_PRECISION)]
+    #[arg(long, default_value_t = wetcell::orchestrate::campaign::DEFAULT_PRE_PRECISION)]
     pre_precision: f64,
     /// Minimum effective number of independent torque samples.
     #[arg(long, default_value_t = 30.0)]
@@ -754,8 +759,8 @@ struct CampaignArgs {
 }
 
 fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
-    use wetcell::campaign;
-    let mut store = wetcell::store::Store::open(&a.store)?;
+    use wetcell::orchestrate::campaign;
+    let mut store = wetcell::orchestrate::store::Store::open(&a.store)?;
     if !(a.checkpoint_every.is_finite() && a.checkpoint_every > 0.0) {
         anyhow::bail!(
             "--checkpoint-every {}: expected a positive number of seconds",
@@ -824,7 +829,7 @@ fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         opts.max_duration_s,
         cores,
         opts.threads,
-        wetcell::store::physics_id()
+        wetcell::orchestrate::store::physics_id()
     ));
     say(campaign::progress_line(&store, &plan, cores));
     let mut failures = Vec::new();
@@ -975,7 +980,7 @@ fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> {
             let el = start.elapsed().as_secs_f64();
             let rate = (done - done0) as f64 / el.max(1e-9);
             let steady = if until {
-                wetcell::campaign::latest_check(&dir)
+                wetcell::orchestrate::campaign::latest_check(&dir)
                     .map(|r| {
                         format!(
                             ", torque {:.4e} +- {:.1} % (needs about {:.1} s of window, has {:.1} s){}",
@@ -1120,7 +1125,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 .map(|v| pair(v, "--variant"))
                 .collect::<Result<Vec<_>>>()?;
             let cmd = std::env::args().collect::<Vec<_>>().join(" ");
-            let md = wetcell::campaign::write_effects((&bn, &bp), &vs, &out, &cmd)?;
+            let md = wetcell::orchestrate::campaign::write_effects((&bn, &bp), &vs, &out, &cmd)?;
             println!("{md}");
             Ok(ExitCode::SUCCESS)
         }
@@ -1368,16 +1373,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sigmas,
             out,
         } => {
-            let (summary, series) = wetcell::campaign::read_with_series(&campaign)?;
-            let series: Vec<wetcell::gate::CampaignSeries> = series
+            let (summary, series) = wetcell::orchestrate::campaign::read_with_series(&campaign)?;
+            let series: Vec<wetcell::orchestrate::campaign::CampaignSeries> = series
                 .into_iter()
-                .map(|(k, ts)| wetcell::gate::CampaignSeries {
+                .map(|(k, ts)| wetcell::orchestrate::campaign::CampaignSeries {
                     run: &summary.runs[k],
                     t: ts.t,
                     torque: ts.torque_full,
                 })
                 .collect();
-            let (g, spread) = wetcell::gate::golden_from_campaign(
+            let (g, spread) = wetcell::orchestrate::campaign::golden_from_campaign(
                 &summary,
                 &series,
                 window_s,
@@ -1390,7 +1395,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 ),
             )
             .map_err(|e| anyhow::anyhow!("{}: {e:#}", campaign.display()))?;
-            wetcell::output::write_atomic(&out, serde_json::to_string_pretty(&g)?.as_bytes())?;
+            wetcell::files::output::write_atomic(
+                &out,
+                serde_json::to_string_pretty(&g)?.as_bytes(),
+            )?;
             println!(
                 "spread of a {window_s} s mean: {:.2} % of the value ({} windows of {} runs, {} degrees of freedom)",
                 100.0 * spread.rel_sd,
@@ -1418,14 +1426,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             replica_reports,
             ..
         } if !replica_reports.is_empty() => {
-            let mut reps = vec![wetcell::gate::read_report(&report)?];
+            let mut reps = vec![wetcell::report::gate::read_report(&report)?];
             for r in &replica_reports {
-                reps.push(wetcell::gate::read_report(r)?);
+                reps.push(wetcell::report::gate::read_report(r)?);
             }
-            let profile = wetcell::gate::profile_of(&reps[0]);
+            let profile = wetcell::report::gate::profile_of(&reps[0]);
             let mut dirs = vec![report.display().to_string()];
             dirs.extend(replica_reports.iter().map(|r| r.display().to_string()));
-            let g = wetcell::gate::golden_from_replicas(
+            let g = wetcell::report::gate::golden_from_replicas(
                 &reps,
                 &profile,
                 sigmas,
@@ -1437,7 +1445,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 ),
             );
             let p = write_golden.expect("clap: requires");
-            wetcell::output::write_atomic(&p, serde_json::to_string_pretty(&g)?.as_bytes())?;
+            wetcell::files::output::write_atomic(&p, serde_json::to_string_pretty(&g)?.as_bytes())?;
             println!(
                 "wrote {} ({} values from {} replicas)",
                 p.display(),
@@ -1523,13 +1531,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             history,
             night,
         } => {
-            let night = night.unwrap_or_else(|| wetcell::store::utc_now()[..10].to_string());
+            let night =
+                night.unwrap_or_else(|| wetcell::orchestrate::store::utc_now()[..10].to_string());
             println!("night {night}: history in {}", history.display());
             sweep_cmd(&sweep, Some(&sweep::Nightly { history, night }))
         }
         Command::Store { action } => match action {
             StoreAction::Ls { store } => {
-                let st = wetcell::store::Store::open(&store)?;
+                let st = wetcell::orchestrate::store::Store::open(&store)?;
                 print!("{}", st.table()?);
                 Ok(ExitCode::SUCCESS)
             }
@@ -1539,16 +1548,22 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 threads,
                 executor,
             } => {
-                let st = wetcell::store::Store::open(&store)?;
+                let st = wetcell::orchestrate::store::Store::open(&store)?;
                 let spec = st.spec(&key)?;
                 println!(
                     "running {} [{key}] with {threads} threads ({executor})",
                     spec.describe()
                 );
                 let mut log = LogTicker::new();
-                let s = wetcell::store::execute(&st, &key, threads, &executor, &mut |d, t| {
-                    log.line(|| format!("{key}: step {d}/{t}"));
-                })?;
+                let s = wetcell::orchestrate::store::execute(
+                    &st,
+                    &key,
+                    threads,
+                    &executor,
+                    &mut |d, t| {
+                        log.line(|| format!("{key}: step {d}/{t}"));
+                    },
+                )?;
                 println!(
                     "done {} [{key}]: torque {:.5e} +- {:.1e} N m, {:.1} s wall",
                     spec.describe(),
@@ -1563,7 +1578,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 profile,
                 threads: t,
             } => {
-                let st = wetcell::store::Store::open(&store)?;
+                let st = wetcell::orchestrate::store::Store::open(&store)?;
                 let case = profiles::load(&profile)?;
                 let p = sweep::prepared_state(&st, &case, threads(t), &mut |l| println!("{l}"))?;
                 println!("state: {}", p.display());

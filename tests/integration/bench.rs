@@ -194,12 +194,12 @@ fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_be
     }
     let dir = tempfile::tempdir().unwrap();
     let state = small_bed(dir.path());
-    let mut st = wetcell::state::read(&state).unwrap();
+    let mut st = wetcell::files::state::read(&state).unwrap();
     for p in &mut st.particles {
         p.position.z += 0.5e-3;
     }
     let lifted = dir.path().join("lifted.csv");
-    wetcell::state::write(&lifted, &st).unwrap();
+    wetcell::files::state::write(&lifted, &st).unwrap();
     let steps = 400;
     let p = bench::parity(Work::Bed, &lifted, "yade", steps, &dir.path().join("yade")).unwrap();
     let (dt, d) = (1.3e-5, 2.2e-3);

@@ -4,7 +4,7 @@
 
 use std::sync::OnceLock;
 use wetcell::case::Case;
-use wetcell::state::State;
+use wetcell::files::state::State;
 use wetcell_adapters::TorqueTable;
 
 /// The tiny cell as a full 360 degree cell with the cross-code choices:
@@ -26,7 +26,7 @@ pub fn tiny360_text(law: &str) -> String {
 
 fn prepared(text: String) -> (Case, State) {
     let c = wetcell::case::parse("tiny360", &text).unwrap();
-    let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+    let (st, _) = wetcell::cell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
     (c, st)
 }
 
@@ -41,8 +41,8 @@ pub fn tiny360_easo() -> &'static (Case, State) {
 pub fn crosscode_smoke() -> &'static (Case, State) {
     static P: OnceLock<(Case, State)> = OnceLock::new();
     P.get_or_init(|| {
-        let c = wetcell::profiles::load("crosscode-smoke").unwrap();
-        let (st, _) = wetcell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
+        let c = wetcell::case::profiles::load("crosscode-smoke").unwrap();
+        let (st, _) = wetcell::cell::shearcell::prepare(&c, 2, &mut |_, _, _| {}).unwrap();
         (c, st)
     })
 }
@@ -79,8 +79,8 @@ pub fn assert_torques_agree(
     k: f64,
 ) {
     let sector = 2.0 * std::f64::consts::PI;
-    let (ma, sa, _) = wetcell::shearcell::full_torque_stats(a, sector);
-    let (mb, sb, _) = wetcell::shearcell::full_torque_stats(b, sector);
+    let (ma, sa, _) = wetcell::cell::shearcell::full_torque_stats(a, sector);
+    let (mb, sb, _) = wetcell::cell::shearcell::full_torque_stats(b, sector);
     let allowed = k * (sa * sa + sb * sb).sqrt();
     eprintln!(
         "{label}: {} {ma:e} +- {sa:e} N m, {} {mb:e} +- {sb:e} N m, difference {:e}, allowed {allowed:e}",
@@ -135,7 +135,7 @@ fn codes_that_bound_only_the_spring_refuse_a_total_coulomb_limit_naming_the_sett
     // spring plus dashpot (and has a dashpot) is refused with the setting
     // to use; the deck and script are written once the job says "spring".
     let (c, st) = tiny360_easo();
-    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
+    let mut job = wetcell::cell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
     job.config.laws.tangential.limit = wetcell_engine::CoulombLimit::Total;
     let l = wetcell_adapters::liggghts::deck(&job)
         .unwrap_err()

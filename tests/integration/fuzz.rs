@@ -8,7 +8,9 @@
 
 use proptest::prelude::*;
 use std::path::Path;
-use wetcell::{case, checkpoint, state};
+use wetcell::case;
+use wetcell::files::checkpoint;
+use wetcell::files::state;
 
 /// Cases per property: enough to hit every field of the small inputs
 /// several times; about a second each.
@@ -128,7 +130,7 @@ fn good_checkpoint() -> Vec<u8> {
         let text =
             std::fs::read_to_string(crate::root().join("tests/cases/good/base.toml")).unwrap();
         let c = case::parse("base.toml", &text).unwrap();
-        let cfg = wetcell::setup::engine_config(&c, 1);
+        let cfg = wetcell::cell::setup::engine_config(&c, 1);
         let inits: Vec<ParticleInit> = (0..3)
             .map(|k| ParticleInit {
                 id: k,

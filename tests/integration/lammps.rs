@@ -159,10 +159,10 @@ fn truncated_lammps_output_is_an_error_naming_the_file() {
 fn lammps_refuses_laws_it_does_not_have_naming_the_setting() {
     let (c, st) = crate::crosscode::tiny360_easo();
     // The profile: spring-only Coulomb limit, easo bridges.
-    let wet = wetcell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
+    let wet = wetcell::cell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
     let e = lammps::check(&wet).unwrap_err().to_string();
     assert!(e.contains("no liquid bridge law"), "{e}");
-    let dry = wetcell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
+    let dry = wetcell::cell::shearcell::crosscode_job(c, st, 0.0, 10.0 * c.dt).unwrap();
     let e = lammps::check(&dry).unwrap_err().to_string();
     assert!(e.contains("coulomb_limit = \"spring\""), "{e}");
     let mut j = dry.clone();
@@ -205,10 +205,10 @@ fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
     let l = lammps();
     let (c, st) = crate::crosscode::tiny360_easo();
     let mut job =
-        lammps_parity(&wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap());
+        lammps_parity(&wetcell::cell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap());
     job.every = 1;
     job.snapshot_every = 60;
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&l, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     assert_eq!((ta.t.len(), tb.t.len()), (60, 60));
@@ -267,9 +267,9 @@ fn crosscode_smoke_native_and_lammps_agree_on_the_dry_torque() {
     let l = lammps();
     let (c, st) = crate::crosscode::crosscode_smoke();
     let job = lammps_parity(
-        &wetcell::shearcell::crosscode_job(c, st, 0.0, c.spec.time.duration).unwrap(),
+        &wetcell::cell::shearcell::crosscode_job(c, st, 0.0, c.spec.time.duration).unwrap(),
     );
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&l, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     crate::crosscode::assert_torques_agree(

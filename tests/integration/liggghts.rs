@@ -136,8 +136,8 @@ fn truncated_liggghts_output_is_an_error_naming_the_file() {
 /// spring, as LIGGGHTS does) nothing else is allowed for.
 fn compare_shear(l: &Liggghts, label: &str, volume: f64) {
     let (c, st) = crate::crosscode::tiny360_easo();
-    let job = wetcell::shearcell::crosscode_job(c, st, volume, 0.2).unwrap();
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let job = wetcell::cell::shearcell::crosscode_job(c, st, volume, 0.2).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(l, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     assert_eq!(tb.groups, ["outer", "inner"]);
@@ -167,10 +167,10 @@ fn native_and_liggghts_shear_a_wet_easo_cell_to_the_same_torque() {
 fn native_and_liggghts_shear_a_wet_cell_step_by_step_and_balance_torque() {
     let l = liggghts();
     let (c, st) = crate::crosscode::tiny360_easo();
-    let mut job = wetcell::shearcell::crosscode_job(c, st, 20e-12, 60.0 * c.dt).unwrap();
+    let mut job = wetcell::cell::shearcell::crosscode_job(c, st, 20e-12, 60.0 * c.dt).unwrap();
     job.every = 1;
     job.snapshot_every = 60;
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&l, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     assert_eq!(ta.t.len(), 60);
@@ -232,8 +232,8 @@ fn native_and_liggghts_shear_a_wet_cell_step_by_step_and_balance_torque() {
 fn crosscode_smoke_native_and_liggghts_agree_on_the_wet_torque() {
     let l = liggghts();
     let (c, st) = crate::crosscode::crosscode_smoke();
-    let job = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let job = wetcell::cell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&l, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     crate::crosscode::assert_torques_agree(
@@ -252,7 +252,7 @@ fn sector_cells_are_refused_naming_the_360_degree_profiles() {
     let c = wetcell::case::load_file(&crate::root().join("tests/data/tiny-cell.toml")).unwrap();
     // The 90 degree case's configuration (a sector boundary) on any state.
     let (_, st) = crate::crosscode::tiny360_easo();
-    let job = wetcell::shearcell::crosscode_job(&c, st, 0.0, 10.0 * c.dt).unwrap();
+    let job = wetcell::cell::shearcell::crosscode_job(&c, st, 0.0, 10.0 * c.dt).unwrap();
     let e = run_job(&l, &job, None).unwrap_err().to_string();
     assert!(
         e.contains("angular periodic") && e.contains("crosscode-smoke"),
@@ -446,7 +446,7 @@ fn large_cells_stay_within_the_liggghts_group_limit() {
     // `ERROR: Too many groups`: every chunk of 500 ids was a group of its
     // own. LIGGGHTS allows 32 groups (`all` included).
     let (c, st) = crate::crosscode::tiny360_easo();
-    let mut job = wetcell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
+    let mut job = wetcell::cell::shearcell::crosscode_job(c, st, 20e-12, 10.0 * c.dt).unwrap();
     // Twenty copies of the packing side by side: far more than 500 ids per
     // group (the deck is only written, not run).
     let n = job.particles.len();

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use wetcell::case::{self, Case};
-use wetcell::shearcell::{self, Cell, ShearOptions, ShearRun};
-use wetcell::state::{self, Group, State};
+use wetcell::cell::shearcell::{self, Cell, ShearOptions, ShearRun};
+use wetcell::files::state::{self, Group, State};
 use wetcell_engine::{DVec3, Partner, Transform};
 
 fn tiny() -> Case {
@@ -374,7 +374,7 @@ fn parent_run(volume: f64, duration: f64) -> (tempfile::TempDir, PathBuf) {
 fn branch_with_the_parent_volume_continues_the_parent_bit_for_bit() {
     let (tmp, parent) = parent_run(14e-12, 0.06);
     let c = tiny();
-    let pcp = wetcell::checkpoint::read(&parent.join("checkpoint.bin")).unwrap();
+    let pcp = wetcell::files::checkpoint::read(&parent.join("checkpoint.bin")).unwrap();
     let times = shearcell::kept_checkpoint_times(&parent, c.dt);
     assert!(times.len() >= 2, "{times:?}");
     let at = times[0];
@@ -432,7 +432,7 @@ fn branch_with_another_volume_starts_from_the_same_positions_velocities_and_spri
     let c = tiny();
     let times = shearcell::kept_checkpoint_times(&parent, c.dt);
     let at = times[0];
-    let kept = wetcell::checkpoint::read(
+    let kept = wetcell::files::checkpoint::read(
         &parent
             .join("checkpoints")
             .join(shearcell::checkpoint_name((at / c.dt).round() as u64)),
@@ -545,7 +545,7 @@ fn until_steady_stops_when_precise_and_says_why_not_otherwise() {
     // the checkpoint.
     let every = (c.spec.output.snapshot_interval / c.dt).round() as u64;
     assert_eq!(s.steps % every, 0);
-    let cp = wetcell::checkpoint::read(&dir.path().join("checkpoint.bin")).unwrap();
+    let cp = wetcell::files::checkpoint::read(&dir.path().join("checkpoint.bin")).unwrap();
     assert_eq!(cp.step, s.steps);
     // Resumed, it is already steady and does nothing more.
     let mut again = ShearRun::resume(dir.path(), None, None).unwrap();
@@ -644,7 +644,7 @@ const PHYSICS_DIGEST: (&str, &str) = (
 /// A checkpoint file's engine state in the version-1 layout (the digest
 /// below was taken over that layout; the owner is no physics).
 fn checkpoint_state(path: &std::path::Path) -> Vec<u8> {
-    wetcell::checkpoint::encode_state(&wetcell::checkpoint::read(path).unwrap())
+    wetcell::files::checkpoint::encode_state(&wetcell::files::checkpoint::read(path).unwrap())
 }
 
 #[test]
@@ -681,7 +681,7 @@ fn state_rows_are_checked_when_read_and_a_missing_hash_is_refused() {
     let lines: Vec<&str> = text.lines().collect();
     let first_row = lines
         .iter()
-        .position(|l| *l == wetcell::state::HEADER)
+        .position(|l| *l == wetcell::files::state::HEADER)
         .unwrap()
         + 1;
     let dir = tempfile::tempdir().unwrap();

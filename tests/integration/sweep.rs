@@ -210,7 +210,7 @@ fn sweep_refuses_a_store_locked_by_a_live_process() {
         d.path().join("lock"),
         serde_json::json!({
             "pid": std::process::id(),
-            "host": wetcell::store::hostname(),
+            "host": wetcell::host::hostname(),
             "since_utc": "2026-12-13T00:00:00Z",
             "command": "another sweep"
         })
@@ -590,7 +590,7 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
         assert!(o.status.success(), "{}", text(&o));
     }
     let path = history.join("history.csv");
-    let rows = |p: &Path| wetcell::history::read(p).unwrap();
+    let rows = |p: &Path| wetcell::orchestrate::history::read(p).unwrap();
     let all = rows(&path);
     let per_night = all.iter().filter(|r| r.night == "n1").count();
     assert!(
@@ -618,7 +618,7 @@ fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_ba
             r.value = r.value * 3.0 + 1e-9 * k as f64;
         }
     }
-    wetcell::history::write(&path, &changed).unwrap();
+    wetcell::orchestrate::history::write(&path, &changed).unwrap();
     let o = night("n5");
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
@@ -663,7 +663,7 @@ fn nightly_history_carries_lammps_dry_runs_and_the_native_lammps_ratio() {
         // Exit 0, or 1 when a verdict of these 0.05 s runs differs; never 2.
         assert_ne!(o.status.code(), Some(2), "{}", text(&o));
     }
-    let rows = wetcell::history::read(&history.join("history.csv")).unwrap();
+    let rows = wetcell::orchestrate::history::read(&history.join("history.csv")).unwrap();
     for q in ["lammps/lammps/0nl/torque_nm", "native/lammps/0nl/torque_nm"] {
         assert_eq!(
             rows.iter().filter(|r| r.quantity == q).count(),
@@ -905,7 +905,8 @@ fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch()
         .iter()
         .find(|k| spec_json(&store, k)["volume_nl"] == 200.0)
         .unwrap();
-    let series = |d: &Path| wetcell::shearcell::read_timeseries(&d.join("timeseries.csv")).unwrap();
+    let series =
+        |d: &Path| wetcell::cell::shearcell::read_timeseries(&d.join("timeseries.csv")).unwrap();
     let (a, b) = (series(&dir_of(harmonic_key)), series(&reduced));
     assert_eq!(a.t[0], b.t[0], "both start at the branch point");
     let n = a.t.len().min(b.t.len());

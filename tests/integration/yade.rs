@@ -87,9 +87,9 @@ fn native_and_yade_shear_the_same_dry_cell_to_the_same_torque() {
     // full-cell torques within 3 combined standard errors.
     let y = yade();
     let (c, st) = crate::crosscode::tiny360_easo();
-    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 0.2).unwrap();
+    let mut job = wetcell::cell::shearcell::crosscode_job(c, st, 0.0, 0.2).unwrap();
     job.config.laws.normal.clip_at_zero = true;
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&y, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     crate::crosscode::assert_torques_agree("dry", ("native", "yade"), &ta, &tb, 3.0);
@@ -105,7 +105,7 @@ fn yade_torque_balances_the_angular_momentum_of_the_material() {
     // 1e-9 of the largest impulse per step.
     let y = yade();
     let (c, st) = crate::crosscode::tiny360_easo();
-    let mut job = wetcell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap();
+    let mut job = wetcell::cell::shearcell::crosscode_job(c, st, 0.0, 60.0 * c.dt).unwrap();
     job.config.laws.normal.clip_at_zero = true;
     job.every = 1;
     job.snapshot_every = 30;
@@ -176,13 +176,14 @@ fn native_yade_compatible_bridge_and_yade_give_the_same_force_curve() {
 fn crosscode_smoke_native_and_yade_agree_on_the_wet_torque_with_yade_laws() {
     let y = yade();
     let (c, st) = crate::crosscode::crosscode_smoke();
-    let base = wetcell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
+    let base =
+        wetcell::cell::shearcell::crosscode_job(c, st, 20e-12, c.spec.time.duration).unwrap();
     let job = wetcell::codes::yade_parity(&base);
     assert!(matches!(
         job.config.laws.bridge,
         wetcell_engine::BridgeLaw::WillettYade(_)
     ));
-    let a = run_job(&wetcell::native::Native { threads: 2 }, &job, None).unwrap();
+    let a = run_job(&wetcell::codes::native::Native { threads: 2 }, &job, None).unwrap();
     let b = run_job(&y, &job, None).unwrap();
     let (ta, tb) = (a.outputs.torques.unwrap(), b.outputs.torques.unwrap());
     crate::crosscode::assert_torques_agree(

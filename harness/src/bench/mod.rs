@@ -16,12 +16,12 @@ pub mod json;
 pub mod markdown;
 pub mod stats;
 
+use crate::case::profiles;
 use crate::case::{self, Case, Geometry};
+use crate::cell::setup;
+use crate::cell::shearcell;
 use crate::codes::{CodeName, Laws};
-use crate::profiles;
-use crate::setup;
-use crate::shearcell;
-use crate::state;
+use crate::files::state;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

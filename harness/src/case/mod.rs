@@ -10,6 +10,7 @@
 //! expected; validation reports all problems of a file at once.
 
 mod limits;
+pub mod profiles;
 pub mod settings;
 
 use crate::units::{self, fmt_num, Step};

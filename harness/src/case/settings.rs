@@ -200,7 +200,7 @@ mod tests {
     use super::*;
 
     fn paper() -> Case {
-        crate::profiles::profile("paper").unwrap().unwrap()
+        crate::case::profiles::profile("paper").unwrap().unwrap()
     }
 
     fn set(args: &[&str]) -> Vec<Setting> {

@@ -81,5 +81,5 @@ pub fn write(path: &Path, f: &CgFields, band: &[(usize, usize)]) -> Result<()> {
         }
     }
     let bytes = w.into_inner().context("cannot finish the field table")?;
-    crate::output::write_atomic(path, &bytes)
+    crate::files::output::write_atomic(path, &bytes)
 }

@@ -11,10 +11,12 @@
 //! The tables are read with polars (lazy CSV scans, only the needed columns).
 
 pub mod fields;
+pub mod figures;
+pub mod gate;
+pub mod junit;
 
 use crate::analysis::{band, cg, fit, steady, verdict};
-use crate::figures;
-use crate::shearcell::{CellInfo, ShearSummary};
+use crate::cell::shearcell::{CellInfo, ShearSummary};
 use anyhow::{bail, Context, Result};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -155,7 +157,7 @@ pub struct TorqueResult {
     /// Mean full-cell torque (eq. 8), N m.
     pub mean_nm: f64,
     /// Standard error, N m: the larger of the block-averaged and the
-    /// autocorrelation-time estimates ([`crate::shearcell::TorqueEstimate`]).
+    /// autocorrelation-time estimates ([`crate::cell::shearcell::TorqueEstimate`]).
     pub se_nm: f64,
     /// Start of the steady window (MSER-5), s.
     pub window_start_s: f64,
@@ -645,7 +647,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         // The one torque estimator of run summaries, the store and the
         // campaign: MSER-5's window, the larger of the block and the
         // autocorrelation standard errors.
-        let est = crate::shearcell::TorqueEstimate::of(&t, &x);
+        let est = crate::cell::shearcell::TorqueEstimate::of(&t, &x);
         if est.se.is_finite() {
             st.se = est.se;
             st.n_eff = if est.se > 0.0 {
@@ -1094,7 +1096,7 @@ fn git_commit() -> Option<String> {
 
 /// Host name, cores and architecture of this machine.
 pub fn machine() -> String {
-    let host = crate::store::hostname();
+    let host = crate::host::hostname();
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
@@ -1659,12 +1661,12 @@ pub fn write_with(
     }
     let mut names = Vec::new();
     for (name, svg) in &figs {
-        crate::output::write_atomic(&fd.join(name), svg.as_bytes())?;
+        crate::files::output::write_atomic(&fd.join(name), svg.as_bytes())?;
         names.push(name.clone());
     }
     let md = markdown(report, &names);
-    crate::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
-    crate::output::write_atomic(
+    crate::files::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
+    crate::files::output::write_atomic(
         &out.join("summary.json"),
         serde_json::to_string_pretty(report)?.as_bytes(),
     )?;
@@ -1715,7 +1717,7 @@ pub fn write_with(
         ));
     }
     html.push_str("</body></html>\n");
-    crate::output::write_atomic(&out.join("index.html"), html.as_bytes())
+    crate::files::output::write_atomic(&out.join("index.html"), html.as_bytes())
 }
 
 /// Reports built in code, for the unit tests of the modules that read them.
@@ -1815,13 +1817,13 @@ mod tests {
 
     #[test]
     fn the_paper_comparison_follows_the_cell_not_the_case_name() {
-        use crate::shearcell::CellInfo;
-        let paper = crate::profiles::profile("paper").unwrap().unwrap();
+        use crate::cell::shearcell::CellInfo;
+        let paper = crate::case::profiles::profile("paper").unwrap().unwrap();
         let mut renamed = paper.clone();
         renamed.spec.name = "my-copy".into();
         assert!(is_paper_cell(&CellInfo::of(&paper).unwrap(), true));
         assert!(is_paper_cell(&CellInfo::of(&renamed).unwrap(), true));
-        let mut smoke = crate::profiles::profile("smoke").unwrap().unwrap();
+        let mut smoke = crate::case::profiles::profile("smoke").unwrap().unwrap();
         smoke.spec.name = "paper".into();
         assert!(!is_paper_cell(&CellInfo::of(&smoke).unwrap(), true));
         // Another contact angle is another law: compared only when dry.

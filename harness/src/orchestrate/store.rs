@@ -23,8 +23,9 @@
 //! them (the determinism tests check this).
 
 use crate::case::Case;
-use crate::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
-use crate::state;
+use crate::cell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
+use crate::files::state;
+use crate::host::{hostname, pid_alive};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -321,7 +322,7 @@ impl Store {
                 );
             }
         } else {
-            crate::output::write_atomic(
+            crate::files::output::write_atomic(
                 &meta,
                 serde_json::json!({"format": "wetcell-store", "version": FORMAT_VERSION})
                     .to_string()
@@ -330,7 +331,7 @@ impl Store {
         }
         Ok(Store {
             root: root.to_path_buf(),
-            checkpoint_wall_s: crate::shearcell::DEFAULT_CHECKPOINT_WALL_S,
+            checkpoint_wall_s: crate::cell::shearcell::DEFAULT_CHECKPOINT_WALL_S,
         })
     }
 
@@ -441,7 +442,7 @@ impl Store {
             // Another goal for the same run: record it, and let a finished
             // run go on from its checkpoint (it stops at once if the new
             // goal is met already).
-            crate::output::write_atomic(
+            crate::files::output::write_atomic(
                 &spec_path,
                 serde_json::to_string_pretty(spec)?.as_bytes(),
             )?;
@@ -454,11 +455,14 @@ impl Store {
         }
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create {}", dir.display()))?;
-        crate::output::write_atomic(
+        crate::files::output::write_atomic(
             &dir.join("status.json"),
             serde_json::to_string_pretty(&Status::pending())?.as_bytes(),
         )?;
-        crate::output::write_atomic(&spec_path, serde_json::to_string_pretty(spec)?.as_bytes())?;
+        crate::files::output::write_atomic(
+            &spec_path,
+            serde_json::to_string_pretty(spec)?.as_bytes(),
+        )?;
         Ok(key)
     }
 
@@ -485,7 +489,7 @@ impl Store {
         check_key(key)?;
         let mut s = status.clone();
         s.updated_utc = utc_now();
-        crate::output::write_atomic(
+        crate::files::output::write_atomic(
             &self.run_root(key).join("status.json"),
             serde_json::to_string_pretty(&s)?.as_bytes(),
         )
@@ -544,7 +548,7 @@ impl Store {
             }
             std::fs::rename(&from, &to)
                 .with_context(|| format!("cannot move {} to {}", from.display(), to.display()))?;
-            crate::output::write_atomic(
+            crate::files::output::write_atomic(
                 &to.join("spec.json"),
                 serde_json::to_string_pretty(&spec)?.as_bytes(),
             )?;
@@ -641,47 +645,6 @@ fn sanitize(s: &str) -> String {
             }
         })
         .collect()
-}
-
-/// This machine's short host name (gethostname(2), up to the first dot).
-pub fn hostname() -> String {
-    let mut buf = [0u8; 256];
-    // SAFETY: the buffer is writable for its whole length, and the length
-    // passed is one less, so the result stays NUL-terminated.
-    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len() - 1) };
-    let name = std::ffi::CStr::from_bytes_until_nul(&buf)
-        .ok()
-        .and_then(|c| c.to_str().ok())
-        .filter(|_| rc == 0)
-        .and_then(|s| s.split('.').next())
-        .unwrap_or("");
-    if name.is_empty() {
-        "unknown-host".into()
-    } else {
-        name.to_string()
-    }
-}
-
-/// Whether process `pid` exists on this host: kill(2) with signal 0
-/// succeeds, or fails only for want of permission; a zombie (ended, not yet
-/// reaped) counts as gone.
-pub fn pid_alive(pid: u32) -> bool {
-    let Ok(p) = libc::pid_t::try_from(pid) else {
-        return false;
-    };
-    // SAFETY: signal 0 sends nothing; it only checks that the process exists.
-    let exists = unsafe { libc::kill(p, 0) } == 0
-        || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
-    let zombie = std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
-        // Field 3, after the parenthesised command name, is the state.
-        matches!(
-            s.rsplit(')')
-                .next()
-                .and_then(|r| r.split_whitespace().next()),
-            Some("Z" | "X")
-        )
-    });
-    exists && !zombie
 }
 
 /// Now, UTC, RFC 3339 to the second.
@@ -977,20 +940,6 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// This process is alive; a child that has ended and been reaped is
-    /// not; the host name is the kernel's, up to its first dot.
-    #[test]
-    fn pid_alive_and_hostname_come_from_the_system() {
-        assert!(pid_alive(std::process::id()));
-        let mut child = std::process::Command::new("true").spawn().unwrap();
-        let pid = child.id();
-        child.wait().unwrap();
-        assert!(!pid_alive(pid));
-        assert!(!pid_alive(u32::MAX));
-        let kernel = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
-        assert_eq!(hostname(), kernel.trim().split('.').next().unwrap());
-    }
 
     #[test]
     fn utc_of_known_dates() {

@@ -335,7 +335,7 @@ pub fn read(path: &Path) -> Result<State> {
             }
         }
         None => bail!(
-            "{}: no `# sha256 = ` line, so its rows cannot be checked; wetcell writes one into every state file (prepare it again, or write it with wetcell::state::write)",
+            "{}: no `# sha256 = ` line, so its rows cannot be checked; wetcell writes one into every state file (prepare it again, or write it with wetcell::files::state::write)",
             path.display()
         ),
     }

@@ -17,8 +17,8 @@
 //! and `logs/<job>_<task>.out`.
 
 use crate::case::Case;
-use crate::store::{self, RunSpec, RunState, Store};
-use crate::sweep::{self, Failure};
+use crate::orchestrate::store::{self, RunSpec, RunState, Store};
+use crate::orchestrate::sweep::{self, Failure};
 use anyhow::{bail, Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -287,7 +287,7 @@ pub fn prepare(
         q(&store.root.display().to_string(), "--store")?,
         q(profile, "--profile")?
     );
-    crate::output::write_atomic(&script, text.as_bytes())?;
+    crate::files::output::write_atomic(&script, text.as_bytes())?;
     if dry_run {
         say(format!(
             "dry run: the state is not prepared yet; `sbatch {}` would prepare it, then the runs can be planned",
@@ -300,7 +300,7 @@ pub fn prepare(
     while !squeue(std::slice::from_ref(&id))?.is_empty() {
         std::thread::sleep(Duration::from_secs(2));
     }
-    let case = crate::profiles::load(profile)?;
+    let case = crate::case::profiles::load(profile)?;
     if !store.state_dir(&case).join("state.csv").exists() {
         let why = scontrol_state(&id)
             .map(|(s, r)| format!("{s} ({r})"))
@@ -329,7 +329,7 @@ pub fn run(
         return Ok(Vec::new());
     }
     let state_path = store.state_path_of(&runs[0].1)?;
-    let particles = crate::state::read(&state_path)?.particles.len();
+    let particles = crate::files::state::read(&state_path)?.particles.len();
     let dir = batch_dir(store, "runs")?;
     let exe = exe()?;
     // One array per code (their cores and memory differ).
@@ -348,7 +348,10 @@ pub fn run(
             .expect("a class has members");
         let keys: Vec<String> = members.iter().map(|r| r.0.clone()).collect();
         let keys_file = dir.join(format!("keys-{class}.txt"));
-        crate::output::write_atomic(&keys_file, format!("{}\n", keys.join("\n")).as_bytes())?;
+        crate::files::output::write_atomic(
+            &keys_file,
+            format!("{}\n", keys.join("\n")).as_bytes(),
+        )?;
         let script = dir.join(format!("array-{class}.sh"));
         let text = array_script(
             &format!("wetcell-{}-{class}", case.spec.name.replace(' ', "_")),
@@ -359,7 +362,7 @@ pub fn run(
             &store.root,
             &exe,
         )?;
-        crate::output::write_atomic(&script, text.as_bytes())?;
+        crate::files::output::write_atomic(&script, text.as_bytes())?;
         say(format!(
             "{}: {} tasks of {} cores, {} MB, {} min ({})",
             script.display(),
@@ -390,7 +393,7 @@ pub fn run(
         .iter()
         .map(|(id, class, keys)| serde_json::json!({"job": id, "class": class, "keys": keys}))
         .collect();
-    crate::output::write_atomic(
+    crate::files::output::write_atomic(
         &dir.join("jobs.json"),
         serde_json::to_string_pretty(&record)?.as_bytes(),
     )?;

@@ -325,7 +325,7 @@ pub fn decode(b: &[u8], file: &Path) -> Result<(Checkpoint, Option<Owner>)> {
 
 /// Write a checkpoint file of `owner`'s run (temporary name, then renamed).
 pub fn write(path: &Path, cp: &Checkpoint, owner: &Owner) -> Result<()> {
-    crate::output::write_atomic(path, &encode(cp, owner))
+    crate::files::output::write_atomic(path, &encode(cp, owner))
 }
 
 /// Read a checkpoint file, with its owner (None: a version 1 file).

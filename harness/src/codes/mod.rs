@@ -15,6 +15,8 @@
 
 use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
+pub mod native;
+
 use std::fmt;
 use wetcell_adapters::{Code, Job};
 use wetcell_engine::{BridgeLaw, CoulombLimit, NormalInLimit};
@@ -90,7 +92,7 @@ impl CodeName {
     pub fn open(self, width: usize) -> Box<dyn Code> {
         let width = width.max(1);
         match self {
-            CodeName::Native => Box::new(crate::native::Native { threads: width }),
+            CodeName::Native => Box::new(crate::codes::native::Native { threads: width }),
             CodeName::Liggghts => Box::new(wetcell_adapters::liggghts::Liggghts {
                 ranks: width,
                 ..Default::default()

@@ -5,14 +5,14 @@ use std::path::Path;
 
 /// Name and TOML text of every built-in profile.
 pub const PROFILES: &[(&str, &str)] = &[
-    ("paper", include_str!("../profiles/paper.toml")),
-    ("smoke", include_str!("../profiles/smoke.toml")),
+    ("paper", include_str!("../../profiles/paper.toml")),
+    ("smoke", include_str!("../../profiles/smoke.toml")),
     (
         "crosscode-smoke",
-        include_str!("../profiles/crosscode-smoke.toml"),
+        include_str!("../../profiles/crosscode-smoke.toml"),
     ),
-    ("crosscode", include_str!("../profiles/crosscode.toml")),
-    ("bench-bed", include_str!("../profiles/bench-bed.toml")),
+    ("crosscode", include_str!("../../profiles/crosscode.toml")),
+    ("bench-bed", include_str!("../../profiles/bench-bed.toml")),
 ];
 
 /// The names of the built-in profiles.

@@ -16,10 +16,10 @@
 
 use crate::analysis::plateau::{self, Check, Criteria};
 use crate::case::{Case, Geometry, ShearCell, SizeDistribution};
-use crate::checkpoint;
-use crate::output;
-use crate::setup::{self, draw_diameter};
-use crate::state::{self, Group, State};
+use crate::cell::setup::{self, draw_diameter};
+use crate::files::checkpoint;
+use crate::files::output;
+use crate::files::state::{self, Group, State};
 use crate::stats;
 use anyhow::{bail, Context, Result};
 use rand::{Rng, SeedableRng};

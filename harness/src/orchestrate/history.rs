@@ -27,9 +27,9 @@
 //! night's standard error. The gate fails when the newest night lies
 //! outside its band.
 
-use crate::figures::{self, Series, XyFigure};
-use crate::gate::Golden;
-use crate::junit::TestCase;
+use crate::report::figures::{self, Series, XyFigure};
+use crate::report::gate::Golden;
+use crate::report::junit::TestCase;
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
@@ -71,7 +71,7 @@ fn field(s: &str) -> String {
 
 /// The rows of one night from a report.
 pub fn rows_of(report: &crate::report::Report, night: &str, profile: &str) -> Vec<Row> {
-    let now = crate::store::utc_now();
+    let now = crate::orchestrate::store::utc_now();
     let wetcell = format!(
         "{} {}",
         report.wetcell_version,
@@ -87,7 +87,7 @@ pub fn rows_of(report: &crate::report::Report, night: &str, profile: &str) -> Ve
         value,
         se,
     };
-    let mut rows: Vec<Row> = crate::gate::report_values(report)
+    let mut rows: Vec<Row> = crate::report::gate::report_values(report)
         .into_iter()
         .map(|(quantity, value, se, unit)| row(quantity, unit, value, se))
         .collect();
@@ -192,7 +192,7 @@ pub fn write(path: &Path, rows: &[Row]) -> Result<()> {
             num_text(r.se)
         ));
     }
-    crate::output::write_atomic(path, s.as_bytes())
+    crate::files::output::write_atomic(path, s.as_bytes())
 }
 
 /// Add a night to the history in `dir`: its earlier rows of the same night
@@ -460,7 +460,7 @@ mod tests {
             profile: "p".into(),
             source: String::new(),
             tolerance_rule: String::new(),
-            values: vec![crate::gate::GoldenValue {
+            values: vec![crate::report::gate::GoldenValue {
                 key: q.into(),
                 value: 1.0,
                 tolerance: 0.1,

@@ -1,7 +1,7 @@
 //! `wetcell sweep`: plan every run of a profile (codes x bridge volumes x
 //! replicas) in a run store, share one prepared state among them, and run
 //! what is not done yet with local workers (or hand it to Slurm, see
-//! [`crate::slurm`]).
+//! [`crate::orchestrate::slurm`]).
 //!
 //! Cores: a run takes as many cores as it has threads (the native engine) or
 //! processes (LIGGGHTS runs one MPI rank here, YADE one thread); workers are
@@ -13,12 +13,12 @@
 //! others from their first step); `failed` runs are retried; `done` runs are
 //! never redone.
 
+use crate::case::profiles;
 use crate::case::Case;
+use crate::cell::shearcell;
 use crate::codes::CodeName;
-use crate::profiles;
-use crate::shearcell;
-use crate::state;
-use crate::store::{self, RunSpec, RunState, Store};
+use crate::files::state;
+use crate::orchestrate::store::{self, RunSpec, RunState, Store};
 use anyhow::{Context, Result};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -108,7 +108,7 @@ pub fn prepared_state(
             ));
         }
     })?;
-    crate::output::write_atomic(
+    crate::files::output::write_atomic(
         &dir.join("prepare.json"),
         serde_json::to_string_pretty(&rep)?.as_bytes(),
     )?;
@@ -276,7 +276,7 @@ pub fn todo_of(
                 pid,
                 host,
                 executor,
-            } if (host != &store::hostname() || store::pid_alive(*pid))
+            } if (host != &crate::host::hostname() || crate::host::pid_alive(*pid))
                 && *pid != std::process::id() =>
             {
                 log(format!(
@@ -542,23 +542,23 @@ pub struct Nightly {
 pub fn report(
     dirs: &[PathBuf],
     out: &Path,
-    golden: Option<&crate::gate::Golden>,
+    golden: Option<&crate::report::gate::Golden>,
     nightly: Option<&Nightly>,
-) -> Result<Vec<crate::junit::TestCase>> {
+) -> Result<Vec<crate::report::junit::TestCase>> {
     let (rep, analysed) = crate::report::build(dirs, &crate::report::Options::default())?;
     let mut figs = Vec::new();
     let mut checks = Vec::new();
     if let Some(n) = nightly {
         let profile = rep.runs.first().map(|r| r.case.clone()).unwrap_or_default();
-        let rows = crate::history::rows_of(&rep, &n.night, &profile);
-        let all = crate::history::append(&n.history, &rows)?;
-        figs = crate::history::trend_figures(&all, &profile, golden)?;
+        let rows = crate::orchestrate::history::rows_of(&rep, &n.night, &profile);
+        let all = crate::orchestrate::history::append(&n.history, &rows)?;
+        figs = crate::orchestrate::history::trend_figures(&all, &profile, golden)?;
         let td = n.history.join("trend");
         std::fs::create_dir_all(&td).with_context(|| format!("cannot create {}", td.display()))?;
         for (name, svg) in &figs {
-            crate::output::write_atomic(&td.join(name), svg.as_bytes())?;
+            crate::files::output::write_atomic(&td.join(name), svg.as_bytes())?;
         }
-        checks = crate::history::checks(&all, &profile, golden);
+        checks = crate::orchestrate::history::checks(&all, &profile, golden);
     }
     crate::report::write_with(out, &rep, &analysed, &figs)?;
     Ok(checks)

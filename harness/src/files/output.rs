@@ -14,7 +14,7 @@
 //! stretched bridge, `bridge` 1 when a bridge is formed. Contacts with a
 //! geometric (backing) wall have `id_j = -1`.
 
-use crate::state::Group;
+use crate::files::state::Group;
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;

@@ -86,7 +86,7 @@ impl Code for Native {
             if is_snap {
                 snaps += 1;
                 let snap = snapshot_of(&sim, done as f64 * job.config.dt);
-                crate::output::write_snapshot(dir, snaps, &snap, None)
+                crate::files::output::write_snapshot(dir, snaps, &snap, None)
                     .map_err(|e| AdapterError::io(dir, std::io::Error::other(format!("{e:#}"))))?;
                 sim.set_recording(false);
             }
@@ -164,13 +164,13 @@ impl Code for Native {
         if let Some(n) = job.steps.checked_div(job.snapshot_every) {
             for k in 1..=n {
                 snapshots.push(
-                    crate::output::read_snapshot(dir, k, job.particles.len()).map_err(|e| {
-                        AdapterError::Parse {
+                    crate::files::output::read_snapshot(dir, k, job.particles.len()).map_err(
+                        |e| AdapterError::Parse {
                             file: dir.to_path_buf(),
                             line: 0,
                             message: format!("{e:#}"),
-                        }
-                    })?,
+                        },
+                    )?,
                 );
             }
         }

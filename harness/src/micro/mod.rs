@@ -11,7 +11,7 @@ use crate::case::{
     OutputSpec, ParticleSpec, RadiusConvention, RunSpec, SizeDistribution, TangentialSpec,
     TimeSpec,
 };
-use crate::setup;
+use crate::cell::setup;
 use serde::Serialize;
 use std::f64::consts::PI;
 use wetcell_engine::{DVec3, Motion, Simulation, Transform};
