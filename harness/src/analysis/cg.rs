@@ -350,6 +350,16 @@ pub struct CgFields {
 }
 
 impl CgFields {
+    /// P and tau from the contact stress alone: `stress` becomes
+    /// `stress_contact`, `pressure` and `shear_stress` are recomputed (the
+    /// kinetic part stays in `stress_kinetic`).
+    pub fn use_contact_stress_only(&mut self) {
+        self.stress = self.stress_contact.clone();
+        self.pressure = self.stress.iter().map(pressure).collect();
+        let kind = self.options.shear_stress;
+        self.shear_stress = self.stress.iter().map(|t| shear_stress(t, kind)).collect();
+    }
+
     /// Recompute `shear_stress` with another definition.
     pub fn set_shear_stress(&mut self, kind: ShearStress) {
         self.options.shear_stress = kind;
@@ -1374,6 +1384,35 @@ mod tests {
         let gmax = alt.strain_rate.iter().cloned().fold(0.0, f64::max);
         eprintln!("rigid rotation: worst |v_theta/r / Omega - 1| = {worst:e}, spurious strain rate up to {:e} Omega", gmax / om);
         assert!(worst < 0.05, "{worst}");
+    }
+
+    /// Without contacts the stress is all kinetic: with the contact part
+    /// alone P and tau are zero everywhere, where before they were not.
+    #[test]
+    fn contact_stress_only_leaves_the_kinetic_part_out() {
+        let base = sector_packing(2000, 3, |p, _| {
+            [0.01 * (3e3 * p[0]).sin(), 0.01 * (3e3 * p[1]).cos(), 0.0]
+        });
+        let snaps = vec![Snapshot {
+            t: 0.0,
+            particles: base,
+            contacts: vec![],
+        }];
+        let grid = Grid {
+            r_min: 0.03,
+            r_max: 0.09,
+            nr: 13,
+            z_min: 0.005,
+            z_max: 0.025,
+            nz: 5,
+        };
+        let mut f = coarse_grain(&snaps, &grid, &CgOptions::for_diameter(2e-3)).unwrap();
+        assert!(f.pressure.iter().any(|p| *p > 0.0));
+        let kinetic = f.stress_kinetic.clone();
+        f.use_contact_stress_only();
+        assert!(f.pressure.iter().all(|p| *p == 0.0));
+        assert!(f.shear_stress.iter().all(|t| *t == 0.0));
+        assert_eq!(f.stress_kinetic, kinetic, "the kinetic part is kept apart");
     }
 
     #[test]

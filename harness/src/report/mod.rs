@@ -45,6 +45,15 @@ pub struct Options {
     /// particles tau/P rises and the straight line's intercept goes
     /// negative (issue 16).
     pub bottom_gap_d: f64,
+    /// Shear-stress definition of the band fit (default sqrt(J2), the
+    /// group's; the other is the shear on the planes of the azimuthal flow).
+    /// Reports written before it existed used the default.
+    #[serde(default)]
+    pub shear_stress: cg::ShearStress,
+    /// P and tau from the contact stress alone, without the kinetic part
+    /// (default false: the total stress, as reports before it).
+    #[serde(default)]
+    pub contact_stress_only: bool,
 }
 
 impl Default for Options {
@@ -56,6 +65,8 @@ impl Default for Options {
             window_start_fraction: None,
             p_min_factor: 1.0,
             bottom_gap_d: 2.0,
+            shear_stress: cg::ShearStress::SqrtJ2,
+            contact_stress_only: false,
         }
     }
 }
@@ -108,6 +119,30 @@ pub fn variants(base: &Options) -> Vec<(String, Options)> {
     let mut o = base.clone();
     o.bottom_gap_d = 0.0;
     out.push(("rows next to the bottom kept".to_string(), o));
+    let mut o = base.clone();
+    o.shear_stress = match base.shear_stress {
+        cg::ShearStress::SqrtJ2 => cg::ShearStress::RThetaZTheta,
+        cg::ShearStress::RThetaZTheta => cg::ShearStress::SqrtJ2,
+    };
+    out.push((
+        match o.shear_stress {
+            cg::ShearStress::RThetaZTheta => "tau = sqrt(s_rtheta^2 + s_ztheta^2)",
+            cg::ShearStress::SqrtJ2 => "tau = sqrt(J2)",
+        }
+        .to_string(),
+        o,
+    ));
+    let mut o = base.clone();
+    o.contact_stress_only = !base.contact_stress_only;
+    out.push((
+        if o.contact_stress_only {
+            "contact stress only (no kinetic part)"
+        } else {
+            "kinetic part included"
+        }
+        .to_string(),
+        o,
+    ));
     out
 }
 
@@ -699,10 +734,14 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
     } else {
         let mut o = cg::CgOptions::for_diameter(cell.d_mean_m);
         o.width = opts.cg_width_d * cell.d_mean_m;
+        o.shear_stress = opts.shear_stress;
         o.sector_images = (360.0 / cell.sector_deg).round().max(1.0) as usize;
         let g = grid(&cell);
         match cg::coarse_grain(&snaps, &g, &o) {
-            Ok(f) => {
+            Ok(mut f) => {
+                if opts.contact_stress_only {
+                    f.use_contact_stress_only();
+                }
                 let bo = band::BandOptions {
                     fraction: opts.band_fraction,
                     p_min: opts.p_min.unwrap_or(100.0 * cell.fill_height_m / 0.039)
@@ -1870,7 +1909,7 @@ mod tests {
         let base = Options::default();
         let v = variants(&base);
         assert_eq!(v[0].1, base, "the first row is the report's own analysis");
-        assert_eq!(v.len(), 10);
+        assert_eq!(v.len(), 12);
         for (name, o) in &v[1..] {
             let changed = [
                 o.cg_width_d != base.cg_width_d,
@@ -1878,6 +1917,8 @@ mod tests {
                 o.p_min_factor != base.p_min_factor,
                 o.window_start_fraction != base.window_start_fraction,
                 o.bottom_gap_d != base.bottom_gap_d,
+                o.shear_stress != base.shear_stress,
+                o.contact_stress_only != base.contact_stress_only,
             ];
             assert_eq!(
                 changed.iter().filter(|c| **c).count(),
