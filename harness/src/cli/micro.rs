@@ -1,0 +1,79 @@
+//! `wetcell micro`: the two-particle validation table.
+
+use super::*;
+use wetcell::micro;
+
+/// Run the `micro` command.
+pub(super) fn run(command: Command) -> Result<ExitCode> {
+    match command {
+        Command::Micro { case, out, code } => {
+            if let Some(f) = &case {
+                let names: Vec<String> = micro::cases()
+                    .iter()
+                    .map(|c| c.name().to_string())
+                    .collect();
+                if !names.iter().any(|n| n.contains(f.as_str())) {
+                    let mut kinds: Vec<&str> = names
+                        .iter()
+                        .map(|n| n.split('-').next().unwrap_or(n))
+                        .collect();
+                    kinds.dedup();
+                    anyhow::bail!(
+                        "--case {f}: selects none of the {} micro cases (a text their names contain, e.g. {}; `wetcell micro --case impact`); --case is not a case file",
+                        names.len(),
+                        kinds.join(", ")
+                    );
+                }
+            }
+            let all = code.trim() == "all";
+            let names = CodeName::parse_list(&code, "--code")?;
+            let codes: Vec<&str> = names.iter().map(|c| c.as_str()).collect();
+            let mut rows = Vec::new();
+            let mut skipped = Vec::new();
+            for &name in &names {
+                if name == CodeName::Native {
+                    rows.extend(micro::run_all_native(case.as_deref())?);
+                    continue;
+                }
+                let c = name.open(1);
+                match c.version() {
+                    Ok(v) => {
+                        eprintln!("{name}: {v}");
+                        let (r, s) = micro::run_all_external(c.as_ref(), case.as_deref())?;
+                        rows.extend(r);
+                        skipped.extend(s);
+                    }
+                    Err(e) if all => eprintln!("skipped {name}: {e}"),
+                    Err(e) => return Err(e.into()),
+                }
+            }
+            if codes.len() > 1 {
+                print!("{}", micro::format_by_code(&rows, &codes));
+            } else {
+                print!("{}", micro::format_table(&rows));
+            }
+            for s in &skipped {
+                println!("skipped {} on {}: {}", s.case, s.code, s.reason);
+            }
+            let failed = rows.iter().filter(|r| !r.pass).count();
+            if codes.len() > 1 {
+                println!("{} passed, {} failed", rows.len() - failed, failed);
+            }
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create {}", out.display()))?;
+            micro::write_csv(&rows, &out.join("micro.csv"))?;
+            micro::write_json(&rows, &out.join("micro.json"))?;
+            println!(
+                "wrote {} and {}",
+                out.join("micro.csv").display(),
+                out.join("micro.json").display()
+            );
+            Ok(if failed == 0 {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        _ => unreachable!("cli::micro called with another command"),
+    }
+}
