@@ -12,25 +12,17 @@ pub fn mean(x: &[f64]) -> f64 {
 /// grows with the block length until blocks are longer than the correlation
 /// time. The largest estimate over the levels that still have at least 8
 /// blocks is returned (conservative where no plateau is reached). Returns
-/// NaN for fewer than 2 values.
+/// NaN for fewer than 2 values or a non-finite one.
 pub fn block_standard_error(x: &[f64]) -> f64 {
-    if x.len() < 2 {
-        return f64::NAN;
+    // The one blocking implementation: crate::analysis::steady::block_levels.
+    match crate::analysis::steady::block_levels(x) {
+        Ok(levels) => levels
+            .iter()
+            .filter(|l| l.level == 0 || l.n_blocks >= 8)
+            .map(|l| l.se)
+            .fold(f64::NAN, f64::max),
+        Err(_) => f64::NAN,
     }
-    let mut v = x.to_vec();
-    let mut best = naive_se(&v);
-    while v.len() >= 16 {
-        v = v.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
-        best = best.max(naive_se(&v));
-    }
-    best
-}
-
-fn naive_se(x: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let m = mean(x);
-    let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (var / n).sqrt()
 }
 
 #[cfg(test)]
@@ -55,7 +47,7 @@ mod tests {
             .map(|i| if (i / 32) % 2 == 0 { 1.0 } else { -1.0 })
             .collect();
         let se = block_standard_error(&x);
-        let naive = naive_se(&x);
+        let naive = crate::analysis::steady::block_levels(&x).unwrap()[0].se;
         assert!(se > 4.0 * naive, "{se} vs {naive}");
     }
 }

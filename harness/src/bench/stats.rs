@@ -30,41 +30,31 @@ pub struct Summary {
     pub max: f64,
 }
 
-/// Median of `x` (NaN when empty); NaNs are not allowed.
+/// Median of `x` (NaN when empty; the mean of the middle two for an even
+/// count); NaNs are not allowed.
 pub fn median(x: &[f64]) -> f64 {
+    use statrs::statistics::{Data, Median};
     if x.is_empty() {
         return f64::NAN;
     }
-    let mut v = x.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    Data::new(x.to_vec()).median()
 }
 
-/// Summary of `x` (all fields NaN, stddev `None`, when empty).
+/// Summary of `x` (all fields NaN, stddev `None`, when empty): mean,
+/// sample standard deviation (n - 1), min and max from statrs.
 pub fn summary(x: &[f64]) -> Summary {
+    use statrs::statistics::Statistics;
     let n = x.len();
-    let mean = if n == 0 {
-        f64::NAN
-    } else {
-        x.iter().sum::<f64>() / n as f64
-    };
-    let stddev = (n >= 2)
-        .then(|| (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
     let med = median(x);
     let dev: Vec<f64> = x.iter().map(|v| (v - med).abs()).collect();
     Summary {
         n,
-        mean,
-        stddev,
+        mean: x.iter().mean(),
+        stddev: (n >= 2).then(|| x.iter().std_dev()),
         median: med,
         mad: median(&dev),
-        min: x.iter().copied().fold(f64::NAN, f64::min),
-        max: x.iter().copied().fold(f64::NAN, f64::max),
+        min: Statistics::min(x.iter()),
+        max: Statistics::max(x.iter()),
     }
 }
 

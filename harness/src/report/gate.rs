@@ -138,9 +138,11 @@ pub fn golden_from_replicas(reports: &[Report], profile: &str, k: f64, source: &
                 continue;
             }
             let xs: Vec<f64> = per.iter().map(|v| v.0).collect();
-            let m = crate::stats::mean(&xs);
-            let sd =
-                (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() - 1) as f64).sqrt();
+            // statrs: the sample standard deviation (n - 1).
+            let (m, sd) = {
+                use statrs::statistics::Statistics;
+                (xs.iter().mean(), xs.iter().std_dev())
+            };
             let mut ses: Vec<f64> = per.iter().map(|v| v.1).collect();
             ses.sort_by(f64::total_cmp);
             let se = ses[ses.len() / 2];
