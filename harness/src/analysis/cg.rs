@@ -1386,6 +1386,18 @@ mod tests {
         assert!(worst < 0.05, "{worst}");
     }
 
+    /// A 13 x 5 grid over the test packings' annulus.
+    fn small_grid() -> Grid {
+        Grid {
+            r_min: 0.03,
+            r_max: 0.09,
+            nr: 13,
+            z_min: 0.005,
+            z_max: 0.025,
+            nz: 5,
+        }
+    }
+
     /// Without contacts the stress is all kinetic: with the contact part
     /// alone P and tau are zero everywhere, where before they were not.
     #[test]
@@ -1398,14 +1410,7 @@ mod tests {
             particles: base,
             contacts: vec![],
         }];
-        let grid = Grid {
-            r_min: 0.03,
-            r_max: 0.09,
-            nr: 13,
-            z_min: 0.005,
-            z_max: 0.025,
-            nz: 5,
-        };
+        let grid = small_grid();
         let mut f = coarse_grain(&snaps, &grid, &CgOptions::for_diameter(2e-3)).unwrap();
         assert!(f.pressure.iter().any(|p| *p > 0.0));
         let kinetic = f.stress_kinetic.clone();
@@ -1565,14 +1570,7 @@ mod tests {
                 ..*c
             }));
         }
-        let grid = Grid {
-            r_min: 0.03,
-            r_max: 0.09,
-            nr: 13,
-            z_min: 0.005,
-            z_max: 0.025,
-            nz: 5,
-        };
+        let grid = small_grid();
         let opts = CgOptions::for_diameter(2e-3);
         let sec = coarse_grain(
             &[Snapshot {
