@@ -152,7 +152,8 @@ enum Command {
         #[arg(long, default_value_t = 0.8)]
         band_fraction: f64,
         /// Also fit the laws under other analysis choices (CG width, band
-        /// fraction, p_min, window) and tabulate their effect.
+        /// fraction, p_min, window, bottom rows, shear-stress definition,
+        /// kinetic part) and tabulate their effect.
         #[arg(long)]
         sensitivity: bool,
     },
