@@ -1,9 +1,6 @@
 //! Quantities written with an explicit unit: bridge volumes ("14 nl",
 //! "1.4e-11 m^3") and time steps ("1.3e-5 s", "0.02 t_c").
 
-/// Cubic metres in one nanolitre, the unit of the paper's bridge volumes.
-pub const M3_PER_NL: f64 = 1e-12;
-
 /// Split "14 nl" / "14nl" into the number and the unit.
 fn split(text: &str) -> Result<(f64, String), String> {
     let t = text.trim();

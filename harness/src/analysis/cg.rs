@@ -356,8 +356,7 @@ impl CgFields {
     pub fn use_contact_stress_only(&mut self) {
         self.stress = self.stress_contact.clone();
         self.pressure = self.stress.iter().map(pressure).collect();
-        let kind = self.options.shear_stress;
-        self.shear_stress = self.stress.iter().map(|t| shear_stress(t, kind)).collect();
+        self.set_shear_stress(self.options.shear_stress);
     }
 
     /// Recompute `shear_stress` with another definition.

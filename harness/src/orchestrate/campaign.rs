@@ -1008,7 +1008,7 @@ pub fn golden_from_campaign(
         let Some(c) = r.check.as_ref() else { continue };
         let sigma = (spread.rel_sd * c.mean).hypot(c.se);
         values.push(crate::report::gate::GoldenValue {
-            key: format!("native/profile/{}nl/torque_nm", r.volume_nl),
+            key: crate::report::gate::torque_key("native", "profile", r.volume_nl),
             value: c.mean,
             tolerance: k * sigma,
             unit: "N m".into(),

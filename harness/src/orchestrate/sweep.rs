@@ -549,7 +549,7 @@ pub fn report(
     let mut figs = Vec::new();
     let mut checks = Vec::new();
     if let Some(n) = nightly {
-        let profile = rep.runs.first().map(|r| r.case.clone()).unwrap_or_default();
+        let profile = crate::report::gate::profile_of(&rep);
         let rows = crate::orchestrate::history::rows_of(&rep, &n.night, &profile);
         let all = crate::orchestrate::history::append(&n.history, &rows)?;
         figs = crate::orchestrate::history::trend_figures(&all, &profile, golden)?;

@@ -50,13 +50,18 @@ pub struct Golden {
     pub values: Vec<GoldenValue>,
 }
 
+/// The golden key of a run's mean torque: `<code>/<laws>/<V_b>nl/torque_nm`.
+pub fn torque_key(code: &str, laws: &str, volume_nl: f64) -> String {
+    format!("{code}/{laws}/{volume_nl}nl/torque_nm")
+}
+
 /// The values a report provides under golden keys: (key, value, standard
 /// error, unit).
 pub fn report_values(report: &Report) -> Vec<(String, f64, f64, String)> {
     let mut out = Vec::new();
     for r in &report.runs {
         out.push((
-            format!("{}/{}/{}nl/torque_nm", r.code, r.laws, r.volume_nl),
+            torque_key(&r.code, &r.laws, r.volume_nl),
             r.torque.mean_nm,
             r.torque.se_nm,
             "N m".into(),
@@ -186,22 +191,22 @@ pub fn built_in(profile: &str) -> Result<Option<Golden>> {
     let Some((_, text)) = BUILT_IN.iter().find(|g| g.0 == profile) else {
         return Ok(None);
     };
-    let name = format!("reference/golden/{profile}.json (built in)");
+    parse_golden(&format!("reference/golden/{profile}.json (built in)"), text).map(Some)
+}
+
+/// A golden file's text, parsed and validated (errors start with `name`).
+fn parse_golden(name: &str, text: &str) -> Result<Golden> {
     let g: Golden =
         serde_json::from_str(text).with_context(|| format!("{name}: not a golden file"))?;
     g.validate().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    Ok(Some(g))
+    Ok(g)
 }
 
 /// Read a golden file (errors name it).
 pub fn read_golden(path: &Path) -> Result<Golden> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read golden file {}", path.display()))?;
-    let g: Golden = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a golden file", path.display()))?;
-    g.validate()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    Ok(g)
+    parse_golden(&path.display().to_string(), &text)
 }
 
 impl Golden {
