@@ -504,3 +504,126 @@ fn installed_binary_finds_its_golden_file() {
     assert_eq!(code, Some(2), "{out}");
     assert!(out.contains("missing field `mean_nm`"), "{out}");
 }
+
+/// Columns of a CSV text by header name: `(header, rows)`.
+fn csv_columns(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A user's own two-particle case (`wetcell micro --file`, issue 17): the
+/// example pair meets head-on, bounces and stretches its bridge. Each
+/// stretched-bridge row of pairs.csv carries eq. 2 of the paper at its gap
+/// (written out here, relative 1e-12: the same formula in floating point),
+/// the last bridge lies within S_c = (1 + theta/2) V^(1/3) (eq. 4) and
+/// nothing pulls after it; the two equal beads' total forces are equal and
+/// opposite at every step (Newton's third law, 1e-12 of the largest force)
+/// and their momentum stays zero.
+#[test]
+fn micro_file_runs_a_users_pair_and_writes_force_against_gap() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = crate::root().join("harness/profiles/examples/pair-bridge.toml");
+    let r = wetcell(&[
+        "micro",
+        "--file",
+        case.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (h, pairs) = csv_columns(&std::fs::read_to_string(dir.path().join("pairs.csv")).unwrap());
+    let col = |n: &str| {
+        h.iter()
+            .position(|c| c == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (gap, fn_, fb, fnet, bridge) = (
+        col("gap_m"),
+        col("fn_N"),
+        col("fb_N"),
+        col("fnet_N"),
+        col("bridge"),
+    );
+    let (gamma, theta, rr, v): (f64, f64, f64, f64) = (0.020, 20f64.to_radians(), 1.1e-3, 14e-12);
+    let sc = (1.0 + theta / 2.0) * v.cbrt();
+    let mut stretched = 0;
+    let mut touched = 0;
+    for row in &pairs {
+        assert!((row[fnet] - (row[fn_] - row[fb])).abs() <= 1e-18);
+        if row[gap] < 0.0 {
+            touched += 1;
+            continue;
+        }
+        if row[bridge] == 1.0 {
+            stretched += 1;
+            assert!(row[gap] <= sc * (1.0 + 1e-12), "bridge beyond S_c: {row:?}");
+            let s = row[gap] * (rr / v).sqrt();
+            let eq2 = 2.0 * std::f64::consts::PI * gamma * rr * theta.cos()
+                / (1.0 + 1.05 * s + 2.5 * s * s);
+            assert!(
+                ((row[fb] - eq2) / eq2).abs() <= 1e-12,
+                "gap {}: {} against eq. 2 {eq2}",
+                row[gap],
+                row[fb]
+            );
+        } else {
+            assert_eq!(row[fb], 0.0, "a broken bridge pulls: {row:?}");
+        }
+    }
+    assert!(
+        touched > 10 && stretched > 10,
+        "{touched} in contact, {stretched} stretched"
+    );
+    let (h, traj) =
+        csv_columns(&std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap());
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (fx, vx) = (col("fx_N"), col("vx_m_s"));
+    let fmax = traj.iter().map(|r| r[fx].abs()).fold(0.0, f64::max);
+    assert!(fmax > 1e-4, "{fmax}");
+    for two in traj.chunks(2) {
+        assert!((two[0][fx] + two[1][fx]).abs() <= 1e-12 * fmax, "{two:?}");
+        assert!((two[0][vx] + two[1][vx]).abs() <= 1e-15, "{two:?}");
+    }
+}
+
+/// A shear-cell profile given to `micro --file` is refused naming the field
+/// and what it needs (exit 2), and `--file` with `--case` is a usage error.
+#[test]
+fn micro_file_refuses_a_case_without_explicit_particles() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = crate::root().join("harness/profiles/smoke.toml");
+    let r = wetcell(&[
+        "micro",
+        "--file",
+        case.to_str().unwrap(),
+        "--out",
+        dir.path().join("m").to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("smoke.toml")
+            && err.contains("particles.size.kind")
+            && err.contains("explicit"),
+        "{err}"
+    );
+    assert!(!dir.path().join("m").exists());
+    let r = wetcell(&[
+        "micro",
+        "--file",
+        case.to_str().unwrap(),
+        "--case",
+        "impact",
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("cannot be used with"));
+}

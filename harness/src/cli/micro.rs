@@ -6,7 +6,16 @@ use wetcell::micro;
 /// Run the `micro` command.
 pub(super) fn run(command: Command) -> Result<ExitCode> {
     match command {
-        Command::Micro { case, out, code } => {
+        Command::Micro {
+            file: Some(file),
+            out,
+            every,
+            code,
+            ..
+        } => user_case(&file, &out, every, &code),
+        Command::Micro {
+            case, out, code, ..
+        } => {
             if let Some(f) = &case {
                 let names: Vec<String> = micro::cases()
                     .iter()
@@ -19,7 +28,7 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
                         .collect();
                     kinds.dedup();
                     anyhow::bail!(
-                        "--case {f}: selects none of the {} micro cases (a text their names contain, e.g. {}; `wetcell micro --case impact`); --case is not a case file",
+                        "--case {f}: selects none of the {} micro cases (a text their names contain, e.g. {}; `wetcell micro --case impact`); --case is not a case file: `wetcell micro --file CASE.toml` runs your own",
                         names.len(),
                         kinds.join(", ")
                     );
@@ -76,4 +85,43 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
         }
         _ => unreachable!("cli::micro called with another command"),
     }
+}
+
+/// `wetcell micro --file CASE.toml`: a user's own case on the native engine.
+fn user_case(
+    file: &std::path::Path,
+    out: &std::path::Path,
+    every: u64,
+    code: &str,
+) -> Result<ExitCode> {
+    if code.trim() != "native" {
+        anyhow::bail!(
+            "--code {code} with --file: a user's case runs on the native engine only (leave --code out)"
+        );
+    }
+    let case = wetcell::case::load_file(file)?;
+    micro::user::check(&case)?;
+    let steps = micro::user::steps_of(&case);
+    eprintln!(
+        "{}: {} particles, {} steps of {:.4e} s ({} s), recording every {} step(s)",
+        file.display(),
+        case.spec.particles.list.len(),
+        steps,
+        case.dt,
+        case.spec.time.duration,
+        every
+    );
+    let bar = progress::bar(steps, "micro");
+    let run = micro::user::run(&case, out, every, &mut |s, _| bar.set_position(s))?;
+    bar.finish_and_clear();
+    println!(
+        "{} steps, {} recorded, {} interaction rows, largest overlap {:.4e} m",
+        run.steps, run.recorded, run.pair_rows, run.max_overlap_m
+    );
+    println!(
+        "wrote {} and {}",
+        run.trajectory.display(),
+        run.pairs.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }

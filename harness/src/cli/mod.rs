@@ -49,9 +49,18 @@ enum Command {
     /// Run the two-particle validation cases and print the comparison table.
     Micro {
         /// Only cases whose name contains this text.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "file")]
         case: Option<String>,
-        /// Directory for micro.csv and micro.json.
+        /// Run your own case file instead (explicit particles in any
+        /// geometry, native engine, for its time.duration): writes
+        /// OUT/trajectory.csv and OUT/pairs.csv (the pair force against the
+        /// gap and overlap).
+        #[arg(long, value_name = "CASE.toml")]
+        file: Option<PathBuf>,
+        /// With --file: record every this many steps (and the last).
+        #[arg(long, default_value_t = 1, requires = "file")]
+        every: u64,
+        /// Directory for micro.csv and micro.json (with --file: the CSV files).
         #[arg(long, default_value = "wetcell-out/micro")]
         out: PathBuf,
         /// Codes to run: native, liggghts, yade, lammps (comma separated), or all.

@@ -16,6 +16,8 @@ use serde::Serialize;
 use std::f64::consts::PI;
 use wetcell_engine::{DVec3, Motion, Simulation, Transform};
 
+pub mod user;
+
 /// Diameter of the paper's mean particle, m.
 const D: f64 = 2.2e-3;
 /// Density, kg/m^3.
