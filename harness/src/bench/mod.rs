@@ -1145,12 +1145,16 @@ pub struct Options {
 /// Run the whole benchmark; `say` gets progress lines.
 pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     let mut prov = Provenance::now();
+    // Without --dir, a temporary folder removed when the benchmark ends.
     let tmp;
     let dir = match &o.dir {
         Some(d) => d.clone(),
         None => {
-            tmp = tempfile_dir()?;
-            tmp.clone()
+            tmp = tempfile::Builder::new()
+                .prefix("wetcell-bench-")
+                .tempdir()
+                .context("cannot create a temporary folder for the benchmark (give --dir)")?;
+            tmp.path().to_path_buf()
         }
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -1321,10 +1325,4 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     report.provenance = prov;
     report.derive();
     Ok(report)
-}
-
-fn tempfile_dir() -> Result<PathBuf> {
-    let d = std::env::temp_dir().join(format!("wetcell-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
-    Ok(d)
 }

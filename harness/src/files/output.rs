@@ -316,53 +316,75 @@ pub fn read_snapshot(dir: &Path, k: u64, n: usize) -> Result<wetcell_adapters::S
     Ok(s)
 }
 
-/// A file written under a temporary name (`<path>.tmp`) and renamed to its
-/// final name by [`AtomicFile::commit`]; dropped without a commit, only the
-/// temporary file is left.
+/// A file written under a temporary name in its own folder
+/// ([`tempfile::NamedTempFile`], `.<name>.XXXXXX.tmp`) and moved to its
+/// final name by [`AtomicFile::commit`] (`persist`: a rename, so a reader
+/// never sees half a file); dropped without a commit, the temporary file is
+/// removed. The file gets the permissions of an ordinary new file (0644
+/// before the umask), not the 0600 of a temporary one.
 pub struct AtomicFile {
-    w: Option<std::io::BufWriter<std::fs::File>>,
-    tmp: std::path::PathBuf,
+    w: Option<std::io::BufWriter<tempfile::NamedTempFile>>,
     path: std::path::PathBuf,
 }
 
 impl AtomicFile {
-    /// Create `<path>.tmp` for writing.
+    /// Create the temporary file next to `path` for writing.
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        let tmp = std::path::PathBuf::from(tmp);
-        let f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let mut prefix = std::ffi::OsString::from(".");
+        prefix.push(path.file_name().unwrap_or_default());
+        prefix.push(".");
+        let f = tempfile::Builder::new()
+            .prefix(&prefix)
+            .suffix(".tmp")
+            .permissions(ordinary_file())
+            .tempfile_in(dir)
+            .with_context(|| format!("cannot create a temporary file for {}", path.display()))?;
         Ok(AtomicFile {
             w: Some(std::io::BufWriter::new(f)),
-            tmp,
             path: path.to_path_buf(),
         })
     }
 
-    /// Flush, sync and rename the file to its final name.
+    /// Flush, sync and move the file to its final name.
     pub fn commit(mut self) -> Result<()> {
-        let tmp = self.tmp.clone();
-        let flushed = self
-            .w
-            .take()
-            .expect("not committed yet")
+        let w = self.w.take().expect("not committed yet");
+        // On an error the NamedTempFile is dropped, which removes the
+        // partial file (a full disk gets its space back).
+        let f = w
             .into_inner()
             .map_err(|e| e.into_error())
-            .and_then(|f| f.sync_all());
-        if let Err(e) = flushed {
-            // A full disk: give the space of the partial file back.
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e).with_context(|| format!("cannot write {}", tmp.display()));
-        }
-        std::fs::rename(&self.tmp, &self.path).with_context(|| {
-            format!(
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        f.as_file()
+            .sync_all()
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        let tmp = f.path().to_path_buf();
+        f.persist(&self.path).map_err(|e| {
+            anyhow::Error::new(e.error).context(format!(
                 "cannot rename {} to {}",
-                self.tmp.display(),
+                tmp.display(),
                 self.path.display()
-            )
-        })
+            ))
+        })?;
+        Ok(())
     }
+}
+
+#[cfg(unix)]
+fn ordinary_file() -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    // 0666, less the umask (open(2) applies it), as File::create gives.
+    std::fs::Permissions::from_mode(0o666)
+}
+
+#[cfg(not(unix))]
+fn ordinary_file() -> std::fs::Permissions {
+    std::fs::metadata(".")
+        .map(|m| m.permissions())
+        .expect("the working folder")
 }
 
 impl Write for AtomicFile {
@@ -374,26 +396,72 @@ impl Write for AtomicFile {
     }
 }
 
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.w.take().is_some() {
-            // Dropped without a commit (a write failed): remove the partial file.
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
 /// Write `bytes` to `path` through a temporary name in the same folder and a
 /// rename, so a crash never leaves a half file under the final name.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        // A full disk: give the space of the partial file back.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", tmp.display()));
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    f.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
     }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+
+    /// The atomic writer leaves only the final file, readable by others as
+    /// File::create would make it (regression guard: a NamedTempFile is 0600).
+    #[test]
+    fn atomic_file_commits_with_ordinary_permissions_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("summary.json");
+        write_atomic(&p, b"{}").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"{}");
+        assert_eq!(names(dir.path()), vec!["summary.json".to_string()]);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let made = dir.path().join("plain");
+            std::fs::File::create(&made).unwrap();
+            let mode = |f: &Path| std::fs::metadata(f).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode(&p), mode(&made));
+        }
+        // Overwriting replaces the whole file.
+        write_atomic(&p, b"[1]").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"[1]");
+    }
+
+    /// Dropped without a commit (a write failed half way), nothing is left
+    /// and an older file of that name is untouched; a commit onto a folder
+    /// fails naming it and removes the temporary file.
+    #[test]
+    fn atomic_file_dropped_or_failed_leaves_the_old_file_and_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("timeseries.csv");
+        std::fs::write(&p, "old").unwrap();
+        {
+            let mut f = AtomicFile::create(&p).unwrap();
+            f.write_all(b"half").unwrap();
+        }
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
+        assert_eq!(names(dir.path()), vec!["timeseries.csv".to_string()]);
+        let target = dir.path().join("occupied");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("x"), "keep").unwrap();
+        let e = format!("{:#}", write_atomic(&target, b"new").unwrap_err());
+        assert!(e.contains("occupied"), "{e}");
+        assert_eq!(
+            names(dir.path()),
+            vec!["occupied".to_string(), "timeseries.csv".to_string()]
+        );
+    }
 }

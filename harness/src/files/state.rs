@@ -138,37 +138,23 @@ fn row(p: &ParticleInit, g: Group) -> String {
     )
 }
 
-/// Write a state file (to a temporary name, then renamed).
+/// Write a state file (to a temporary name, then renamed:
+/// [`AtomicFile`](crate::files::output::AtomicFile)).
 pub fn write(path: &Path, state: &State) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    let written = (|| -> Result<()> {
-        let f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        let mut w = std::io::BufWriter::new(f);
-        writeln!(w, "# wetcell state v1")?;
-        writeln!(w, "# case = {}", state.case_name)?;
-        writeln!(w, "# time_s = {:?}", state.time)?;
-        writeln!(w, "# particles = {}", state.particles.len())?;
-        writeln!(w, "# sha256 = {}", state.hash())?;
-        for line in state.case_toml.lines() {
-            writeln!(w, "#| {line}")?;
-        }
-        writeln!(w, "{HEADER}")?;
-        for (p, g) in state.particles.iter().zip(&state.groups) {
-            writeln!(w, "{}", row(p, *g))?;
-        }
-        w.flush()
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        Ok(())
-    })();
-    if let Err(e) = written {
-        // A full disk: give the space of the partial file back.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
+    let mut w = crate::files::output::AtomicFile::create(path)?;
+    writeln!(w, "# wetcell state v1")?;
+    writeln!(w, "# case = {}", state.case_name)?;
+    writeln!(w, "# time_s = {:?}", state.time)?;
+    writeln!(w, "# particles = {}", state.particles.len())?;
+    writeln!(w, "# sha256 = {}", state.hash())?;
+    for line in state.case_toml.lines() {
+        writeln!(w, "#| {line}")?;
     }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
-    Ok(())
+    writeln!(w, "{HEADER}")?;
+    for (p, g) in state.particles.iter().zip(&state.groups) {
+        writeln!(w, "{}", row(p, *g))?;
+    }
+    w.commit()
 }
 
 /// Read a state file, checking its particle count and hash.

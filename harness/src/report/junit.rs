@@ -83,8 +83,7 @@ pub fn to_xml(suite_name: &str, cases: &[TestCase]) -> String {
 /// folder if needed.
 pub fn write(path: impl AsRef<Path>, suite_name: &str, cases: &[TestCase]) -> Result<()> {
     let path = path.as_ref();
-    let name = path
-        .file_name()
+    path.file_name()
         .with_context(|| format!("JUnit report path {} has no file name", path.display()))?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
     if let Some(dir) = dir {
@@ -96,28 +95,8 @@ pub fn write(path: impl AsRef<Path>, suite_name: &str, cases: &[TestCase]) -> Re
             )
         })?;
     }
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = match dir {
-        Some(d) => d.join(&tmp_name),
-        None => Path::new(&tmp_name).to_path_buf(),
-    };
-    std::fs::write(&tmp, to_xml(suite_name, cases)).with_context(|| {
-        format!(
-            "cannot write JUnit report {} (temporary {})",
-            path.display(),
-            tmp.display()
-        )
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow::Error::new(e).context(format!(
-            "cannot rename {} to JUnit report {}",
-            tmp.display(),
-            path.display()
-        ))
-    })
+    crate::files::output::write_atomic(path, to_xml(suite_name, cases).as_bytes())
+        .with_context(|| format!("cannot write JUnit report {}", path.display()))
 }
 
 fn clean_time(t: f64) -> f64 {
