@@ -19,6 +19,7 @@ use crate::case::{Case, Geometry, ShearCell, SizeDistribution};
 use crate::cell::setup::{self, draw_diameter};
 use crate::files::checkpoint;
 use crate::files::output;
+use crate::files::snapshot;
 use crate::files::state::{self, Group, State};
 use crate::stats;
 use anyhow::{bail, Context, Result};
@@ -902,7 +903,8 @@ pub fn write_crosscode_outputs(
     }
     output::write_atomic(&dir.join("timeseries.csv"), text.as_bytes())?;
     for (k, s) in outcome.outputs.snapshots.iter().enumerate() {
-        output::write_snapshot(dir, k as u64 + 1, s, Some(&st.groups))?;
+        let (pr, cr) = snapshot::rows_of_snapshot(s, Some(&st.groups));
+        snapshot::write(dir, k as u64 + 1, &pr, &cr)?;
     }
     let full: Vec<f64> = table
         .values
@@ -1589,12 +1591,8 @@ impl ShearRun {
     fn snapshot(&self, k: u64) -> Result<()> {
         let d = self.dir.join("snapshots");
         std::fs::create_dir_all(&d)?;
-        output::particles_csv(
-            &d.join(format!("particles_{k:05}.csv")),
-            &self.sim,
-            &self.groups,
-        )?;
-        output::contacts_csv(&d.join(format!("contacts_{k:05}.csv")), &self.sim)?;
+        let (pr, cr) = snapshot::rows_of_sim(&self.sim, &self.groups);
+        snapshot::write(&self.dir, k, &pr, &cr)?;
         output::particles_vtu(
             &d.join(format!("particles_{k:05}.vtu")),
             &self.sim,

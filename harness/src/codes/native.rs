@@ -1,6 +1,7 @@
 //! The native engine behind the external-code trait, so that the harness
 //! runs every code alike on the same [`Job`].
 
+use crate::files::snapshot;
 use std::io::Write;
 use std::path::Path;
 use wetcell_adapters::{
@@ -86,7 +87,8 @@ impl Code for Native {
             if is_snap {
                 snaps += 1;
                 let snap = snapshot_of(&sim, done as f64 * job.config.dt);
-                crate::files::output::write_snapshot(dir, snaps, &snap, None)
+                let (pr, cr) = snapshot::rows_of_snapshot(&snap, None);
+                snapshot::write(dir, snaps, &pr, &cr)
                     .map_err(|e| AdapterError::io(dir, std::io::Error::other(format!("{e:#}"))))?;
                 sim.set_recording(false);
             }
@@ -163,15 +165,14 @@ impl Code for Native {
         let mut snapshots = Vec::new();
         if let Some(n) = job.steps.checked_div(job.snapshot_every) {
             for k in 1..=n {
-                snapshots.push(
-                    crate::files::output::read_snapshot(dir, k, job.particles.len()).map_err(
-                        |e| AdapterError::Parse {
-                            file: dir.to_path_buf(),
-                            line: 0,
-                            message: format!("{e:#}"),
-                        },
-                    )?,
-                );
+                let read = snapshot::read(dir, k).and_then(|(pr, cr)| {
+                    snapshot::to_snapshot(&pr, &cr, job.particles.len(), &format!("snapshot {k}"))
+                });
+                snapshots.push(read.map_err(|e| AdapterError::Parse {
+                    file: dir.to_path_buf(),
+                    line: 0,
+                    message: format!("{e:#}"),
+                })?);
             }
         }
         Ok(Outputs {

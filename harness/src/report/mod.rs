@@ -17,6 +17,7 @@ pub mod junit;
 
 use crate::analysis::{band, cg, fit, steady, verdict};
 use crate::cell::shearcell::{CellInfo, ShearSummary};
+use crate::files::snapshot;
 use anyhow::{bail, Context, Result};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -469,62 +470,29 @@ pub fn read_torque(dir: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
 /// Read snapshot `k` of a run into the coarse-graining input, keeping the
 /// mobile particles and every contact that touches one.
 pub fn read_snapshot(dir: &Path, k: usize, cell: &CellInfo) -> Result<cg::Snapshot> {
-    let pp = dir.join(format!("snapshots/particles_{k:05}.csv"));
-    let pc = dir.join(format!("snapshots/contacts_{k:05}.csv"));
-    let df = read_csv(
-        &pp,
-        &[
-            "id", "group", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "t_s",
-        ],
-    )?;
-    let groups: Vec<String> = df
-        .column("group")?
-        .cast(&DataType::String)?
-        .str()?
-        .into_iter()
-        .map(|g| g.unwrap_or("").to_string())
-        .collect();
-    let cols: Vec<Vec<f64>> = [
-        "id", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "t_s",
-    ]
-    .iter()
-    .map(|c| f64_column(&df, c, &pp))
-    .collect::<Result<_>>()?;
+    let (pp, pc) = snapshot::paths(dir, k as u64);
+    let (prows, crows) = snapshot::read(dir, k as u64)?;
     let mut pos: HashMap<i64, ([f64; 3], bool)> = HashMap::new();
     let mut particles = Vec::new();
-    for k in 0..groups.len() {
-        let id = cols[0][k] as i64;
-        let x = [cols[2][k], cols[3][k], cols[4][k]];
-        let mobile = groups[k] == "mobile";
-        pos.insert(id, (x, mobile));
+    for p in &prows {
+        let x = [p.x_m, p.y_m, p.z_m];
+        let mobile = p.group == "mobile";
+        pos.insert(p.id, (x, mobile));
         if mobile {
-            let r = cols[1][k];
+            let r = p.radius_m;
             particles.push(cg::Particle {
-                id,
+                id: p.id,
                 radius: r,
                 mass: cell.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r,
                 pos: x,
-                vel: [cols[5][k], cols[6][k], cols[7][k]],
+                vel: [p.vx_m_s, p.vy_m_s, p.vz_m_s],
             });
         }
     }
-    let t = cols[8].first().copied().unwrap_or(f64::NAN);
-    let dc = read_csv(
-        &pc,
-        &[
-            "id_i", "id_j", "fx_N", "fy_N", "fz_N", "bx_m", "by_m", "bz_m",
-        ],
-    )?;
-    let c: Vec<Vec<f64>> = [
-        "id_i", "id_j", "fx_N", "fy_N", "fz_N", "bx_m", "by_m", "bz_m",
-    ]
-    .iter()
-    .map(|n| f64_column(&dc, n, &pc))
-    .collect::<Result<_>>()?;
+    let t = prows.first().map(|p| p.t_s).unwrap_or(f64::NAN);
     let mut contacts = Vec::new();
-    #[allow(clippy::needless_range_loop)] // eight parallel columns
-    for k in 0..c[0].len() {
-        let (i, j) = (c[0][k] as i64, c[1][k] as i64);
+    for (k, c) in crows.iter().enumerate() {
+        let (i, j) = (c.id_i, c.id_j);
         let Some(&(xi, mi)) = pos.get(&i) else {
             bail!(
                 "{}:{}: particle id {i} is not in {}",
@@ -550,13 +518,13 @@ pub fn read_snapshot(dir: &Path, k: usize, cell: &CellInfo) -> Result<cg::Snapsh
         if !(mi || mj) {
             continue;
         }
-        let b = [c[5][k], c[6][k], c[7][k]];
+        let b = [c.bx_m, c.by_m, c.bz_m];
         contacts.push(cg::Contact {
             id_i: i,
             id_j: (j >= 0).then_some(j),
             point: [xi[0] + 0.5 * b[0], xi[1] + 0.5 * b[1], xi[2] + 0.5 * b[2]],
             branch: b,
-            force: [c[2][k], c[3][k], c[4][k]],
+            force: [c.fx_N, c.fy_N, c.fz_N],
             centre_i: xi,
         });
     }
