@@ -21,12 +21,13 @@ use crate::files::checkpoint;
 use crate::files::output;
 use crate::files::snapshot;
 use crate::files::state::{self, Group, State};
+use crate::files::timeseries;
 use crate::stats;
 use anyhow::{bail, Context, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use std::fmt::Write;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wetcell_engine::{
@@ -865,11 +866,6 @@ fn native_name() -> String {
     "native".into()
 }
 
-/// The time-series header of cross-code runs: the native header's torque
-/// and angular momentum columns (the same names).
-pub const CROSSCODE_TIMESERIES_HEADER: &str =
-    "t_s,torque_outer_Nm,torque_inner_Nm,torque_diff_Nm,torque_full_Nm,angular_momentum_kg_m2_s";
-
 /// Write what a cross-code run produced into its directory in the common
 /// tables: `timeseries.csv` (torques of the wall groups on the material, the
 /// full-cell torque of eq. 8, the mobile angular momentum), `snapshots/`
@@ -891,15 +887,21 @@ pub fn write_crosscode_outputs(
         .context("the job named torque groups, the code returned none")?;
     let cell = Cell::of(case)?;
     let f = 2.0 * std::f64::consts::PI / cell.sector;
-    let mut text = format!("{CROSSCODE_TIMESERIES_HEADER}\n");
+    let mut text = format!("{}\n", timeseries::HEADER);
     for (k, (t, row)) in table.t.iter().zip(&table.values).enumerate() {
         let (to, ti) = (-row[0], -row[1]);
-        let l = table.angular_momentum.get(k).copied().unwrap_or(f64::NAN);
-        text.push_str(&format!(
-            "{t:?},{to:?},{ti:?},{:?},{:?},{l:?}\n",
-            to - ti,
-            f * (to - ti)
-        ));
+        timeseries::push_row(
+            &mut text,
+            &timeseries::Row {
+                t: *t,
+                torque_outer: to,
+                torque_inner: ti,
+                torque_full: f * (to - ti),
+                counts: None,
+                kinetic: None,
+                angular_momentum: table.angular_momentum.get(k).copied().unwrap_or(f64::NAN),
+            },
+        );
     }
     output::write_atomic(&dir.join("timeseries.csv"), text.as_bytes())?;
     for (k, s) in outcome.outputs.snapshots.iter().enumerate() {
@@ -956,8 +958,8 @@ pub fn write_crosscode_outputs(
     Ok(summary)
 }
 
-/// The time-series header (units in the names).
-pub const TIMESERIES_HEADER: &str = "t_s,torque_outer_Nm,torque_inner_Nm,torque_diff_Nm,torque_full_Nm,contacts,bridges,kinetic_J,angular_momentum_kg_m2_s";
+/// The header of `timeseries.csv` ([`timeseries::HEADER`]).
+pub use crate::files::timeseries::HEADER as TIMESERIES_HEADER;
 
 /// The case's laws with the bridge volume `v` (m^3); a dry case only takes 0.
 pub fn laws_with_volume(case: &Case, v: f64) -> Result<ContactLaws> {
@@ -1573,18 +1575,18 @@ impl ShearRun {
         let (contacts, bridges) = self.sim.contact_counts();
         let ke = self.sim.particles.kinetic_energy();
         let l = mobile_angular_momentum(&self.sim, &self.groups);
-        writeln!(
-            self.ts_text,
-            "{:?},{:?},{:?},{:?},{:?},{contacts},{bridges},{:?},{:?}",
-            self.sim.time(),
-            to,
-            ti,
-            to - ti,
-            full,
-            ke,
-            l
-        )
-        .expect("writing to a String cannot fail");
+        timeseries::push_row(
+            &mut self.ts_text,
+            &timeseries::Row {
+                t: self.sim.time(),
+                torque_outer: to,
+                torque_inner: ti,
+                torque_full: full,
+                counts: Some((contacts, bridges)),
+                kinetic: Some(ke),
+                angular_momentum: l,
+            },
+        );
         Ok(())
     }
 
@@ -1939,63 +1941,8 @@ fn read_run_file(dir: &Path) -> Result<RunFile> {
     serde_json::from_str(&text).with_context(|| format!("{}: not a run description", p.display()))
 }
 
-/// A torque time series as read back from `timeseries.csv`.
-#[derive(Clone, Debug, Default)]
-pub struct TimeSeries {
-    /// Times, s.
-    pub t: Vec<f64>,
-    /// Torque of the outer group on the material, N m.
-    pub torque_outer: Vec<f64>,
-    /// Torque of the inner group on the material, N m.
-    pub torque_inner: Vec<f64>,
-    /// Full-cell torque (eq. 8), N m.
-    pub torque_full: Vec<f64>,
-    /// Contacts.
-    pub contacts: Vec<f64>,
-    /// Formed bridges.
-    pub bridges: Vec<f64>,
-    /// Angular momentum of the mobile particles, kg m^2/s.
-    pub angular_momentum: Vec<f64>,
-}
-
-/// Read a time series; errors name the file and line.
-pub fn read_timeseries(path: &Path) -> Result<TimeSeries> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut ts = TimeSeries::default();
-    for (k, line) in text.lines().enumerate() {
-        if k == 0 {
-            if line != TIMESERIES_HEADER {
-                bail!(
-                    "{}:1: expected the header `{TIMESERIES_HEADER}`",
-                    path.display()
-                );
-            }
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split(',')
-            .map(|s| s.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .with_context(|| format!("{}:{}: not a row of numbers", path.display(), k + 1))?;
-        if v.len() != 9 {
-            bail!(
-                "{}:{}: expected 9 columns, found {}",
-                path.display(),
-                k + 1,
-                v.len()
-            );
-        }
-        ts.t.push(v[0]);
-        ts.torque_outer.push(v[1]);
-        ts.torque_inner.push(v[2]);
-        ts.torque_full.push(v[4]);
-        ts.contacts.push(v[5]);
-        ts.bridges.push(v[6]);
-        ts.angular_momentum.push(v[8]);
-    }
-    Ok(ts)
-}
+/// A run's time series ([`timeseries::read`]).
+pub use crate::files::timeseries::{read as read_timeseries, TimeSeries};
 
 /// The engine-level job of a shear run for any code: the state's particles
 /// (inner group fixed, outer group rotating), the case's laws with the

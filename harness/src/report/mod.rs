@@ -8,7 +8,8 @@
 //! [`write()`] turns that into `summary.json`, `report.md`, `index.html` and
 //! SVG figures.
 //!
-//! The tables are read with polars (lazy CSV scans, only the needed columns).
+//! The run's tables are read through `files::timeseries` (polars) and
+//! `files::snapshot` (serde rows).
 
 pub mod fields;
 pub mod figures;
@@ -19,7 +20,6 @@ use crate::analysis::{band, cg, fit, steady, verdict};
 use crate::cell::shearcell::{CellInfo, ShearSummary};
 use crate::files::snapshot;
 use anyhow::{bail, Context, Result};
-use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -420,51 +420,10 @@ pub struct Report {
     pub sensitivity: Vec<SensitivityRow>,
 }
 
-fn f64_column(df: &DataFrame, name: &str, file: &Path) -> Result<Vec<f64>> {
-    let c = df
-        .column(name)
-        .with_context(|| format!("{}: no column `{name}`", file.display()))?
-        .cast(&DataType::Float64)
-        .with_context(|| format!("{}: column `{name}` is not numeric", file.display()))?;
-    let ca = c.f64().expect("cast to f64");
-    ca.into_iter()
-        .enumerate()
-        .map(|(k, v)| {
-            v.with_context(|| {
-                format!(
-                    "{}:{}: column `{name}` is empty or not a number",
-                    file.display(),
-                    k + 2
-                )
-            })
-        })
-        .collect()
-}
-
-fn read_csv(path: &Path, cols: &[&str]) -> Result<DataFrame> {
-    let lf = LazyCsvReader::new(path)
-        .with_has_header(true)
-        .finish()
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    lf.select(cols.iter().map(|c| col(*c)).collect::<Vec<_>>())
-        .collect()
-        .with_context(|| {
-            format!(
-                "{}: expected the columns {}",
-                path.display(),
-                cols.join(", ")
-            )
-        })
-}
-
 /// The torque time series of a run: times (s) and full-cell torques (N m).
 pub fn read_torque(dir: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
-    let p = dir.join("timeseries.csv");
-    let df = read_csv(&p, &["t_s", "torque_full_Nm"])?;
-    Ok((
-        f64_column(&df, "t_s", &p)?,
-        f64_column(&df, "torque_full_Nm", &p)?,
-    ))
+    let ts = crate::files::timeseries::read(&dir.join("timeseries.csv"))?;
+    Ok((ts.t, ts.torque_full))
 }
 
 /// Read snapshot `k` of a run into the coarse-graining input, keeping the
