@@ -225,6 +225,36 @@ pub trait Code {
     fn clips_normal_force(&self) -> bool {
         false
     }
+    /// A file the program writes in its run folder as it runs, whose last
+    /// complete row that is not a `#` comment starts with the step count
+    /// (read by [`steps_done`] for progress lines while it runs).
+    fn progress_file(&self) -> Option<&'static str> {
+        None
+    }
+}
+
+/// The steps a running program has done, from its progress file in `dir`
+/// ([`Code::progress_file`]): the first number of the last complete row
+/// that is not a `#` comment. None while there is none (or no such file).
+pub fn steps_done(code: &dyn Code, dir: &Path) -> Option<u64> {
+    steps_in(&dir.join(code.progress_file()?))
+}
+
+/// The first number of the last complete row of `path` that is not a `#`
+/// comment (see [`steps_done`]).
+pub fn steps_in(path: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(path).ok()?;
+    // A row still being written has no newline yet.
+    let complete = &text[..text.rfind('\n')? + 1];
+    complete
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
 }
 
 /// Why a code that bounds only the tangential spring by the Coulomb limit
@@ -421,4 +451,27 @@ pub fn run_job(code: &dyn Code, job: &Job, dir: Option<&Path>) -> Result<Outcome
         }
     }
     result
+}
+
+#[cfg(test)]
+mod progress_tests {
+    use super::steps_in;
+
+    /// The step count of a running program's progress file: the last
+    /// complete non-comment row; a row still being written (no newline) and
+    /// the title are not counted; no file, no count.
+    #[test]
+    fn steps_in_reads_the_last_complete_row_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("torque.txt");
+        assert_eq!(steps_in(&p), None);
+        std::fs::write(&p, "# step outer inner L_z\n").unwrap();
+        assert_eq!(steps_in(&p), None);
+        std::fs::write(&p, "# step outer inner\n100 1e-3 -2e-3\n200 1e-3 -2e-3\n30").unwrap();
+        assert_eq!(steps_in(&p), Some(200));
+        std::fs::write(&p, "1200\n").unwrap();
+        assert_eq!(steps_in(&p), Some(1200));
+        std::fs::write(&p, "# step\nnot-a-number 1\n").unwrap();
+        assert_eq!(steps_in(&p), None);
+    }
 }

@@ -295,6 +295,10 @@ pub fn deck(job: &Job) -> Result<(String, String), AdapterError> {
 }
 
 impl Code for Liggghts {
+    fn progress_file(&self) -> Option<&'static str> {
+        // Written as the run goes (`fix print` flushes each row).
+        Some(TORQUE)
+    }
     fn name(&self) -> &'static str {
         "liggghts"
     }

@@ -80,6 +80,8 @@ const TRAJ: &str = "trajectory.txt";
 const SCREEN: &str = "screen.txt";
 const PARTICLES: &str = "particles.txt";
 const TORQUE: &str = "torque.txt";
+/// The iteration reached, rewritten as the script runs (progress lines).
+const PROGRESS: &str = "progress.txt";
 const SNAP: &str = "snap";
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
@@ -396,6 +398,7 @@ def torques():
             L += st.mass * (st.pos[0] * st.vel[1] - st.pos[1] * st.vel[0]) + st.inertia[2] * st.angVel[2]
         vals.append('%.17g' % L)
     trows.append(' '.join([str(O.iter)] + vals))
+    if len(trows) % 10 == 0: put('{PROGRESS}', '%d\n' % O.iter)
 index = dict((b, k) for k, b in enumerate(ids))
 def put(name, text):
     tmp = name + '.tmp'
@@ -499,6 +502,10 @@ def rec():
 }
 
 impl Code for Yade {
+    fn progress_file(&self) -> Option<&'static str> {
+        // Rewritten every tenth torque row by the script.
+        Some(PROGRESS)
+    }
     fn name(&self) -> &'static str {
         "yade"
     }

@@ -962,3 +962,45 @@ fn campaign_branch_set_of_what_needs_its_own_preparation_is_refused_before_any_w
         );
     }
 }
+
+/// Regression: a sweep's progress stood still while an external code ran
+/// (its steps counted only at its start and end). A LAMMPS run executed
+/// from the store now reports its steps from its torque file as it runs:
+/// some calls fall strictly between the start and the end, in order.
+#[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
+fn external_run_reports_its_steps_while_it_runs() {
+    use wetcell::orchestrate::{store, sweep};
+    crate::crosscode::installed(wetcell_adapters::lammps::Lammps::default());
+    let d = tempfile::tempdir().unwrap();
+    let case = d.path().join("tiny360.toml");
+    std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
+    let st = store::Store::open(&d.path().join("store")).unwrap();
+    let opts = sweep::SweepOptions {
+        profile: case.display().to_string(),
+        codes: vec!["lammps".into()],
+        volumes_m3: vec![0.0],
+        replicas: 1,
+        duration_s: Some(0.3),
+        snapshots: false,
+        cores: 1,
+        threads_per_run: Some(1),
+    };
+    let plan = sweep::plan(&st, &opts, 1, &mut |_| {}).unwrap();
+    let (key, _) = plan
+        .runs
+        .iter()
+        .find(|(_, s)| s.code == "lammps")
+        .expect("a LAMMPS run");
+    let mut calls: Vec<(u64, u64)> = Vec::new();
+    store::execute(&st, key, 1, "local", &mut |done, total| {
+        calls.push((done, total))
+    })
+    .unwrap();
+    let total = calls.last().unwrap().1;
+    assert_eq!(calls.first(), Some(&(0, total)));
+    assert_eq!(calls.last(), Some(&(total, total)));
+    let inside = calls.iter().filter(|(d, _)| *d > 0 && *d < total).count();
+    assert!(inside >= 1, "no step count while LAMMPS ran: {calls:?}");
+    assert!(calls.windows(2).all(|w| w[0].0 <= w[1].0), "{calls:?}");
+}

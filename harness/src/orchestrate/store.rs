@@ -756,7 +756,7 @@ pub fn execute(
     key: &str,
     threads: usize,
     executor: &str,
-    progress: &mut dyn FnMut(u64, u64),
+    progress: &mut (dyn FnMut(u64, u64) + Send),
 ) -> Result<ShearSummary> {
     let spec = store.spec(key)?;
     let mut status = store.status(key)?;
@@ -818,7 +818,7 @@ fn execute_inner(
     store: &Store,
     spec: &RunSpec,
     threads: usize,
-    progress: &mut dyn FnMut(u64, u64),
+    progress: &mut (dyn FnMut(u64, u64) + Send),
 ) -> Result<ShearSummary> {
     let st_path = store.state_path_of(spec)?;
     let dir = store.run_dir(spec);
@@ -895,7 +895,32 @@ fn execute_inner(
             .with_context(|| format!("cannot remove {}", work.display()))?;
     }
     progress(0, job.steps);
-    let o = wetcell_adapters::run_job(code.as_ref(), &job, Some(&work))?;
+    // While the program runs, its progress file gives the steps done
+    // (LIGGGHTS' and LAMMPS' torque rows, YADE's progress.txt).
+    let file_code = code.as_ref();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let o = std::thread::scope(|s| {
+        let probe = file_code.progress_file().map(|f| work.join(f));
+        if let Some(file) = probe {
+            let (stop, steps, progress) = (&stop, job.steps, &mut *progress);
+            s.spawn(move || {
+                let mut last = 0;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    std::thread::sleep(std::time::Duration::from_millis(500));
+                    match wetcell_adapters::steps_in(&file) {
+                        Some(d) if d > last && d <= steps => {
+                            last = d;
+                            progress(d, steps);
+                        }
+                        _ => {}
+                    }
+                }
+            });
+        }
+        let o = wetcell_adapters::run_job(file_code, &job, Some(&work));
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        o
+    })?;
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), laws, &o)?;
     std::fs::remove_dir_all(&work).ok();

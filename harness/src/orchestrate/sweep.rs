@@ -472,14 +472,16 @@ pub fn run_local_with(
                 } else {
                     "unknown".into()
                 };
-                // LIGGGHTS, YADE and native-with-YADE's-laws runs report
-                // their steps only at their end.
+                // LIGGGHTS, LAMMPS and YADE report their steps from their
+                // progress files as they run (store::execute); native runs
+                // of another code's laws (job-based) only at their end.
                 let silent = runs
                     .iter()
                     .enumerate()
                     .filter(|(k, r)| {
                         done_steps[*k] < steps[*k]
-                            && !(r.1.code == "native" && r.1.laws == "profile")
+                            && r.1.code == "native"
+                            && r.1.laws != "profile"
                             && !queue.contains(k)
                     })
                     .count();
