@@ -158,45 +158,45 @@ pub struct Check {
     /// Why not, one entry per failed part (empty when precise).
     pub reasons: Vec<String>,
     /// Start of the window (units of t, s).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub window_start: f64,
     /// End of the window.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub window_end: f64,
     /// Samples in the window.
     pub n_samples: usize,
     /// Window mean (units of x).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub mean: f64,
     /// Sample standard deviation in the window.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub std_dev: f64,
     /// The SE used: max(block SE, s sqrt(tau_int / n), the SE from the
     /// window means where there are at least three windows).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub se: f64,
     /// The block (Flyvbjerg-Petersen, Lee 2011) SE.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub se_block: f64,
     /// The autocorrelation SE, s sqrt(tau_int / n).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub se_tau: f64,
     /// SE / |mean|.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub rel_se: f64,
     /// s^2 / SE^2.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub n_eff: f64,
     /// Integrated autocorrelation time (units of t, s).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub tau_int: f64,
     /// Whether Sokal's window closed.
     pub tau_converged: bool,
     /// Least-squares slope over the window (units of x per unit of t).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub trend_slope: f64,
     /// |slope| / SE(slope), the SE inflated by n / n_eff.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub trend_z: f64,
     /// MSER's minimum lies at its search limit.
     pub mser_at_limit: bool,
@@ -204,13 +204,13 @@ pub struct Check {
     pub block_plateau: bool,
     /// Window length (units of t) this run needs for the precision at the
     /// current estimates: max(min_n_eff, (s / (P |mean|))^2) tau_int.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub needed_window: f64,
     /// The SE from the spread of independent windows (part of the SE used): the
     /// window cut into k equal parts, each at least 5 tau_int long (k at
     /// most 8, at least 3, else 0), SE = s.d.(part means) / sqrt(k). Its
     /// own relative uncertainty is 1/sqrt(2 (k - 1)) (27 % at k = 8).
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    #[serde(default = "nan")]
     pub se_windows: f64,
     /// That k (0: the window is too short for three parts).
     #[serde(default)]
@@ -219,12 +219,6 @@ pub struct Check {
 
 fn nan() -> f64 {
     f64::NAN
-}
-
-/// JSON has no NaN or infinity (serde_json writes them as null): read null,
-/// or a missing field, back as NaN.
-fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(<Option<f64> as Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// The SE of the mean of `w` from the spread of `k` equal parts' means.
@@ -553,7 +547,7 @@ mod tests {
         assert!(c.se_windows.is_nan() && c.n_windows == 0);
         let json = serde_json::to_string(&c).unwrap();
         assert!(json.contains("\"se_windows\":null"), "{json}");
-        let back: Check = serde_json::from_str(&json).unwrap();
+        let back: Check = crate::json::from_str(&json).unwrap();
         assert!(back.se_windows.is_nan());
         assert_eq!(back.mean, c.mean);
     }

@@ -773,10 +773,8 @@ pub struct ShearSummary {
     pub samples: usize,
     /// Mean number of contacts over the second half (null: not known for
     /// that code).
-    #[serde(deserialize_with = "nan_if_null")]
     pub contacts_mean: f64,
     /// Mean number of formed bridges over the second half (null: not known).
-    #[serde(deserialize_with = "nan_if_null")]
     pub bridges_mean: f64,
     /// Share of wall time per engine stage.
     pub stages: Vec<(String, f64)>,
@@ -855,11 +853,6 @@ impl CellInfo {
             snapshot_interval_s: case.spec.output.snapshot_interval,
         })
     }
-}
-
-/// JSON has no NaN: serde_json writes it as null; read null back as NaN.
-fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
-    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 fn native_name() -> String {
@@ -1938,7 +1931,7 @@ fn read_run_file(dir: &Path) -> Result<RunFile> {
     let p = dir.join("run.json");
     let text =
         std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: not a run description", p.display()))
+    crate::json::from_str(&text).with_context(|| format!("{}: not a run description", p.display()))
 }
 
 /// A run's time series ([`timeseries::read`]).

@@ -173,7 +173,7 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
                         std::fs::read(dir.join("state.csv")).ok() == std::fs::read(&state).ok();
                     let same_opts = std::fs::read_to_string(dir.join("run.json"))
                         .ok()
-                        .and_then(|t| serde_json::from_str::<ShearOptions>(&t).ok())
+                        .and_then(|t| wetcell::json::from_str::<ShearOptions>(&t).ok())
                         .is_some_and(|o| {
                             o.volume_m3 == opts.volume_m3
                                 && o.duration_s == opts.duration_s
@@ -181,7 +181,7 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
                         });
                     let finished = std::fs::read_to_string(dir.join("summary.json"))
                         .ok()
-                        .and_then(|t| serde_json::from_str::<ShearSummary>(&t).ok())
+                        .and_then(|t| wetcell::json::from_str::<ShearSummary>(&t).ok())
                         .filter(|s| (s.simulated_s - opts.duration_s).abs() < case.dt);
                     match finished {
                         Some(s) if same_state && same_opts => {

@@ -292,7 +292,7 @@ pub fn plan(
 /// The latest plateau check a run wrote (`steady.json` in its directory).
 pub fn latest_check(dir: &Path) -> Option<shearcell::SteadyRecord> {
     let text = std::fs::read_to_string(dir.join(shearcell::STEADY_FILE)).ok()?;
-    serde_json::from_str(&text).ok()
+    crate::json::from_str(&text).ok()
 }
 
 /// Rough defaults for a run that has no check yet: the dry paper cell's
@@ -833,7 +833,7 @@ pub fn report_dirs(store: &Store, plan: &Plan) -> Result<Vec<PathBuf>> {
 pub fn read_summary(path: &Path) -> Result<Summary> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text)
+    crate::json::from_str(&text)
         .with_context(|| format!("{}: not a campaign.json of this wetcell", path.display()))
 }
 

@@ -472,7 +472,7 @@ impl Store {
         let p = self.run_root(key).join("spec.json");
         let text =
             std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("{}: not a run spec", p.display()))
+        crate::json::from_str(&text).with_context(|| format!("{}: not a run spec", p.display()))
     }
 
     /// The status of run `key`.
@@ -481,7 +481,7 @@ impl Store {
         let p = self.run_root(key).join("status.json");
         let text =
             std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("{}: not a run status", p.display()))
+        crate::json::from_str(&text).with_context(|| format!("{}: not a run status", p.display()))
     }
 
     /// Write the status of run `key`.
@@ -811,7 +811,7 @@ pub fn read_summary(dir: &Path) -> Result<ShearSummary> {
     let p = dir.join("summary.json");
     let text =
         std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: not a run summary", p.display()))
+    crate::json::from_str(&text).with_context(|| format!("{}: not a run summary", p.display()))
 }
 
 fn execute_inner(

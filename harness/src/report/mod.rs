@@ -559,7 +559,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
     let sp = dir.join("summary.json");
     let text =
         std::fs::read_to_string(&sp).with_context(|| format!("cannot read {}", sp.display()))?;
-    let s: ShearSummary = serde_json::from_str(&text)
+    let s: ShearSummary = crate::json::from_str(&text)
         .with_context(|| format!("{}: not a run summary", sp.display()))?;
     let cell = s.cell.clone().with_context(|| {
         format!(
