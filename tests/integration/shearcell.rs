@@ -420,8 +420,9 @@ fn branch_with_the_parent_volume_continues_the_parent_bit_for_bit() {
     assert_eq!(p.step, step);
     assert!((p.time_s - at).abs() < 1e-12);
     assert!(!p.run_id.is_empty() && p.run_id != s.run_id);
+    // The project's reader (a NaN mean is written as null).
     let stored: shearcell::ShearSummary =
-        serde_json::from_str(&std::fs::read_to_string(child.join("summary.json")).unwrap())
+        wetcell::json::from_str(&std::fs::read_to_string(child.join("summary.json")).unwrap())
             .unwrap();
     assert_eq!(stored.parent.unwrap().step, step);
 }
