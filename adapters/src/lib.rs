@@ -227,21 +227,15 @@ pub trait Code {
     }
     /// A file the program writes in its run folder as it runs, whose last
     /// complete row that is not a `#` comment starts with the step count
-    /// (read by [`steps_done`] for progress lines while it runs).
+    /// (read by [`steps_in`] for progress lines while it runs).
     fn progress_file(&self) -> Option<&'static str> {
         None
     }
 }
 
-/// The steps a running program has done, from its progress file in `dir`
-/// ([`Code::progress_file`]): the first number of the last complete row
-/// that is not a `#` comment. None while there is none (or no such file).
-pub fn steps_done(code: &dyn Code, dir: &Path) -> Option<u64> {
-    steps_in(&dir.join(code.progress_file()?))
-}
-
-/// The first number of the last complete row of `path` that is not a `#`
-/// comment (see [`steps_done`]).
+/// The steps a running program has done, from its progress file
+/// ([`Code::progress_file`]): the first number of the last complete row of
+/// `path` that is not a `#` comment. None while there is none (or no file).
 pub fn steps_in(path: &Path) -> Option<u64> {
     let text = std::fs::read_to_string(path).ok()?;
     // A row still being written has no newline yet.

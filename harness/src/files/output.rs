@@ -111,10 +111,15 @@ impl AtomicFile {
         let mut prefix = std::ffi::OsString::from(".");
         prefix.push(path.file_name().unwrap_or_default());
         prefix.push(".");
-        let f = tempfile::Builder::new()
-            .prefix(&prefix)
-            .suffix(".tmp")
-            .permissions(ordinary_file())
+        let mut b = tempfile::Builder::new();
+        b.prefix(&prefix).suffix(".tmp");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            // 0666, less the umask (open(2) applies it), as File::create gives.
+            b.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let f = b
             .tempfile_in(dir)
             .with_context(|| format!("cannot create a temporary file for {}", path.display()))?;
         Ok(AtomicFile {
@@ -145,20 +150,6 @@ impl AtomicFile {
         })?;
         Ok(())
     }
-}
-
-#[cfg(unix)]
-fn ordinary_file() -> std::fs::Permissions {
-    use std::os::unix::fs::PermissionsExt;
-    // 0666, less the umask (open(2) applies it), as File::create gives.
-    std::fs::Permissions::from_mode(0o666)
-}
-
-#[cfg(not(unix))]
-fn ordinary_file() -> std::fs::Permissions {
-    std::fs::metadata(".")
-        .map(|m| m.permissions())
-        .expect("the working folder")
 }
 
 impl Write for AtomicFile {

@@ -897,10 +897,10 @@ fn execute_inner(
     progress(0, job.steps);
     // While the program runs, its progress file gives the steps done
     // (LIGGGHTS' and LAMMPS' torque rows, YADE's progress.txt).
-    let file_code = code.as_ref();
+    let code = code.as_ref();
     let stop = std::sync::atomic::AtomicBool::new(false);
     let o = std::thread::scope(|s| {
-        let probe = file_code.progress_file().map(|f| work.join(f));
+        let probe = code.progress_file().map(|f| work.join(f));
         if let Some(file) = probe {
             let (stop, steps, progress) = (&stop, job.steps, &mut *progress);
             s.spawn(move || {
@@ -917,7 +917,7 @@ fn execute_inner(
                 }
             });
         }
-        let o = wetcell_adapters::run_job(file_code, &job, Some(&work));
+        let o = wetcell_adapters::run_job(code, &job, Some(&work));
         stop.store(true, std::sync::atomic::Ordering::Relaxed);
         o
     })?;
