@@ -852,6 +852,107 @@ fn campaign_killed_and_started_again_ends_with_the_bits_of_an_uninterrupted_one(
     }
 }
 
+/// Two stores of one campaign whose pre-shears stop at different times
+/// (another `--min-n-eff`): the pre-shears share their key (the goal is
+/// not in it), and the branches used to as well, although they start from
+/// different points (session 12's pre-shear ran to 10 s under session 11's
+/// key, whose 200 nl branch had started at 9 s).
+#[test]
+fn branch_key_holds_its_branch_point() {
+    let base = tempfile::tempdir().unwrap();
+    let args = |store: &Path, n_eff: &str| {
+        let mut a = branch_set_args(store, "0nl,200nl", &[]);
+        let at = a.iter().position(|x| x == "--min-n-eff").unwrap();
+        a[at + 1] = n_eff.to_string();
+        a
+    };
+    let (sa, sb) = (base.path().join("a"), base.path().join("b"));
+    for (s, n) in [(&sa, "5"), (&sb, "12")] {
+        let o = run(&args(s, n));
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let campaign = |s: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(s.join("campaign/campaign.json")).unwrap())
+            .unwrap()
+    };
+    let (ca, cb) = (campaign(&sa), campaign(&sb));
+    let role = |c: &serde_json::Value, r: &str, v: f64| -> serde_json::Value {
+        c["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["role"] == r && x["volume_nl"] == v)
+            .unwrap()
+            .clone()
+    };
+    let (pa, pb) = (role(&ca, "pre-shear", 0.0), role(&cb, "pre-shear", 0.0));
+    assert_eq!(pa["key"], pb["key"]);
+    assert_ne!(pa["simulated_s"], pb["simulated_s"], "{pa} {pb}");
+    let (ba, bb) = (role(&ca, "branch", 200.0), role(&cb, "branch", 200.0));
+    assert_ne!(ba["key"], bb["key"], "two branch points, one key");
+    // Each branch's spec holds the step it starts from: its parent's end.
+    for (s, b, p) in [(&sa, &ba, &pa), (&sb, &bb, &pb)] {
+        let spec = spec_json(s, b["key"].as_str().unwrap());
+        let dt = p["simulated_s"].as_f64().unwrap() / spec["parent_step"].as_f64().unwrap();
+        assert!(
+            (b["start_s"].as_f64().unwrap() - p["simulated_s"].as_f64().unwrap()).abs() < 1e-12,
+            "{b} {p}"
+        );
+        assert!(dt > 0.0 && dt < 1e-3, "{spec}");
+    }
+}
+
+/// A store written before branch keys held the branch point: the next
+/// campaign moves its branches to their keys of today and runs nothing
+/// again.
+#[test]
+fn store_of_branches_keyed_without_their_point_is_moved_to_todays_keys() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("s");
+    let args = branch_set_args(&store, "0nl,200nl", &[]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    let today: Vec<String> = ls(&store).into_iter().map(|x| x.0).collect();
+    let dirs = run_dirs(&store);
+    let series: Vec<Vec<u8>> = dirs
+        .iter()
+        .map(|(_, d)| std::fs::read(d.join("timeseries.csv")).unwrap())
+        .collect();
+    // Write the branches back as an older wetcell did.
+    let mut old_keys = Vec::new();
+    for k in &today {
+        let path = store.join("runs").join(k).join("spec.json");
+        let mut spec: wetcell::orchestrate::store::RunSpec =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        if spec.parent_step.take().is_none() {
+            continue;
+        }
+        std::fs::write(&path, serde_json::to_string_pretty(&spec).unwrap()).unwrap();
+        let old = spec.key();
+        std::fs::rename(store.join("runs").join(k), store.join("runs").join(&old)).unwrap();
+        old_keys.push(old);
+    }
+    assert_eq!(old_keys.len(), 2, "{today:?}");
+    let o = run(&args);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    for k in &old_keys {
+        assert!(
+            out.contains(&format!("run {k} moved to ")),
+            "{k} not moved: {out}"
+        );
+    }
+    assert_eq!(
+        ls(&store).into_iter().map(|x| x.0).collect::<Vec<_>>(),
+        today
+    );
+    let again: Vec<Vec<u8>> = run_dirs(&store)
+        .iter()
+        .map(|(_, d)| std::fs::read(d.join("timeseries.csv")).unwrap())
+        .collect();
+    assert!(again == series, "a moved run was run again");
+}
+
 fn spec_json(store: &Path, key: &str) -> serde_json::Value {
     serde_json::from_str(
         &std::fs::read_to_string(store.join("runs").join(key).join("spec.json")).unwrap(),

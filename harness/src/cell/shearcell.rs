@@ -1274,6 +1274,7 @@ impl ShearRun {
         opts: ShearOptions,
         dir: &Path,
     ) -> Result<ShearRun> {
+        let at = at.map_or(BranchPoint::End, BranchPoint::Time);
         Self::branch_with(parent, at, None, opts, dir)
     }
 
@@ -1283,7 +1284,7 @@ impl ShearRun {
     /// authors' driver switches the normal damping after filling.
     pub fn branch_with(
         parent: &Path,
-        at: Option<f64>,
+        at: BranchPoint,
         laws_of: Option<&Case>,
         opts: ShearOptions,
         dir: &Path,
@@ -1306,47 +1307,57 @@ impl ShearRun {
         } else {
             pfile.run_id.clone()
         };
-        let cp_path = match at {
-            None => parent.join("checkpoint.bin"),
-            Some(t) => {
+        let step = match at {
+            BranchPoint::End => None,
+            BranchPoint::Step(s) => Some(s),
+            BranchPoint::Time(t) => {
                 if !t.is_finite() || t < 0.0 {
                     bail!("--at {t}: expected a time in s at or after 0");
                 }
-                let step = (t / case.dt).round() as u64;
-                let kept = parent.join("checkpoints").join(checkpoint_name(step));
-                if kept.exists() {
-                    kept
-                } else {
-                    let last = checkpoint::read(&parent.join("checkpoint.bin"))
-                        .ok()
-                        .map(|c| c.step);
-                    if last == Some(step) {
-                        parent.join("checkpoint.bin")
-                    } else {
-                        let avail = kept_checkpoint_times(parent, case.dt);
-                        bail!(
-                            "--at {t}: {} has no checkpoint at {:.6} s (step {step}); it has: {}",
-                            parent.display(),
-                            step as f64 * case.dt,
-                            if avail.is_empty() && last.is_none() {
-                                "none".to_string()
-                            } else {
-                                avail
-                                    .iter()
-                                    .map(|t| format!("{t} s"))
-                                    .chain(
-                                        last.map(|s| {
-                                            format!("{} s (the last)", s as f64 * case.dt)
-                                        }),
-                                    )
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            }
-                        )
-                    }
-                }
+                Some((t / case.dt).round() as u64)
             }
         };
+        let cp_path =
+            match step {
+                None => parent.join("checkpoint.bin"),
+                Some(step) => {
+                    let t = step as f64 * case.dt;
+                    let kept = parent.join("checkpoints").join(checkpoint_name(step));
+                    if kept.exists() {
+                        kept
+                    } else {
+                        let last = checkpoint::read(&parent.join("checkpoint.bin"))
+                            .ok()
+                            .map(|c| c.step);
+                        if last == Some(step) {
+                            parent.join("checkpoint.bin")
+                        } else {
+                            let avail = kept_checkpoint_times(parent, case.dt);
+                            let what = match at {
+                                BranchPoint::Time(t) => format!("--at {t}"),
+                                _ => format!("the branch point {t} s"),
+                            };
+                            bail!(
+                                "{what}: {} has no checkpoint at {:.6} s (step {step}); it has: {}",
+                                parent.display(),
+                                step as f64 * case.dt,
+                                if avail.is_empty() && last.is_none() {
+                                    "none".to_string()
+                                } else {
+                                    avail
+                                        .iter()
+                                        .map(|t| format!("{t} s"))
+                                        .chain(last.map(|s| {
+                                            format!("{} s (the last)", s as f64 * case.dt)
+                                        }))
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                }
+                            )
+                        }
+                    }
+                }
+            };
         let (mut cp, owner) = checkpoint::read_owned(&cp_path)?;
         if let Some(o) = owner.filter(|o| o.run_id != prun_id) {
             bail!(
@@ -1925,6 +1936,29 @@ fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str, st: &State) -> 
         &dir.join("run.json"),
         serde_json::to_string_pretty(&rf)?.as_bytes(),
     )
+}
+
+/// Where [`ShearRun::branch_with`] starts in its parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BranchPoint {
+    /// The parent's final checkpoint.
+    End,
+    /// The kept checkpoint of this time, s (`shear --branch --at`).
+    Time(f64),
+    /// The kept (or final) checkpoint of this step (a store's branch spec).
+    Step(u64),
+}
+
+/// The step a run in `dir` branched from its parent at (its `run.json`);
+/// `None` for a run that did not branch.
+pub fn branch_step(dir: &Path) -> Result<Option<u64>> {
+    Ok(read_run_file(dir)?.opts.parent.map(|p| p.step))
+}
+
+/// The step of the last checkpoint of the run in `dir` (its end, once it
+/// is done).
+pub fn last_step(dir: &Path) -> Result<u64> {
+    Ok(checkpoint::read(&dir.join("checkpoint.bin"))?.step)
 }
 
 fn read_run_file(dir: &Path) -> Result<RunFile> {

@@ -127,7 +127,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         }
         Some(l)
     };
-    let plan = campaign::plan(&store, &opts, !a.status, &mut |s| say(s))?;
+    let mut plan = campaign::plan(&store, &opts, !a.status, &mut |s| say(s))?;
     say(format!(
         "campaign `{}` in {}: pre-shear [{}], {} branched volumes, {} direct runs; precision {} %, at most {} s each; {} cores, {} thread(s) per run; keys hold `{}` (commits that change no result keep them)",
         plan.case.spec.name,
@@ -151,6 +151,21 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
             &say,
         )?;
+        if plan.branches_wait && failures.is_empty() {
+            // The pre-shear is done: the branches start from its end.
+            plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
+            say(format!(
+                "the pre-shear is done: {} branches from its end",
+                plan.branches.len()
+            ));
+            failures = campaign::run_local(
+                &store,
+                &plan,
+                &opts,
+                std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
+                &say,
+            )?;
+        }
     }
     let summary = campaign::summary(&store, &plan, cores);
     campaign::write(&out, &store, &plan, &summary, &command)?;

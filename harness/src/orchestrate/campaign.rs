@@ -87,8 +87,13 @@ pub struct Plan {
     pub state: PathBuf,
     /// The dry pre-shear.
     pub pre: (String, RunSpec),
-    /// The volumes branched from it.
+    /// The volumes branched from it. While the pre-shear is not done they
+    /// wait ([`Plan::branches_wait`]): their branch point, and with it
+    /// their key, is its end.
     pub branches: Vec<(String, RunSpec)>,
+    /// The branches are not in the store yet: planned again once the
+    /// pre-shear is done.
+    pub branches_wait: bool,
     /// The runs started directly from the settled packing.
     pub direct: Vec<(String, RunSpec)>,
 }
@@ -134,6 +139,7 @@ fn spec_of(
         wetcell: store::physics_id(),
         code_version: shearcell::native_version(),
         parent: parent.map(str::to_string),
+        parent_step: None,
         until_steady: Some(if role == "pre-shear" {
             Criteria {
                 precision: opts.pre_precision.max(opts.criteria.precision),
@@ -238,6 +244,11 @@ pub fn plan(
                 "run {old} moved to {new} (keys no longer hold a run's goal)"
             ));
         }
+        for (old, new) in store.rekey_branch_points()? {
+            log(format!(
+                "run {old} moved to {new} (a branch's key holds its branch point)"
+            ));
+        }
     }
     let pre = spec_of(opts, &case, &sha, 0.0, None, "pre-shear");
     // The branches start from the pre-shear's end: once it is done, its
@@ -256,6 +267,11 @@ pub fn plan(
         }
     }
     let (pre_key, pre) = enter(store, pre, write)?;
+    // The branch point: the pre-shear's end once it is done.
+    let pre_end = match store.status(&pre_key) {
+        Ok(s) if s.state == RunState::Done => Some(shearcell::last_step(&store.run_dir(&pre))?),
+        _ => None,
+    };
     let mut branches = Vec::new();
     // The dry point and the largest volume first (they fix T0 and b and the
     // shortcut check), then the rest from small to large.
@@ -268,8 +284,9 @@ pub fn plan(
     }
     for &v in &vols {
         shearcell::laws_with_volume(&case, v)?;
-        let s = spec_of(opts, &case, &sha, v, Some(&pre_key), "branch");
-        branches.push(enter(store, s, write)?);
+        let mut s = spec_of(opts, &case, &sha, v, Some(&pre_key), "branch");
+        s.parent_step = pre_end;
+        branches.push(enter(store, s, write && pre_end.is_some())?);
     }
     let mut direct = Vec::new();
     for &v in &opts.direct_m3 {
@@ -285,6 +302,7 @@ pub fn plan(
         state: state_path,
         pre: (pre_key, pre),
         branches,
+        branches_wait: pre_end.is_none(),
         direct,
     })
 }
@@ -382,7 +400,10 @@ pub fn run_local(
     every: Duration,
     log: &(dyn Fn(String) + Sync),
 ) -> Result<Vec<Failure>> {
-    let all = plan.all();
+    let mut all = plan.all();
+    if plan.branches_wait {
+        all.retain(|(_, s)| s.parent.is_none());
+    }
     let todo = sweep::todo_of(store, &all, &mut |s| log(s))?;
     let pre_idx = todo.iter().position(|(k, _)| k == &plan.pre.0);
     let after: Vec<Option<usize>> = todo

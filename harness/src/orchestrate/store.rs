@@ -23,7 +23,7 @@
 //! them (the determinism tests check this).
 
 use crate::case::Case;
-use crate::cell::shearcell::{self, ShearOptions, ShearRun, ShearSummary};
+use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearRun, ShearSummary};
 use crate::files::state;
 use crate::host::{hostname, pid_alive};
 use anyhow::{bail, Context, Result};
@@ -71,6 +71,12 @@ pub struct RunSpec {
     /// checkpoint, once it is done).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parent: Option<String>,
+    /// The step of the parent's checkpoint the run starts from (the
+    /// parent's end when the branch was planned). Part of the key: a parent
+    /// run on later (a stricter rule) does not lend an old branch's key to
+    /// a branch from another point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent_step: Option<u64>,
     /// Run until the torque is steady and precise by this rule
     /// (`duration_s` is then the longest it may run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -507,17 +513,14 @@ impl Store {
     /// Move the runs of a store written before goals were left out of the
     /// keys ([`RunSpec::key`]) to their keys of today: parents first, each
     /// child's `parent` rewritten to its parent's new key. Returns the moves
-    /// (old key, new key). A run whose new key is taken already is left
-    /// where it is and reported. Call it holding the store's lock.
+    /// (old key, new key). A run whose new key is taken already is refused.
+    /// Call it holding the store's lock.
     pub fn rekey_goals(&self) -> Result<Vec<(String, String)>> {
         let mut specs: Vec<(String, RunSpec)> = Vec::new();
         for e in self.list()? {
             if e.spec.until_steady.is_some() && e.spec.legacy_key() == e.key {
                 specs.push((e.key, e.spec));
             }
-        }
-        if specs.is_empty() {
-            return Ok(Vec::new());
         }
         specs.sort_by_key(|(_, s)| s.parent.is_some());
         let mut moves: Vec<(String, String)> = Vec::new();
@@ -527,34 +530,73 @@ impl Store {
                     spec.parent = Some(new.clone());
                 }
             }
-            let new = spec.key();
-            if new == old {
-                continue;
+            if let Some(new) = self.move_run(&old, &spec, "of an older store layout")? {
+                moves.push((old, new));
             }
-            let (from, to) = (self.run_root(&old), self.run_root(&new));
-            if to.exists() {
+        }
+        Ok(moves)
+    }
+
+    /// Give the branches of a store written before keys held the branch
+    /// point ([`RunSpec::parent_step`]) their point and their key of today:
+    /// the step its `run.json` records for a branch that has started, the
+    /// parent's last checkpoint for one that has not (where the parent is
+    /// done; others wait). Returns the moves (old key, new key). Call it
+    /// holding the store's lock, after [`Store::rekey_goals`].
+    pub fn rekey_branch_points(&self) -> Result<Vec<(String, String)>> {
+        let mut moves = Vec::new();
+        for e in self.list()? {
+            let (Some(pk), None) = (&e.spec.parent, e.spec.parent_step) else {
+                continue;
+            };
+            let dir = self.run_dir(&e.spec);
+            let step = if dir.join("run.json").exists() {
+                shearcell::branch_step(&dir)?
+            } else if self.status(pk).is_ok_and(|s| s.state == RunState::Done) {
+                Some(shearcell::last_step(&self.run_dir(&self.spec(pk)?))?)
+            } else {
+                None
+            };
+            let Some(step) = step else { continue };
+            let mut spec = e.spec.clone();
+            spec.parent_step = Some(step);
+            if let Some(new) = self.move_run(&e.key, &spec, "keyed without its branch point")? {
+                moves.push((e.key, new));
+            }
+        }
+        Ok(moves)
+    }
+
+    /// Move run `old` to the key of `spec` (written as its spec); `None`
+    /// when that is its key already. Refused when the new key is taken or
+    /// the run is running.
+    fn move_run(&self, old: &str, spec: &RunSpec, why: &str) -> Result<Option<String>> {
+        let new = spec.key();
+        if new == old {
+            return Ok(None);
+        }
+        let (from, to) = (self.run_root(old), self.run_root(&new));
+        if to.exists() {
+            bail!(
+                "{}: a run {why}, but its key of today {new} is taken; move one of them away",
+                from.display()
+            );
+        }
+        if let RunState::Running { pid, host, .. } = self.status(old)?.state {
+            if host != hostname() || pid_alive(pid) {
                 bail!(
-                    "{}: a run of an older store layout, but its key of today {new} is taken; move one of them away",
+                    "{}: a run {why}, running in pid {pid} on {host}; stop it before this store is used",
                     from.display()
                 );
             }
-            if let RunState::Running { pid, host, .. } = self.status(&old)?.state {
-                if host != hostname() || pid_alive(pid) {
-                    bail!(
-                        "{}: a run of an older store layout, running in pid {pid} on {host}; stop it before this store is used",
-                        from.display()
-                    );
-                }
-            }
-            std::fs::rename(&from, &to)
-                .with_context(|| format!("cannot move {} to {}", from.display(), to.display()))?;
-            crate::files::output::write_atomic(
-                &to.join("spec.json"),
-                serde_json::to_string_pretty(&spec)?.as_bytes(),
-            )?;
-            moves.push((old, new));
         }
-        Ok(moves)
+        std::fs::rename(&from, &to)
+            .with_context(|| format!("cannot move {} to {}", from.display(), to.display()))?;
+        crate::files::output::write_atomic(
+            &to.join("spec.json"),
+            serde_json::to_string_pretty(spec)?.as_bytes(),
+        )?;
+        Ok(Some(new))
     }
 
     /// Every run in the store, sorted by case, code, laws, volume, replica.
@@ -862,7 +904,10 @@ fn execute_inner(
                         let p = pdir.join("state.csv");
                         Some(spec.case_over(&shearcell::read_case(&state::read(&p)?, &p)?)?)
                     };
-                    ShearRun::branch_with(&pdir, None, variant.as_ref(), opts, &dir)?
+                    {
+                        let at = spec.parent_step.map_or(BranchPoint::End, BranchPoint::Step);
+                        ShearRun::branch_with(&pdir, at, variant.as_ref(), opts, &dir)?
+                    }
                 }
                 None => {
                     let start_state = store.run_root(&spec.key()).join("initial-state.csv");
@@ -991,6 +1036,7 @@ mod tests {
             wetcell: "0.1.0 abc".into(),
             code_version: "native".into(),
             parent: None,
+            parent_step: None,
             until_steady: None,
             keep_checkpoints: false,
             role: None,
@@ -1023,6 +1069,9 @@ mod tests {
         let mut b = steady_spec(0.04, 200.0);
         b.parent = Some("0123456789abcdef".into());
         assert_ne!(b.key(), a.key());
+        let mut c = b.clone();
+        c.parent_step = Some(738_340);
+        assert_ne!(c.key(), b.key());
         assert_ne!(spec().key(), a.key());
         assert!(!spec().same_run(&a));
     }

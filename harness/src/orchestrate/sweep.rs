@@ -222,6 +222,7 @@ pub fn plan(
                         wetcell: store::wetcell_id_for(code),
                         code_version: version.clone(),
                         parent: None,
+                        parent_step: None,
                         until_steady: None,
                         keep_checkpoints: false,
                         role: None,
