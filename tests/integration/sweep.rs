@@ -953,6 +953,82 @@ fn store_of_branches_keyed_without_their_point_is_moved_to_todays_keys() {
     assert!(again == series, "a moved run was run again");
 }
 
+/// The committed base campaign pooled: the dry sample is the pre-shear and
+/// its 0 nl continuation as one trajectory (its mean is that of both files'
+/// rows over the window), b' is b / (1 + theta/2), and the verdicts carry
+/// their cost.
+#[test]
+fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
+    let out = tempfile::tempdir().unwrap();
+    let base = crate::root().join("reports/paper-settings/base");
+    let o = run(&[
+        "pool".into(),
+        "--campaign".into(),
+        format!("base={}", base.join("campaign.json").display()),
+        "--out".into(),
+        out.path().display().to_string(),
+    ]);
+    let text_out = text(&o);
+    assert!(o.status.success(), "{text_out}");
+    let p: wetcell::analysis::pool::Pool =
+        wetcell::json::from_str(&std::fs::read_to_string(out.path().join("pool.json")).unwrap())
+            .unwrap();
+    assert_eq!(p.samples.len(), 6, "{:?}", p.samples);
+    let dry = p.samples.iter().find(|s| s.volume_nl == 0.0).unwrap();
+    assert_eq!(dry.runs, "pre-shear + branch 0 nl");
+    assert!(dry.window_s[0] < 9.0 && dry.window_s[1] > 26.0, "{dry:?}");
+    // The mean over the window from the two files, read here by hand.
+    let rows = |f: &str| -> Vec<(f64, f64)> {
+        let ts =
+            wetcell::cell::shearcell::read_timeseries(&base.join("timeseries").join(f)).unwrap();
+        ts.t.into_iter().zip(ts.torque_full).collect()
+    };
+    let pre = rows("pre-shear-0nl.csv");
+    let end = pre.last().unwrap().0;
+    let all: Vec<(f64, f64)> = pre
+        .into_iter()
+        .chain(rows("branch-0nl.csv").into_iter().filter(|r| r.0 > end))
+        .filter(|r| r.0 >= dry.window_s[0] && r.0 <= dry.window_s[1])
+        .collect();
+    let mean = all.iter().map(|r| r.1).sum::<f64>() / all.len() as f64;
+    assert!(
+        (mean - dry.torque_nm).abs() <= 1e-12 * mean,
+        "{mean} against {}",
+        dry.torque_nm
+    );
+    let (b, bp) = (&p.coefficients[1], &p.coefficients[2]);
+    assert_eq!((b.name.as_str(), bp.name.as_str()), ("b", "b_prime"));
+    assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
+    assert!(text_out.contains("| T0 [N m] |"), "{text_out}");
+    for c in &p.coefficients {
+        if c.comparison.grow_factor.is_some() {
+            assert!(c.decide_core_h.unwrap() > p.core_h, "{c:?}");
+        }
+    }
+}
+
+#[test]
+fn pool_refuses_a_campaign_of_another_cell() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("s");
+    let o = run(&branch_set_args(&store, "0nl,200nl", &[]));
+    assert!(o.status.success(), "{}", text(&o));
+    let o = run(&[
+        "pool".into(),
+        "--campaign".into(),
+        format!("tiny={}", store.join("campaign/campaign.json").display()),
+        "--out".into(),
+        base.path().join("pool").display().to_string(),
+    ]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("--campaign tiny=") && t.contains("not the paper's"),
+        "{t}"
+    );
+    assert!(!base.path().join("pool/pool.md").exists());
+}
+
 fn spec_json(store: &Path, key: &str) -> serde_json::Value {
     serde_json::from_str(
         &std::fs::read_to_string(store.join("runs").join(key).join("spec.json")).unwrap(),

@@ -11,6 +11,7 @@ pub mod cg;
 pub mod effects;
 pub mod fit;
 pub mod plateau;
+pub mod pool;
 pub mod steady;
 pub mod verdict;
 

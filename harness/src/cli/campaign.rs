@@ -199,22 +199,24 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Run the `campaign`, `effects` command.
+/// `NAME=PATH` of `--base`, `--variant` and `--campaign`.
+fn pair(a: &str, flag: &str) -> Result<(String, PathBuf)> {
+    // The name may hold `=` (a setting), a path rarely does.
+    match a.rsplit_once('=') {
+        Some((n, p)) if !n.trim().is_empty() && !p.trim().is_empty() => {
+            Ok((n.trim().to_string(), PathBuf::from(p.trim())))
+        }
+        _ => anyhow::bail!(
+            "{flag} {a}: expected NAME=PATH (a name for the table, the campaign.json)"
+        ),
+    }
+}
+
+/// Run the `campaign`, `effects`, `pool` command.
 pub(super) fn run(command: Command) -> Result<ExitCode> {
     match command {
         Command::Campaign { args } => campaign_cmd(args),
         Command::Effects { base, variant, out } => {
-            let pair = |a: &str, flag: &str| -> Result<(String, PathBuf)> {
-                // The name may hold `=` (a setting), a path rarely does.
-                match a.rsplit_once('=') {
-                    Some((n, p)) if !n.trim().is_empty() && !p.trim().is_empty() => {
-                        Ok((n.trim().to_string(), PathBuf::from(p.trim())))
-                    }
-                    _ => anyhow::bail!(
-                        "{flag} {a}: expected NAME=PATH (a name for the table, the campaign.json)"
-                    ),
-                }
-            };
             let (bn, bp) = pair(&base, "--base")?;
             let vs = variant
                 .iter()
@@ -222,6 +224,16 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
                 .collect::<Result<Vec<_>>>()?;
             let cmd = std::env::args().collect::<Vec<_>>().join(" ");
             let md = wetcell::orchestrate::campaign::write_effects((&bn, &bp), &vs, &out, &cmd)?;
+            println!("{md}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Pool { campaign, out } => {
+            let cs = campaign
+                .iter()
+                .map(|c| pair(c, "--campaign"))
+                .collect::<Result<Vec<_>>>()?;
+            let cmd = std::env::args().collect::<Vec<_>>().join(" ");
+            let md = wetcell::orchestrate::campaign::write_pool(&cs, &out, &cmd)?;
             println!("{md}");
             Ok(ExitCode::SUCCESS)
         }

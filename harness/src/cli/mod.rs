@@ -126,6 +126,18 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Campaigns of one setting pooled as replicas (each `campaign.json`,
+    /// e.g. other `run.seed` preparations): per volume the steady torques
+    /// pooled, T = T0 + b V_b^(1/3) fitted to all, and T0, b, b' compared
+    /// with the paper, with the compute each verdict needs.
+    Pool {
+        /// A campaign, NAME=PATH of its campaign.json (repeatable).
+        #[arg(long, value_name = "NAME=PATH", required = true)]
+        campaign: Vec<String>,
+        /// Where pool.md and pool.json go.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Prepare and shear for each bridge volume (the prepared state is shared).
     Run {
         /// Profile name or case file.
@@ -524,7 +536,9 @@ fn default_volumes(name: &str) -> Vec<String> {
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         c @ (Command::Prepare { .. } | Command::Shear { .. }) => shear::run(c),
-        c @ (Command::Campaign { .. } | Command::Effects { .. }) => campaign::run(c),
+        c @ (Command::Campaign { .. } | Command::Effects { .. } | Command::Pool { .. }) => {
+            campaign::run(c)
+        }
         c @ (Command::Run { .. } | Command::Reproduce { .. }) => run::run(c),
         c @ Command::Report { .. } => report::run(c),
         c @ (Command::Golden { .. } | Command::Gate { .. }) => gate::run(c),

@@ -500,6 +500,10 @@ pub struct Summary {
     pub cost: Vec<Cost>,
     /// How the cost was projected.
     pub cost_basis: String,
+    /// The case's cell is the paper's ([`crate::report::is_paper_cell`]);
+    /// absent in campaign.json files of before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paper_cell: Option<bool>,
 }
 
 fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
@@ -664,6 +668,9 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
         cost_basis: format!(
             "needed window max(min_n_eff, (s/(P mean))^2) tau_int plus the measured transient, per run from its own latest check (runs without one: the pre-shear's, else s/mean {DEFAULT_CV}, tau {DEFAULT_TAU_S} s, transient {DEFAULT_TRANSIENT_S} s); {wps:.0} wall s per simulated s (median of the runs, 1 thread each, {cores} runs at once here); Slurm: one core per run, all branches at once after the pre-shear"
         ),
+        paper_cell: shearcell::CellInfo::of(&plan.case)
+            .ok()
+            .map(|c| crate::report::is_paper_cell(&c, true)),
     }
 }
 
@@ -910,6 +917,146 @@ pub fn write_effects(
     crate::files::output::write_atomic(
         &out.join("effects.json"),
         serde_json::to_string_pretty(&e)?.as_bytes(),
+    )?;
+    Ok(md)
+}
+
+/// A campaign's steady torques as samples of a pool
+/// ([`crate::analysis::pool`]), from its `campaign.json` and time series
+/// (today's plateau rule, the campaign's thresholds). The dry sample is
+/// the pre-shear and its continuation, the 0 nl branch, as one trajectory
+/// (the branch continues it bit for bit from its end); each wet branch is
+/// a sample of its own. Direct runs (from rest, another protocol) are left
+/// out.
+pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool::Sample>> {
+    use crate::analysis::pool::Sample;
+    let (s, series) = read_with_series(path)?;
+    let of = |role: &str, v: f64| {
+        s.runs
+            .iter()
+            .position(|r| r.role == role && r.volume_nl == v)
+            .and_then(|k| series.iter().find(|(i, _)| *i == k).map(|(_, t)| (k, t)))
+    };
+    let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
+    let mut out = Vec::new();
+    let mut push = |runs: String, r: &RunResult, t: &[f64], x: &[f64], core_s: f64| -> Result<()> {
+        let c = plateau::check(t, x, &s.criteria)
+            .map_err(|e| anyhow::anyhow!("{}: {} {} nl: {e}", path.display(), runs, r.volume_nl))?;
+        out.push(Sample {
+            replica: name.to_string(),
+            runs,
+            volume_nl: r.volume_nl,
+            torque_nm: c.mean,
+            se_nm: c.se,
+            n_eff: c.n_eff,
+            window_s: [c.window_start, c.window_end],
+            steady: c.steady,
+            core_s: if core_s.is_finite() { core_s } else { 0.0 },
+        });
+        Ok(())
+    };
+    let pre = of("pre-shear", 0.0);
+    match (pre, of("branch", 0.0)) {
+        (Some((kp, tp)), Some((kb, tb)))
+            if (s.runs[kb].start_s - s.runs[kp].simulated_s).abs() < 1e-6 =>
+        {
+            let end = tp.t.last().copied().unwrap_or(f64::NEG_INFINITY);
+            let (mut t, mut x) = (tp.t.clone(), tp.torque_full.clone());
+            for (ti, xi) in tb.t.iter().zip(&tb.torque_full) {
+                if *ti > end {
+                    t.push(*ti);
+                    x.push(*xi);
+                }
+            }
+            let core = cost(&s.runs[kp]) + cost(&s.runs[kb]);
+            push("pre-shear + branch 0 nl".into(), &s.runs[kb], &t, &x, core)?;
+        }
+        (_, Some((kb, tb))) => push(
+            "branch".into(),
+            &s.runs[kb],
+            &tb.t,
+            &tb.torque_full,
+            cost(&s.runs[kb]),
+        )?,
+        (Some((kp, tp)), None) => push(
+            "pre-shear".into(),
+            &s.runs[kp],
+            &tp.t,
+            &tp.torque_full,
+            cost(&s.runs[kp]),
+        )?,
+        (None, None) => {}
+    }
+    for (k, t) in &series {
+        let r = &s.runs[*k];
+        if r.role == "branch" && r.volume_nl != 0.0 {
+            push("branch".into(), r, &t.t, &t.torque_full, cost(r))?;
+        }
+    }
+    Ok(out)
+}
+
+/// Pool campaigns of one setting (`NAME`, path of each `campaign.json`) and
+/// compare T0, b and b' with the paper: `pool.md` and `pool.json` in
+/// `out`. Returns the Markdown.
+pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) -> Result<String> {
+    use crate::analysis::pool::{self, Target};
+    let mut samples = Vec::new();
+    let mut unrecorded = Vec::new();
+    for (n, p) in campaigns {
+        match read_summary(p)?.paper_cell {
+            Some(false) => anyhow::bail!(
+                "--campaign {n}={}: its cell is not the paper's (R_i, R_o, R_s or the contact angle differ from reference/paper.toml); nothing to compare with the paper",
+                p.display()
+            ),
+            Some(true) => {}
+            None => unrecorded.push(n.as_str()),
+        }
+        samples.extend(pool_samples(n, p)?);
+    }
+    let paper = crate::reference::paper()?;
+    let target = |name: &str| -> Result<Target> {
+        Ok(Target {
+            value: paper.coefficient(name)?.value,
+            margin: paper.margin(name)?.relative,
+        })
+    };
+    let theta = paper.liquid("contact_angle")?;
+    anyhow::ensure!(
+        theta.unit == "deg",
+        "reference/paper.toml: liquid.contact_angle in {}, expected deg",
+        theta.unit
+    );
+    let p = pool::pool(
+        &samples,
+        target("T0")?,
+        target("b")?,
+        target("b_prime")?,
+        crate::analysis::fit::rupture_factor(theta.value.to_radians()),
+    )
+    .map_err(|e| anyhow::anyhow!("pooling {} campaign(s): {e}", campaigns.len()))?;
+    let md = format!(
+        "# The campaigns pooled against the paper\n\nMade by `{command}`.\n\nCampaigns: {}.{}\n\n{}",
+        campaigns
+            .iter()
+            .map(|(n, p)| format!("{n} (`{}`)", p.display()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if unrecorded.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " The campaign.json of {} is older than the record of its cell: taken as the paper's.",
+                unrecorded.join(", ")
+            )
+        },
+        pool::markdown(&p)
+    );
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::files::output::write_atomic(&out.join("pool.md"), md.as_bytes())?;
+    crate::files::output::write_atomic(
+        &out.join("pool.json"),
+        serde_json::to_string_pretty(&p)?.as_bytes(),
     )?;
     Ok(md)
 }
