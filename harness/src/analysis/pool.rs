@@ -391,7 +391,11 @@ mod tests {
         ];
         let p = pool(&s, target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
         assert!(!p.fit.scaled);
-        assert!((p.coefficients[1].dof - 40.0).abs() < 1e-9, "{}", p.coefficients[1].dof);
+        assert!(
+            (p.coefficients[1].dof - 40.0).abs() < 1e-9,
+            "{}",
+            p.coefficients[1].dof
+        );
         let x = (200e-12f64).cbrt();
         assert!((p.coefficients[1].se - 0.004 * 1.5f64.sqrt() / x).abs() < 1e-9);
     }

@@ -55,6 +55,29 @@ pub struct Options {
     /// (default false: the total stress, as reports before it).
     #[serde(default)]
     pub contact_stress_only: bool,
+    /// How contacts between mobile and wall particles enter the contact
+    /// stress (default: as pairs, the full branch; reports before it).
+    #[serde(default)]
+    pub wall_contacts: WallContacts,
+}
+
+/// How a contact between a mobile particle and a wall particle enters the
+/// coarse-grained contact stress (issue 16: at the bottom 42 % of P comes
+/// from them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallContacts {
+    /// An ordinary pair: f (x) b on the whole branch, to the wall particle's
+    /// centre (inside the wall layer).
+    #[default]
+    Pair,
+    /// A boundary contact (Weinhart et al. 2012): f (x) b carried on the
+    /// mobile particle's part of the branch only, from its centre to the
+    /// contact point (fraction r_m / (r_m + r_w) of the branch), as a
+    /// geometric wall's.
+    MobileSide,
+    /// Left out of the stress.
+    LeftOut,
 }
 
 impl Default for Options {
@@ -68,6 +91,7 @@ impl Default for Options {
             bottom_gap_d: 2.0,
             shear_stress: cg::ShearStress::SqrtJ2,
             contact_stress_only: false,
+            wall_contacts: WallContacts::Pair,
         }
     }
 }
@@ -144,6 +168,20 @@ pub fn variants(base: &Options) -> Vec<(String, Options)> {
         .to_string(),
         o,
     ));
+    for (w, name) in [
+        (WallContacts::Pair, "wall-particle contacts as pairs"),
+        (
+            WallContacts::MobileSide,
+            "wall-particle contacts on the mobile side only",
+        ),
+        (WallContacts::LeftOut, "wall-particle contacts left out"),
+    ] {
+        if w != base.wall_contacts {
+            let mut o = base.clone();
+            o.wall_contacts = w;
+            out.push((name.to_string(), o));
+        }
+    }
     out
 }
 
@@ -428,15 +466,22 @@ pub fn read_torque(dir: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
 
 /// Read snapshot `k` of a run into the coarse-graining input, keeping the
 /// mobile particles and every contact that touches one.
-pub fn read_snapshot(dir: &Path, k: usize, cell: &CellInfo) -> Result<cg::Snapshot> {
+pub fn read_snapshot(
+    dir: &Path,
+    k: usize,
+    cell: &CellInfo,
+    wall: WallContacts,
+) -> Result<cg::Snapshot> {
     let (pp, pc) = snapshot::paths(dir, k as u64);
     let (prows, crows) = snapshot::read(dir, k as u64)?;
     let mut pos: HashMap<i64, ([f64; 3], bool)> = HashMap::new();
+    let mut radius: HashMap<i64, f64> = HashMap::new();
     let mut particles = Vec::new();
     for p in &prows {
         let x = [p.x_m, p.y_m, p.z_m];
         let mobile = p.group == "mobile";
         pos.insert(p.id, (x, mobile));
+        radius.insert(p.id, p.radius_m);
         if mobile {
             let r = p.radius_m;
             particles.push(cg::Particle {
@@ -478,6 +523,27 @@ pub fn read_snapshot(dir: &Path, k: usize, cell: &CellInfo) -> Result<cg::Snapsh
             continue;
         }
         let b = [c.bx_m, c.by_m, c.bz_m];
+        if j >= 0 && mi != mj && wall != WallContacts::Pair {
+            if wall == WallContacts::LeftOut {
+                continue;
+            }
+            // The mobile particle as i of a boundary contact: the force on
+            // it, the branch from its centre to the contact point.
+            let (m, w, sign) = if mi { (i, j, 1.0) } else { (j, i, -1.0) };
+            let (rm, rw) = (radius[&m], radius[&w]);
+            let f = sign * rm / (rm + rw);
+            let xm = pos[&m].0;
+            let bm = [f * b[0], f * b[1], f * b[2]];
+            contacts.push(cg::Contact {
+                id_i: m,
+                id_j: None,
+                point: [xm[0] + bm[0], xm[1] + bm[1], xm[2] + bm[2]],
+                branch: bm,
+                force: [sign * c.fx_N, sign * c.fy_N, sign * c.fz_N],
+                centre_i: xm,
+            });
+            continue;
+        }
         contacts.push(cg::Contact {
             id_i: i,
             id_j: (j >= 0).then_some(j),
@@ -648,7 +714,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
     for k in numbers {
         let tk = k as f64 * cell.snapshot_interval_s;
         if tk + 1e-9 >= st.start_time {
-            snaps.push(read_snapshot(dir, k, &cell)?);
+            snaps.push(read_snapshot(dir, k, &cell, opts.wall_contacts)?);
         }
     }
     let (mut band_res, mut band_error, mut fields, mut band_points, mut band_nodes) =
@@ -1754,6 +1820,97 @@ pub(crate) mod testing {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wall_particle_contacts_enter_as_pairs_on_the_mobile_side_or_not_at_all() {
+        use crate::files::snapshot::{self, ContactRow, ParticleRow};
+        let d = tempfile::tempdir().unwrap();
+        let p = |id: i64, group: &str, r: f64, z: f64| ParticleRow {
+            id,
+            group: group.into(),
+            radius_m: r,
+            x_m: 0.02,
+            y_m: 0.0,
+            z_m: z,
+            vx_m_s: 0.0,
+            vy_m_s: 0.0,
+            vz_m_s: 0.0,
+            wx_rad_s: 0.0,
+            wy_rad_s: 0.0,
+            wz_rad_s: 0.0,
+            t_s: 1.0,
+        };
+        let c = |i: i64, j: i64, fz: f64, bz: f64| ContactRow {
+            id_i: i,
+            id_j: j,
+            cx_m: None,
+            cy_m: None,
+            cz_m: None,
+            nx: None,
+            ny: None,
+            nz: None,
+            fn_N: None,
+            fb_N: None,
+            ftx_N: None,
+            fty_N: None,
+            ftz_N: None,
+            fx_N: 0.0,
+            fy_N: 0.0,
+            fz_N: fz,
+            bx_m: 0.0,
+            by_m: 0.0,
+            bz_m: bz,
+            overlap_m: 0.0,
+            bridge: None,
+        };
+        // Mobile 1 (r 1 mm) on wall particle 2 (r 2 mm) below it, listed
+        // once with the mobile particle as i and once (3 on 4) with the wall
+        // particle as i; 1 and 3 touch each other.
+        let parts = [
+            p(1, "mobile", 1e-3, 0.003),
+            p(2, "inner", 2e-3, 0.0),
+            p(3, "mobile", 1e-3, 0.005),
+            p(4, "inner", 2e-3, 0.008),
+        ];
+        let contacts = [
+            c(1, 2, 1.0, -3e-3),
+            c(4, 3, 2.0, -3e-3),
+            c(1, 3, -0.5, 2e-3),
+        ];
+        snapshot::write(d.path(), 0, &parts, &contacts).unwrap();
+        let cell = CellInfo {
+            inner_radius_m: 0.0147,
+            outer_radius_m: 0.11,
+            split_radius_m: 0.085,
+            fill_height_m: 0.04,
+            sector_deg: 30.0,
+            density_kg_m3: 2000.0,
+            d_mean_m: 2e-3,
+            contact_angle_deg: 20.0,
+            snapshot_interval_s: 1.0,
+        };
+        let read = |w| read_snapshot(d.path(), 0, &cell, w).unwrap().contacts;
+        let pair = read(WallContacts::Pair);
+        assert_eq!(pair.len(), 3);
+        assert_eq!(pair[0].branch[2], -3e-3);
+        let side = read(WallContacts::MobileSide);
+        assert_eq!(side.len(), 3);
+        // 1 on 2: a third of the branch (r_m / (r_m + r_w)), force as is.
+        assert_eq!((side[0].id_i, side[0].id_j), (1, None));
+        assert!((side[0].branch[2] + 1e-3).abs() < 1e-18);
+        assert_eq!(side[0].force[2], 1.0);
+        // 4 on 3: turned round, mobile 3 as i with the force on it.
+        assert_eq!((side[1].id_i, side[1].id_j), (3, None));
+        assert!((side[1].branch[2] - 1e-3).abs() < 1e-18);
+        assert_eq!(side[1].force[2], -2.0);
+        assert_eq!(side[1].centre_i[2], 0.005);
+        // The same dyad sign as the pair: f (x) b = (-2)(1e-3) = 2 x (-3e-3) / 3.
+        assert!((side[1].force[2] * side[1].branch[2] - 2.0 * -3e-3 / 3.0).abs() < 1e-15);
+        assert_eq!(side[2], pair[2]);
+        let out = read(WallContacts::LeftOut);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0], pair[2]);
+    }
 
     #[test]
     fn html_escape_leaves_no_markup_in_text_or_attributes() {
