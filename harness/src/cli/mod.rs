@@ -174,7 +174,8 @@ enum Command {
         band_fraction: f64,
         /// Also fit the laws under other analysis choices (CG width, band
         /// fraction, p_min, window, bottom rows, shear-stress definition,
-        /// kinetic part) and tabulate their effect.
+        /// kinetic part, contacts with wall particles) and tabulate their
+        /// effect.
         #[arg(long)]
         sensitivity: bool,
     },
