@@ -178,6 +178,38 @@ fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
     }
 }
 
+/// LAMMPS has no bridge law: it joins the shear bench (b) at 0 nl
+/// (`--work shear-dry`), where its first steps agree with native's on the
+/// same job, and the wet work is refused with the reason.
+#[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs it and runs these (cargo test -- --include-ignored)"]
+fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, st) = crate::crosscode::tiny360_easo();
+    let state = dir.path().join("state.csv");
+    wetcell::files::state::write(&state, st).unwrap();
+    if let Err(e) = bench::external("lammps", 1).unwrap().version() {
+        panic!("lammps is not installed ({e}): scripts/test.sh installs it");
+    }
+    let p = bench::parity(
+        Work::ShearDry,
+        &state,
+        "lammps",
+        100,
+        &dir.path().join("dry"),
+    )
+    .unwrap();
+    assert!(
+        p.pass,
+        "dx/d {:.2e} (tol {:.0e}), kinetic {:.2e} (tol {:.0e})",
+        p.max_dx_over_d, p.tol_dx, p.max_dx_over_d, p.tol_kinetic
+    );
+    let e = bench::parity(Work::Shear, &state, "lammps", 100, &dir.path().join("wet"))
+        .err()
+        .expect("LAMMPS ran the wet shear bench");
+    assert!(format!("{e:#}").to_lowercase().contains("bridge"), "{e:#}");
+}
+
 /// Regression: YADE's parity failed on the crosscode cell (2.8e-4 diameters
 /// after 200 steps, tolerance 1e-4) because YADE's leapfrog reads a state's
 /// velocities as those half a step before, the native engine as those at

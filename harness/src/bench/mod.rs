@@ -192,6 +192,9 @@ pub enum Work {
     Bed,
     /// (b) The crosscode shear cell with bridges.
     Shear,
+    /// (b) dry: the same cell and state at 0 nl, where every code joins
+    /// (LAMMPS has no bridge law).
+    ShearDry,
 }
 
 impl Work {
@@ -200,6 +203,7 @@ impl Work {
         match self {
             Work::Bed => "(a) settled bed, dry",
             Work::Shear => "(b) crosscode shear cell, wet",
+            Work::ShearDry => "(b) crosscode shear cell, dry",
         }
     }
 }
@@ -300,7 +304,7 @@ pub fn bench_job(spec: &RunSpec) -> Result<Job> {
                 snapshot_every: 0,
             }
         }
-        Work::Shear => {
+        Work::Shear | Work::ShearDry => {
             if !matches!(case.spec.geometry, Geometry::ShearCell(ref c) if c.sector_angle_deg == 360.0)
             {
                 bail!(
@@ -309,12 +313,13 @@ pub fn bench_job(spec: &RunSpec) -> Result<Job> {
                     case.spec.name
                 );
             }
-            let mut job = shearcell::crosscode_job(
-                &case,
-                &st,
-                case.bridge_volume,
-                spec.steps as f64 * case.dt,
-            )?;
+            let volume = if spec.work == Work::ShearDry {
+                0.0
+            } else {
+                case.bridge_volume
+            };
+            let mut job =
+                shearcell::crosscode_job(&case, &st, volume, spec.steps as f64 * case.dt)?;
             job.steps = spec.steps;
             job.snapshot_every = 0;
             job
@@ -1048,7 +1053,7 @@ impl BenchReport {
                     && m.spec.laws == laws
             })
         };
-        for work in [Work::Bed, Work::Shear] {
+        for work in [Work::Bed, Work::Shear, Work::ShearDry] {
             for m in &self.measurements {
                 if m.spec.work != work || m.spec.code == "native" {
                     continue;
@@ -1087,8 +1092,9 @@ pub const PAPER_DURATION_S: f64 = 50.0;
 /// What `wetcell bench` was asked for (its command-line options).
 #[derive(Clone, Debug, clap::Args)]
 pub struct Options {
-    /// Works: bed (a), shear (b).
-    #[arg(long, default_value = "bed,shear", value_delimiter = ',')]
+    /// Works: bed (a), shear (b, wet: the case's 20 nl), shear-dry (b at
+    /// 0 nl, where LAMMPS joins).
+    #[arg(long, default_value = "bed,shear,shear-dry", value_delimiter = ',')]
     pub work: Vec<Work>,
     /// Codes (missing ones are skipped with the reason).
     #[arg(
@@ -1198,10 +1204,10 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                 settled_bed(&o.case, 2, false, Some(&path))?;
                 (path, o.steps)
             }
-            Work::Shear => match &o.shear_state {
+            Work::Shear | Work::ShearDry => match &o.shear_state {
                 Some(p) => (p.clone(), o.shear_steps),
                 None => {
-                    report.skipped.push("(b) shear cell: no --shear-state (make one with `wetcell prepare --profile crosscode --out DIR`, then pass DIR/state.csv)".into());
+                    report.skipped.push(format!("{}: no --shear-state (make one with `wetcell prepare --profile crosscode --out DIR`, then pass DIR/state.csv)", work.label()));
                     continue;
                 }
             },

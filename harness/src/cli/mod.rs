@@ -149,7 +149,7 @@ enum Command {
         /// Output directory: DIR/prepare and DIR/vb-<V>nl (DIR/<code>-vb-<V>nl with --code).
         #[arg(long, default_value = "wetcell-out/run")]
         out: PathBuf,
-        /// Codes, comma separated: native (default) and liggghts. With more
+        /// Codes, comma separated: native (default), liggghts, yade, lammps. With more
         /// than native, every code runs the same job from the same state file
         /// (full 360 degree profiles only, e.g. crosscode-smoke).
         #[arg(long, default_value = "native", value_delimiter = ',')]
