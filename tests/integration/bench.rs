@@ -205,8 +205,7 @@ fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() 
         p.max_dx_over_d, p.tol_dx, p.max_dx_over_d, p.tol_kinetic
     );
     let e = bench::parity(Work::Shear, &state, "lammps", 100, &dir.path().join("wet"))
-        .err()
-        .expect("LAMMPS ran the wet shear bench");
+        .expect_err("LAMMPS ran the wet shear bench");
     assert!(format!("{e:#}").to_lowercase().contains("bridge"), "{e:#}");
 }
 
