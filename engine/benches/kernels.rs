@@ -58,6 +58,8 @@ fn packing(n_side: usize, layers: usize) -> (Config, Vec<ParticleInit>) {
                 friction: 0.01,
                 limit: CoulombLimit::Total,
                 normal_in_limit: Default::default(),
+                velocity_lever: Default::default(),
+                wall_torque_lever: Default::default(),
             },
             bridge: BridgeLaw::None,
         },

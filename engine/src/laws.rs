@@ -100,6 +100,31 @@ pub enum NormalInLimit {
     Magnitude,
 }
 
+/// Which lever arm a tangential contact takes from a particle's centre.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Lever {
+    /// The contact point, `r - delta/2` (the centre of the overlap):
+    /// MercuryDPM, LIGGGHTS, YADE.
+    #[default]
+    ContactPoint,
+    /// The full radius `r` (LAMMPS 2021: `pair_style granular` for the
+    /// relative tangential velocity, `fix wall/gran` for the wall's
+    /// velocity and torque).
+    Radius,
+}
+
+impl Lever {
+    /// The lever arm of a particle of radius `r` in a contact of overlap
+    /// `delta`, given `contact = r - delta/2`.
+    #[inline(always)]
+    pub fn arm(self, r: f64, contact: f64) -> f64 {
+        match self {
+            Lever::ContactPoint => contact,
+            Lever::Radius => r,
+        }
+    }
+}
+
 /// Linear tangential spring with history plus dashpot, with a Coulomb limit
 /// (PARAMETERS.md, "tangential"; the paper's group's drivers):
 ///
@@ -126,6 +151,12 @@ pub struct TangentialLaw {
     pub limit: CoulombLimit,
     /// Which normal force sets the limit.
     pub normal_in_limit: NormalInLimit,
+    /// The lever arm of the relative tangential velocity at the contact,
+    /// `v_j - v_i - (l_i w_i + l_j w_j) x n`, of particle and wall contacts.
+    pub velocity_lever: Lever,
+    /// The lever arm of a wall contact's torque on the particle, `l n x f_t`
+    /// (a particle pair's torque is always about the contact point).
+    pub wall_torque_lever: Lever,
 }
 
 impl TangentialLaw {
@@ -758,6 +789,8 @@ mod tests {
         let law = TangentialLaw {
             limit: CoulombLimit::Total,
             normal_in_limit: NormalInLimit::Repulsive,
+            velocity_lever: Default::default(),
+            wall_torque_lever: Default::default(),
             stiffness: 34.29,
             damping: 0.0,
             friction: 1e9,
@@ -926,6 +959,8 @@ mod tests {
         let law = TangentialLaw {
             limit: CoulombLimit::Total,
             normal_in_limit: NormalInLimit::Repulsive,
+            velocity_lever: Default::default(),
+            wall_torque_lever: Default::default(),
             stiffness: 100.0,
             damping: 0.0,
             friction: 0.5,
@@ -943,6 +978,8 @@ mod tests {
         let law = TangentialLaw {
             limit: CoulombLimit::Total,
             normal_in_limit: NormalInLimit::Magnitude,
+            velocity_lever: Default::default(),
+            wall_torque_lever: Default::default(),
             stiffness: 100.0,
             damping: 0.0,
             friction: 0.5,
@@ -954,6 +991,8 @@ mod tests {
         assert!((xi.length() - 0.5 / 100.0).abs() < 1e-15, "{xi:?}");
         let repulsive = TangentialLaw {
             normal_in_limit: NormalInLimit::Repulsive,
+            velocity_lever: Default::default(),
+            wall_torque_lever: Default::default(),
             ..law
         };
         for f_n in [0.3, 2.0] {

@@ -22,7 +22,7 @@ pub use domain::{Boundary, Transform};
 pub use glam::DVec3;
 pub use laws::{
     BridgeConstants, BridgeLaw, BridgeRadius, ContactLaws, CoulombLimit, EasoCoefficients, EasoLaw,
-    NormalInLimit, NormalLaw, PreparedBridge, TangentialLaw, WillettLaw, WillettYadeLaw,
+    Lever, NormalInLimit, NormalLaw, PreparedBridge, TangentialLaw, WillettLaw, WillettYadeLaw,
 };
 pub use particles::{Motion, ParticleInit, Particles};
 pub use sim::{

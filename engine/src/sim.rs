@@ -608,7 +608,12 @@ impl Lanes {
                     let t = &ctx.images[self.img[l] as usize];
                     (t.rotate(ctx.vel[j]), t.rotate(ctx.spin[j]))
                 };
-                vj - ctx.vel[i] - (self.a_i[l] * ctx.spin[i] + self.a_j[l] * wj).cross(self.nrm[l])
+                let lever = ctx.laws.tangential.velocity_lever;
+                let (li, lj) = (
+                    lever.arm(self.ri[l], self.a_i[l]),
+                    lever.arm(self.rj[l], self.a_j[l]),
+                );
+                vj - ctx.vel[i] - (li * ctx.spin[i] + lj * wj).cross(self.nrm[l])
             } else {
                 DVec3::ZERO
             };
@@ -1335,7 +1340,8 @@ impl Simulation {
                         }
                         let n = -normal;
                         let a_i = r - 0.5 * delta;
-                        let vrel = -p.vel[i] - (a_i * p.spin[i]).cross(n);
+                        let t = &laws.tangential;
+                        let vrel = -p.vel[i] - (t.velocity_lever.arm(r, a_i) * p.spin[i]).cross(n);
                         let g = Geometry {
                             n,
                             delta,
@@ -1353,7 +1359,7 @@ impl Simulation {
                             dt_hist,
                         );
                         fs[ii] += out.force;
-                        ts[ii] += a_i * n.cross(out.ft);
+                        ts[ii] += t.wall_torque_lever.arm(r, a_i) * n.cross(out.ft);
                         if record {
                             local.push(ContactRecord {
                                 i: i as u32,
@@ -1548,6 +1554,8 @@ mod tests {
                     friction: 0.3,
                     limit: CoulombLimit::Total,
                     normal_in_limit: Default::default(),
+                    velocity_lever: Default::default(),
+                    wall_torque_lever: Default::default(),
                 },
                 bridge: BridgeLaw::Willett(WillettLaw {
                     surface_tension: 0.02,

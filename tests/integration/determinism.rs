@@ -72,6 +72,8 @@ pub fn wet_sector(threads: usize) -> Simulation {
                 friction: 0.3,
                 limit: CoulombLimit::Total,
                 normal_in_limit: Default::default(),
+                velocity_lever: Default::default(),
+                wall_torque_lever: Default::default(),
             },
             bridge: BridgeLaw::Willett(WillettLaw {
                 surface_tension: 0.02,

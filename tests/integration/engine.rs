@@ -170,6 +170,8 @@ fn frictionless(
                 friction: 0.0,
                 limit: CoulombLimit::Total,
                 normal_in_limit: Default::default(),
+                velocity_lever: Default::default(),
+                wall_torque_lever: Default::default(),
             },
             bridge: BridgeLaw::None,
         },

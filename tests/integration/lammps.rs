@@ -50,6 +50,72 @@ fn lammps_oblique_impacts_and_the_elastic_case_pass_as_native_does() {
     }
 }
 
+/// LAMMPS' levers (issue 19, item 2): its relative tangential velocity
+/// takes the full radii and its wall torque the full radius. Native with
+/// the same levers (`velocity_lever = "radius"`, `wall_torque_lever =
+/// "radius"`, part of `laws = lammps`) follows LAMMPS' trajectory on every
+/// oblique impact to round-off; with native's own levers (the contact
+/// point) the spins part by orders of magnitude more.
+#[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
+fn native_with_lammps_levers_follows_lammps_on_the_oblique_impacts() {
+    let l = lammps();
+    use wetcell::case::{CoulombLimitSpec, LeverSpec, NormalInLimitSpec};
+    let mut cases = 0;
+    for mc in micro::cases()
+        .iter()
+        .filter(|m| m.name().starts_with("oblique"))
+    {
+        // The case with LAMMPS' laws, set in its case file's fields.
+        let with = |lever: LeverSpec| {
+            let mut m = mc.clone();
+            let t = &mut m.case.spec.contact.tangential;
+            t.coulomb_limit = CoulombLimitSpec::Total;
+            t.normal_in_limit = NormalInLimitSpec::Magnitude;
+            t.velocity_lever = lever;
+            t.wall_torque_lever = lever;
+            m
+        };
+        let (m, own) = (with(LeverSpec::Radius), with(LeverSpec::ContactPoint));
+        let a = micro::run_native(&m).unwrap();
+        let c = micro::run_native(&own).unwrap();
+        let b = run_job(&l, &micro::job(&m), None)
+            .unwrap()
+            .outputs
+            .trajectory
+            .unwrap();
+        assert_eq!(a.t.len(), b.t.len(), "{}", mc.name());
+        // Largest spin and velocity differences over the run, relative to
+        // the largest spin and speed.
+        let diff = |x: &wetcell_adapters::Trajectory, y: &wetcell_adapters::Trajectory| {
+            let (mut ds, mut dv, mut s, mut v) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            for k in 0..x.t.len() {
+                for p in 0..x.spin[k].len() {
+                    ds = ds.max((x.spin[k][p] - y.spin[k][p]).length());
+                    dv = dv.max((x.vel[k][p] - y.vel[k][p]).length());
+                    s = s.max(y.spin[k][p].length());
+                    v = v.max(y.vel[k][p].length());
+                }
+            }
+            (ds / s.max(1e-300), dv / v)
+        };
+        let (ms, mv) = diff(&a, &b);
+        let (os, _) = diff(&c, &b);
+        eprintln!(
+            "{}: LAMMPS' levers: spin {ms:.1e}, velocity {mv:.1e}; native's levers: spin {os:.1e}",
+            mc.name()
+        );
+        assert!(ms < 1e-9 && mv < 1e-9, "{}: {ms:e} {mv:e}", mc.name());
+        assert!(
+            os > 100.0 * ms.max(1e-12),
+            "{}: {os:e} against {ms:e}",
+            mc.name()
+        );
+        cases += 1;
+    }
+    assert!(cases >= 8, "{cases} oblique cases");
+}
+
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn cases_lammps_cannot_express_are_skipped_with_the_reason() {
@@ -192,13 +258,13 @@ fn lammps_refuses_laws_it_does_not_have_naming_the_setting() {
 
 /// Native with LAMMPS' laws and LAMMPS on the tiny 360 degree cell, dry,
 /// 60 steps, torques and angular momentum at every step and a snapshot at
-/// the end. The laws are the same except for two differences of order
-/// delta/r that native does not reproduce (adapters/lammps/RESEARCH.md):
-/// LAMMPS' relative tangential velocity takes the full radii (native: the
-/// contact point, r - delta/2) and it rescales the projected tangential
-/// spring to its old length. Over 60 steps the torques agree to 1e-4 of the
-/// largest (measured 2.4e-6), and the torque balance holds in each code
-/// to rounding.
+/// the end. The laws are the same, LAMMPS' levers included (its relative
+/// tangential velocity takes the full radii: `velocity_lever = "radius"`),
+/// except that LAMMPS rescales the projected tangential spring to its old
+/// length, second order in the rotation per step
+/// (adapters/lammps/RESEARCH.md). Over 60 steps the torques agree to 1e-9
+/// of the largest (measured 5.7e-13; 2.4e-6 before native had the levers),
+/// and the torque balance holds in each code to rounding.
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
@@ -225,7 +291,9 @@ fn native_with_lammps_laws_and_lammps_shear_a_dry_cell_step_by_step() {
         }
     }
     eprintln!("largest torque difference / largest torque over 60 steps: {worst:e}");
-    assert!(worst < 1e-4, "{worst:e}");
+    // With LAMMPS' levers (part of its laws) the two follow each other to
+    // round-off: measured 5.7e-13 (2.4e-6 before native had them).
+    assert!(worst < 1e-9, "{worst:e}");
     for (name, t) in [("native", &ta), ("lammps", &tb)] {
         let e = crate::crosscode::verlet_balance_error(t, c.dt);
         eprintln!("{name}: largest relative violation of the torque balance {e:e}");

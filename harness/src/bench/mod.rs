@@ -638,11 +638,9 @@ pub struct Parity {
 /// and integrates a leapfrog in another order, so it gets wider bounds.
 pub fn parity_tolerances(code: &str) -> (f64, f64) {
     match code {
-        // LAMMPS runs the same laws, but its relative tangential velocity
-        // takes the full radii and its wall torque the full radius (native:
-        // the contact point, r - delta/2): differences of order delta/r.
-        "liggghts" => (1e-6, 1e-3),
-        "lammps" => (1e-5, 1e-3),
+        // LAMMPS runs the same laws, its levers included (the full radii:
+        // `laws = lammps` sets them natively).
+        "liggghts" | "lammps" => (1e-6, 1e-3),
         _ => (1e-4, 5e-2),
     }
 }

@@ -219,6 +219,35 @@ pub struct TangentialSpec {
     /// contact pulled by its dashpot keeps friction: LAMMPS).
     #[serde(default)]
     pub normal_in_limit: NormalInLimitSpec,
+    /// The lever arm of the relative tangential velocity at a contact:
+    /// `contact_point` (r - delta/2, the default: MercuryDPM, LIGGGHTS,
+    /// YADE) or `radius` (the full radii: LAMMPS' pair granular and wall).
+    #[serde(default)]
+    pub velocity_lever: LeverSpec,
+    /// The lever arm of a wall contact's torque on the particle:
+    /// `contact_point` (the default) or `radius` (LAMMPS' fix wall/gran).
+    #[serde(default)]
+    pub wall_torque_lever: LeverSpec,
+}
+
+/// A lever arm from a particle's centre.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LeverSpec {
+    /// The contact point, r - delta/2.
+    #[default]
+    ContactPoint,
+    /// The full radius r (LAMMPS 2021).
+    Radius,
+}
+
+impl LeverSpec {
+    fn engine(self) -> wetcell_engine::Lever {
+        match self {
+            LeverSpec::ContactPoint => wetcell_engine::Lever::ContactPoint,
+            LeverSpec::Radius => wetcell_engine::Lever::Radius,
+        }
+    }
 }
 
 /// Which normal force sets the Coulomb limit.
@@ -1296,6 +1325,8 @@ impl Case {
                     NormalInLimitSpec::Repulsive => wetcell_engine::NormalInLimit::Repulsive,
                     NormalInLimitSpec::Magnitude => wetcell_engine::NormalInLimit::Magnitude,
                 },
+                velocity_lever: c.tangential.velocity_lever.engine(),
+                wall_torque_lever: c.tangential.wall_torque_lever.engine(),
             },
             bridge: match &c.bridge {
                 BridgeSpec::None => wetcell_engine::BridgeLaw::None,
@@ -1472,6 +1503,20 @@ impl Case {
                 "normal_in_limit",
                 "\"magnitude\"",
                 "the limit from |f_n| (LAMMPS), not max(f_n, 0)",
+            );
+        }
+        if c.tangential.velocity_lever == LeverSpec::Radius {
+            w.kv(
+                "velocity_lever",
+                "\"radius\"",
+                "relative tangential velocity with the full radii (LAMMPS), not r - delta/2",
+            );
+        }
+        if c.tangential.wall_torque_lever == LeverSpec::Radius {
+            w.kv(
+                "wall_torque_lever",
+                "\"radius\"",
+                "wall torque with the full radius (LAMMPS' fix wall/gran), not r - delta/2",
             );
         }
         w.table("contact.bridge");

@@ -19,7 +19,7 @@ pub mod native;
 
 use std::fmt;
 use wetcell_adapters::{Code, Job};
-use wetcell_engine::{BridgeLaw, CoulombLimit, NormalInLimit};
+use wetcell_engine::{BridgeLaw, CoulombLimit, Lever, NormalInLimit};
 
 /// A code wetcell can run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -272,13 +272,18 @@ pub fn yade_parity(job: &Job) -> Job {
 /// bounds spring plus dashpot ([`CoulombLimit::Total`]) and is taken from
 /// the magnitude of the total normal force ([`NormalInLimit::Magnitude`]),
 /// so that a contact pulled by its dashpot at the end of an impact still
-/// has friction. Everything else (a dry job; LAMMPS has no capillary law)
-/// is unchanged.
+/// has friction; the relative tangential velocity takes the full radii
+/// and a wall contact's torque the full radius ([`Lever::Radius`]), where
+/// a pair's torque stays about the contact point
+/// (`adapters/lammps/RESEARCH.md`, section 3). Everything else (a dry job;
+/// LAMMPS has no capillary law) is unchanged.
 pub fn lammps_parity(job: &Job) -> Job {
     let mut j = job.clone();
     let t = &mut j.config.laws.tangential;
     t.limit = CoulombLimit::Total;
     t.normal_in_limit = NormalInLimit::Magnitude;
+    t.velocity_lever = Lever::Radius;
+    t.wall_torque_lever = Lever::Radius;
     j.name = format!("{} (lammps laws)", job.name);
     j
 }

@@ -156,6 +156,8 @@ fn spec(
                 friction: tangential.2,
                 coulomb_limit: Default::default(),
                 normal_in_limit: Default::default(),
+                velocity_lever: Default::default(),
+                wall_torque_lever: Default::default(),
             },
             bridge,
         },
