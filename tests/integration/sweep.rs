@@ -961,10 +961,13 @@ fn store_of_branches_keyed_without_their_point_is_moved_to_todays_keys() {
 fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     let out = tempfile::tempdir().unwrap();
     let base = crate::root().join("reports/paper-settings/base");
+    // Given twice, the second copy's runs are the first's: they enter once.
     let o = run(&[
         "pool".into(),
         "--campaign".into(),
         format!("base={}", base.join("campaign.json").display()),
+        "--campaign".into(),
+        format!("again={}", base.join("campaign.json").display()),
         "--out".into(),
         out.path().display().to_string(),
     ]);
@@ -1000,6 +1003,10 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     assert_eq!((b.name.as_str(), bp.name.as_str()), ("b", "b_prime"));
     assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
     assert!(text_out.contains("| T0 [N m] |"), "{text_out}");
+    assert!(
+        text_out.contains("Left out, their runs entered already: again pre-shear + branch 0 nl"),
+        "{text_out}"
+    );
     for c in &p.coefficients {
         if c.comparison.grow_factor.is_some() {
             assert!(c.decide_core_h.unwrap() > p.core_h, "{c:?}");

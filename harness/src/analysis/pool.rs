@@ -41,6 +41,10 @@ pub struct Sample {
     pub replica: String,
     /// Which runs it is (`pre-shear + branch 0 nl`, `branch`).
     pub runs: String,
+    /// Their store keys: a run two campaigns share (one pre-shear) enters
+    /// once.
+    #[serde(default)]
+    pub keys: Vec<String>,
     /// Bridge volume, nl.
     pub volume_nl: f64,
     /// Mean torque over the steady window, N m.
@@ -330,6 +334,7 @@ mod tests {
         Sample {
             replica: "r".into(),
             runs: "branch".into(),
+            keys: Vec::new(),
             volume_nl: v,
             torque_nm: t,
             se_nm: se,

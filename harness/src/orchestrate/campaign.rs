@@ -939,12 +939,19 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
     };
     let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
     let mut out = Vec::new();
-    let mut push = |runs: String, r: &RunResult, t: &[f64], x: &[f64], core_s: f64| -> Result<()> {
+    let mut push = |runs: String,
+                    keys: Vec<String>,
+                    r: &RunResult,
+                    t: &[f64],
+                    x: &[f64],
+                    core_s: f64|
+     -> Result<()> {
         let c = plateau::check(t, x, &s.criteria)
             .map_err(|e| anyhow::anyhow!("{}: {} {} nl: {e}", path.display(), runs, r.volume_nl))?;
         out.push(Sample {
             replica: name.to_string(),
             runs,
+            keys,
             volume_nl: r.volume_nl,
             torque_nm: c.mean,
             se_nm: c.se,
@@ -969,10 +976,19 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
                 }
             }
             let core = cost(&s.runs[kp]) + cost(&s.runs[kb]);
-            push("pre-shear + branch 0 nl".into(), &s.runs[kb], &t, &x, core)?;
+            let keys = vec![s.runs[kp].key.clone(), s.runs[kb].key.clone()];
+            push(
+                "pre-shear + branch 0 nl".into(),
+                keys,
+                &s.runs[kb],
+                &t,
+                &x,
+                core,
+            )?;
         }
         (_, Some((kb, tb))) => push(
             "branch".into(),
+            vec![s.runs[kb].key.clone()],
             &s.runs[kb],
             &tb.t,
             &tb.torque_full,
@@ -980,6 +996,7 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
         )?,
         (Some((kp, tp)), None) => push(
             "pre-shear".into(),
+            vec![s.runs[kp].key.clone()],
             &s.runs[kp],
             &tp.t,
             &tp.torque_full,
@@ -990,7 +1007,14 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
     for (k, t) in &series {
         let r = &s.runs[*k];
         if r.role == "branch" && r.volume_nl != 0.0 {
-            push("branch".into(), r, &t.t, &t.torque_full, cost(r))?;
+            push(
+                "branch".into(),
+                vec![r.key.clone()],
+                r,
+                &t.t,
+                &t.torque_full,
+                cost(r),
+            )?;
         }
     }
     Ok(out)
@@ -1003,6 +1027,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     use crate::analysis::pool::{self, Target};
     let mut samples = Vec::new();
     let mut unrecorded = Vec::new();
+    let mut shared = Vec::new();
     for (n, p) in campaigns {
         match read_summary(p)?.paper_cell {
             Some(false) => anyhow::bail!(
@@ -1012,7 +1037,23 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             Some(true) => {}
             None => unrecorded.push(n.as_str()),
         }
-        samples.extend(pool_samples(n, p)?);
+        for x in pool_samples(n, p)? {
+            // A run an earlier campaign brought already (one pre-shear in
+            // two campaigns of a store) enters once.
+            match samples.iter().find(|s: &&crate::analysis::pool::Sample| {
+                s.keys.iter().any(|k| x.keys.contains(k))
+            }) {
+                Some(s) => shared.push(format!(
+                    "{} {} ({} nl, {}) is also in {}",
+                    x.replica,
+                    x.runs,
+                    x.volume_nl,
+                    x.keys.join("+"),
+                    s.replica
+                )),
+                None => samples.push(x),
+            }
+        }
     }
     let paper = crate::reference::paper()?;
     let target = |name: &str| -> Result<Target> {
@@ -1048,6 +1089,13 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             format!(
                 " The campaign.json of {} is older than the record of its cell: taken as the paper's.",
                 unrecorded.join(", ")
+            )
+        } + &if shared.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Left out, their runs entered already: {}.",
+                shared.join("; ")
             )
         },
         pool::markdown(&p)
