@@ -570,6 +570,70 @@ fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the
     assert!(logs.len() >= 5, "prepare + 3 + 1 task logs: {logs:?}");
 }
 
+/// LAMMPS under the Slurm executor: the dry run of a 360 degree cell and
+/// native's twin with LAMMPS' laws are submitted as array tasks, run by
+/// `store exec` on the node, and end done with their summaries.
+#[test]
+#[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
+fn slurm_sweep_runs_lammps_beside_native() {
+    crate::crosscode::installed(wetcell_adapters::lammps::Lammps::default());
+    if !slurm_up() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let case = d.path().join("tiny360.toml");
+    std::fs::write(&case, crate::crosscode::tiny360_text("easo")).unwrap();
+    let store = d.path().join("store");
+    let args: Vec<String> = [
+        "sweep",
+        "--profile",
+        &case.display().to_string(),
+        "--codes",
+        "native,lammps",
+        "--vb",
+        "0nl",
+        "--duration",
+        "0.05",
+        "--store",
+        &store.display().to_string(),
+        "--executor",
+        "slurm",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let o = run(&args);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("as Slurm job array"), "{t}");
+    let rows = ls(&store);
+    assert_eq!(
+        rows.len(),
+        3,
+        "native profile, native and LAMMPS with LAMMPS' laws: {rows:?}"
+    );
+    assert!(
+        rows.iter().all(|r| r.1.starts_with("done")),
+        "{rows:?}\n{t}"
+    );
+    let codes: Vec<String> = run_dirs(&store)
+        .iter()
+        .map(|(_, d)| {
+            let s = wetcell::orchestrate::store::read_summary(d).unwrap();
+            assert!(s.torque_mean_nm.is_finite(), "{s:?}");
+            format!("{} {}", s.code, s.laws.unwrap_or_default())
+        })
+        .collect();
+    assert!(codes.contains(&"lammps lammps".to_string()), "{codes:?}");
+    // The LAMMPS task ran under Slurm: its task log is there.
+    let logs: Vec<_> = std::fs::read_dir(store.join("slurm"))
+        .unwrap()
+        .flat_map(|b| std::fs::read_dir(b.unwrap().path().join("logs")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(logs.len() >= 3, "prepare and task logs: {logs:?}");
+}
+
 #[test]
 fn nightly_records_each_night_once_and_fails_when_the_newest_night_leaves_its_band() {
     let d = tempfile::tempdir().unwrap();
@@ -1012,6 +1076,43 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
             assert!(c.decide_core_h.unwrap() > p.core_h, "{c:?}");
         }
     }
+}
+
+/// Regression: a branch that had written only its header when the campaign
+/// was read (seed 2's 200 nl branch, committed so) made the whole pool fail
+/// with the plateau rule's "too few samples". It is listed, not steady, with
+/// the reason, and the fit goes on without it.
+#[test]
+fn pool_lists_a_branch_too_short_to_check_instead_of_failing() {
+    let out = tempfile::tempdir().unwrap();
+    let base = crate::root().join("reports/paper-settings/base/campaign.json");
+    let seed2 = crate::root().join("reports/paper-verdict/seed2/campaign.json");
+    let o = run(&[
+        "pool".into(),
+        "--campaign".into(),
+        format!("base={}", base.display()),
+        "--campaign".into(),
+        format!("seed2={}", seed2.display()),
+        "--out".into(),
+        out.path().display().to_string(),
+    ]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    let p: wetcell::analysis::pool::Pool =
+        wetcell::json::from_str(&std::fs::read_to_string(out.path().join("pool.json")).unwrap())
+            .unwrap();
+    let short = p
+        .samples
+        .iter()
+        .find(|s| s.replica == "seed2" && s.volume_nl == 200.0)
+        .expect("seed 2's 200 nl branch is listed");
+    assert!(!short.steady, "{short:?}");
+    assert!(short.runs.contains("no check"), "{short:?}");
+    assert!(t.contains("no check"), "{t}");
+    assert!(p
+        .samples
+        .iter()
+        .any(|s| s.replica == "seed2" && s.volume_nl == 0.0));
 }
 
 #[test]

@@ -1,0 +1,39 @@
+#!/bin/bash
+# Writes pool.md and pool.json of this folder (or $OUT): the verdicts of T0,
+# b and b' of the paper profile pooled over every replica of the paper
+# campaign whose campaign.json is committed here (issue 16, item 4). Nothing
+# is run and no store is needed: `pool` reads the committed campaign.json
+# files and the time series beside them.
+#
+# The replicas (all with the paper profile's defaults):
+#   seed 1      reports/paper-settings/base (session 11: pre-shear, branches
+#               from 9 s at 0 to 200 nl)
+#   seed 1'     seed1-200nl-from-10s (session 12: the same pre-shear key,
+#               run again to 10 s on a new machine, a 200 nl branch from 10 s;
+#               the pre-shear is the same run as seed 1's and enters once)
+#   seed N      seedN (run.seed = N: its own preparation, pre-shear, branches)
+#
+# A replica's campaign.json is written from its store, while the store
+# exists (stores do not outlive a session's machine), with the command that
+# ran it plus --status, for example
+#   wetcell campaign --profile paper --set run.seed=3 --store /work/stores/seed3 \
+#     --vb 200nl --precision 0.02 --pre-precision 0.05 --status --out $O/seed3
+# STATUS="3 4" does that first for those seeds from /work/stores/seedN.
+set -e
+cd "$(dirname "$0")/../.."
+W=${WETCELL:-target/release/wetcell}
+O=${OUT:-reports/paper-verdict}
+for s in ${STATUS:-}; do
+  $W campaign --profile paper --set run.seed=$s --store /work/stores/seed$s \
+    --vb 200nl --precision 0.02 --pre-precision 0.05 --status --out "$O/seed$s"
+  rm -rf "$O/seed$s/report"
+done
+args=(--campaign "seed 1 (session 11, branches from 9 s)=reports/paper-settings/base/campaign.json")
+[ -f "$O/seed1-200nl-from-10s/campaign.json" ] &&
+  args+=(--campaign "seed 1, 200 nl from 10 s=$O/seed1-200nl-from-10s/campaign.json")
+for f in "$O"/seed[0-9]*/campaign.json; do
+  n=$(basename "$(dirname "$f")")
+  case $n in *-*) continue ;; esac
+  args+=(--campaign "seed ${n#seed}=$f")
+done
+$W pool "${args[@]}" --out "$O"
