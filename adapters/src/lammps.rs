@@ -67,6 +67,14 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
     let l = &c.laws;
+    // A sector first: it is why a shear cell cannot run here at all (its
+    // backing walls would be refused too).
+    if matches!(c.boundary, Boundary::Sector { n } if n > 1) {
+        return Err(unsupported(
+            job,
+            "periodic boundaries: LAMMPS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
+        ));
+    }
     planes(job)?;
     if l.bridge.wet() {
         return Err(unsupported(

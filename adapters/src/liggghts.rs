@@ -73,6 +73,14 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 /// Check that LIGGGHTS can express the job.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
+    // A sector first: it is why a shear cell cannot run here at all (its
+    // backing walls would be refused too).
+    if matches!(c.boundary, Boundary::Sector { n } if n > 1) {
+        return Err(unsupported(
+            job,
+            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
+        ));
+    }
     planes(job)?;
     if !c.walls.is_empty() && c.laws.bridge.wet() {
         return Err(unsupported(

@@ -13,7 +13,12 @@ pub const COMMIT: &str = env!("WETCELL_COMMIT");
 /// a campaign of many hours survives them. The integration test
 /// `physics_version_pins_the_bits` holds the digest of a reference run and
 /// fails when the bits change without a bump here.
-pub const PHYSICS_VERSION: &str = "1";
+///
+/// History: 1, the first; 2, a 360 degree cell's native shear run has no
+/// backing walls and has the common box (the job every code runs), so that
+/// `run`, `sweep` and `store exec` give the same native numbers (sector
+/// cells, the smoke and paper profiles among them, are unchanged).
+pub const PHYSICS_VERSION: &str = "2";
 
 pub mod analysis;
 pub mod bench;
@@ -27,5 +32,6 @@ pub mod micro;
 pub mod orchestrate;
 pub mod reference;
 pub mod report;
+pub mod run;
 pub mod stats;
 pub mod units;

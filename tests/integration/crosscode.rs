@@ -69,8 +69,9 @@ pub fn verlet_balance_error(t: &TorqueTable, dt: f64) -> f64 {
 }
 
 /// Mean full-cell torques of two runs agree within `k` combined standard
-/// errors `sqrt(se_a^2 + se_b^2)` (each from block averaging, Flyvbjerg and
-/// Petersen 1989, over the second half); prints both.
+/// errors `sqrt(se_a^2 + se_b^2)` (each over the steady window by MSER-5,
+/// the larger of the Flyvbjerg-Petersen block and autocorrelation errors:
+/// [`wetcell::cell::shearcell::TorqueEstimate`]); prints both.
 pub fn assert_torques_agree(
     label: &str,
     names: (&str, &str),
@@ -78,9 +79,14 @@ pub fn assert_torques_agree(
     b: &TorqueTable,
     k: f64,
 ) {
-    let sector = 2.0 * std::f64::consts::PI;
-    let (ma, sa, _) = wetcell::cell::shearcell::full_torque_stats(a, sector);
-    let (mb, sb, _) = wetcell::cell::shearcell::full_torque_stats(b, sector);
+    // The one torque estimator of every run summary and report.
+    let est = |t: &TorqueTable| {
+        let full: Vec<f64> = t.values.iter().map(|row| -row[0] + row[1]).collect();
+        let e = wetcell::cell::shearcell::TorqueEstimate::of(&t.t, &full);
+        (e.mean, e.se)
+    };
+    let (ma, sa) = est(a);
+    let (mb, sb) = est(b);
     let allowed = k * (sa * sa + sb * sb).sqrt();
     eprintln!(
         "{label}: {} {ma:e} +- {sa:e} N m, {} {mb:e} +- {sb:e} N m, difference {:e}, allowed {allowed:e}",

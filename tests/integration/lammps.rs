@@ -382,3 +382,58 @@ fn torque_rows_with_a_repeated_step_are_refused() {
         assert!(e.contains("steps must increase"), "{name}: {e}");
     }
 }
+
+/// `wetcell micro --code all` (issue 19): the table has a LAMMPS column
+/// beside native, LIGGGHTS and YADE, every LAMMPS row of the oblique
+/// impacts passes to the native tolerances, and a capillary case is
+/// skipped on LAMMPS with the reason.
+#[test]
+#[ignore = "needs LIGGGHTS, YADE and LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
+fn micro_code_all_gives_lammps_a_column_and_skips_its_capillary_cases() {
+    lammps();
+    let exe = env!("CARGO_BIN_EXE_wetcell");
+    let d = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(exe)
+        .args(["micro", "--code", "all", "--case", "oblique-t4", "--out"])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let t = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "{t}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let header = t.lines().find(|l| l.starts_with("case")).expect("a table");
+    for c in ["native", "liggghts", "yade", "lammps"] {
+        assert!(header.contains(c), "{header}");
+    }
+    assert!(t.contains(" 0 failed"), "{t}");
+    let mut rd = csv::Reader::from_path(d.path().join("micro.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    let lammps_rows: Vec<_> = rows.iter().filter(|r| &r[1] == "lammps").collect();
+    // Four oblique cases, each with its measured quantities.
+    assert!(lammps_rows.len() >= 4, "{rows:?}");
+    assert!(
+        lammps_rows.iter().all(|r| &r[8] == "true"),
+        "{lammps_rows:?}"
+    );
+    let o = std::process::Command::new(exe)
+        .args([
+            "micro",
+            "--code",
+            "all",
+            "--case",
+            "pulloff-easo-20nl",
+            "--out",
+        ])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let t = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{t}");
+    assert!(
+        t.contains("skipped pulloff-easo-20nl on lammps: LAMMPS has no liquid bridge law"),
+        "{t}"
+    );
+}

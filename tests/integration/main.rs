@@ -11,6 +11,7 @@ mod lammps;
 mod liggghts;
 mod micro;
 mod output_corpus;
+mod runner;
 mod shearcell;
 mod sweep;
 mod yade;

@@ -638,7 +638,7 @@ fn wall_time_checkpoints_are_written_between_snapshot_intervals() {
 /// bump `wetcell::PHYSICS_VERSION` (so that the run store's native keys
 /// change with the results) and put the new digest here.
 const PHYSICS_DIGEST: (&str, &str) = (
-    "1",
+    "2",
     "a1eb4283d8e3bd4a7839f494b07876a684d736d7a067b1ed4fd6957e1aaf376c",
 );
 

@@ -464,6 +464,15 @@ fn slurm_up() -> bool {
     ok
 }
 
+/// One Slurm test at a time: they share the one cluster's queue, and one
+/// asserts on what is in it (regression: the LAMMPS Slurm test's
+/// preparation job was in the queue when the cancel test checked that its
+/// dry run had submitted nothing).
+fn slurm_serial() -> std::sync::MutexGuard<'static, ()> {
+    static L: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    L.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn squeue_tasks(name: &str) -> Vec<(String, String)> {
     let o = Command::new("squeue")
         .args(["-h", "-r", "-o", "%i %T", "-n", name])
@@ -480,6 +489,7 @@ fn squeue_tasks(name: &str) -> Vec<(String, String)> {
 
 #[test]
 fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the_store() {
+    let _one = slurm_serial();
     if !slurm_up() {
         return;
     }
@@ -577,6 +587,7 @@ fn slurm_sweep_with_one_task_cancelled_fails_it_and_a_resubmission_completes_the
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn slurm_sweep_runs_lammps_beside_native() {
     crate::crosscode::installed(wetcell_adapters::lammps::Lammps::default());
+    let _one = slurm_serial();
     if !slurm_up() {
         return;
     }
@@ -1263,7 +1274,7 @@ fn external_run_reports_its_steps_while_it_runs() {
     let st = store::Store::open(&d.path().join("store")).unwrap();
     let opts = sweep::SweepOptions {
         profile: case.display().to_string(),
-        codes: vec!["lammps".into()],
+        codes: vec![wetcell::codes::CodeName::Lammps],
         volumes_m3: vec![0.0],
         replicas: 1,
         duration_s: Some(0.3),

@@ -388,7 +388,7 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
                 loop_s,
                 stages_s,
                 rebuilds: after.rebuilds - before.rebuilds,
-                version: format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
+                version: crate::codes::native::version_line(),
             })
         }
         "liggghts" | "yade" | "lammps" => {
@@ -1174,10 +1174,8 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
         scaling: None,
         paper: None,
     };
-    prov.codes.push((
-        "native".into(),
-        format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
-    ));
+    prov.codes
+        .push(("native".into(), crate::codes::native::version_line()));
     let mut available = vec![];
     for code in &o.codes {
         let name = CodeName::parse(code, "--codes")?;

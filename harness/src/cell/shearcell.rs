@@ -186,6 +186,27 @@ pub fn cell_config(case: &Case, cell: &Cell, laws: ContactLaws, threads: usize) 
     cfg
 }
 
+/// The engine configuration of a shear run, the same whichever code or
+/// command runs it: a sector (n > 1) keeps the backing walls behind its
+/// particle walls; the full 360 degree cell, which the external codes run
+/// too, has none (they have none: the particle walls hold the material)
+/// and the box of every code, the cell with a margin of 10 largest
+/// diameters, where a particle that slips through the wall layer and
+/// leaves it is lost.
+pub fn shear_config(case: &Case, cell: &Cell, laws: ContactLaws, threads: usize) -> Config {
+    let mut cfg = cell_config(case, cell, laws, threads);
+    if cell.n == 1 {
+        cfg.walls.clear();
+        let margin = 10.0 * case.d_max;
+        let r = cell.spec.outer_radius + cell.spec.wall_thickness + margin;
+        cfg.bounds = Some((
+            DVec3::new(-r, -r, -cell.spec.wall_thickness - margin),
+            DVec3::new(r, r, cell.spec.fill_height + margin + 2.0 * case.d_max),
+        ));
+    }
+    cfg
+}
+
 fn dry(laws: ContactLaws) -> ContactLaws {
     ContactLaws {
         bridge: BridgeLaw::None,
@@ -728,11 +749,7 @@ pub fn run_identity(state_hash: &str, volume_m3: f64, parent: Option<&Parent>) -
 
 /// The native engine's version line.
 pub fn native_version() -> String {
-    format!(
-        "wetcell native engine {} (physics {})",
-        env!("CARGO_PKG_VERSION"),
-        crate::PHYSICS_VERSION
-    )
+    crate::codes::native::version_line()
 }
 
 /// Summary of a shear run.
@@ -989,7 +1006,7 @@ pub fn shear_simulation(
             },
         };
     }
-    let cfg = cell_config(case, &cell, laws_with_volume(case, volume)?, threads);
+    let cfg = shear_config(case, &cell, laws_with_volume(case, volume)?, threads);
     Ok(Simulation::new(cfg, Particles::from_inits(&inits))?)
 }
 
@@ -1918,7 +1935,7 @@ pub fn switch_on_bridges(cp: &mut wetcell_engine::Checkpoint) {
 /// and threads.
 fn run_config(case: &Case, opts: &ShearOptions) -> Result<Config> {
     let cell = Cell::of(case)?;
-    Ok(cell_config(
+    Ok(shear_config(
         case,
         &cell,
         laws_with_volume(case, opts.volume_m3)?,
@@ -1973,8 +1990,8 @@ pub use crate::files::timeseries::{read as read_timeseries, TimeSeries};
 
 /// The engine-level job of a shear run for any code: the state's particles
 /// (inner group fixed, outer group rotating), the case's laws with the
-/// bridge volume, torque groups `outer` and `inner`, no backing walls (the
-/// external codes have none; the particle walls hold the material).
+/// bridge volume, torque groups `outer` and `inner`, the configuration of
+/// [`shear_config`] (a 360 degree cell without backing walls).
 pub fn crosscode_job(
     case: &Case,
     st: &State,
@@ -1999,16 +2016,7 @@ pub fn crosscode_job(
             p
         })
         .collect();
-    let mut cfg = cell_config(case, &cell, laws_with_volume(case, volume)?, 1);
-    cfg.walls.clear();
-    // The box of every code: the cell with a margin of 10 largest diameters;
-    // particles that slip through the wall layer and leave it are lost.
-    let margin = 10.0 * case.d_max;
-    let r = cell.spec.outer_radius + cell.spec.wall_thickness + margin;
-    cfg.bounds = Some((
-        DVec3::new(-r, -r, -cell.spec.wall_thickness - margin),
-        DVec3::new(r, r, cell.spec.fill_height + margin + 2.0 * case.d_max),
-    ));
+    let cfg = shear_config(case, &cell, laws_with_volume(case, volume)?, 1);
     let members = |want: Group| -> Vec<usize> {
         (0..st.groups.len())
             .filter(|&i| st.groups[i] == want)
@@ -2028,20 +2036,4 @@ pub fn crosscode_job(
         momentum_group: members(Group::Mobile),
         snapshot_every: ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1),
     })
-}
-
-/// Mean full-cell torque (eq. 8, torque of the walls on the material) over
-/// the second half of a torque table with groups `outer` and `inner`, and
-/// its block-averaged standard error, N m.
-pub fn full_torque_stats(table: &wetcell_adapters::TorqueTable, sector: f64) -> (f64, f64, usize) {
-    let f = 2.0 * std::f64::consts::PI / sector;
-    let half = table.t.last().copied().unwrap_or(0.0) * 0.5;
-    let v: Vec<f64> = table
-        .t
-        .iter()
-        .zip(&table.values)
-        .filter(|(t, _)| **t > half)
-        .map(|(_, row)| f * (-row[0] + row[1]))
-        .collect();
-    (stats::mean(&v), stats::block_standard_error(&v), v.len())
 }

@@ -153,7 +153,7 @@ enum Command {
         /// than native, every code runs the same job from the same state file
         /// (full 360 degree profiles only, e.g. crosscode-smoke).
         #[arg(long, default_value = "native", value_delimiter = ',')]
-        code: Vec<String>,
+        code: Vec<CodeName>,
         #[command(flatten)]
         args: ShearArgs,
     },
@@ -239,7 +239,7 @@ enum Command {
             default_value = "native,liggghts,yade,lammps",
             value_delimiter = ','
         )]
-        code: Vec<String>,
+        code: Vec<CodeName>,
         #[command(flatten)]
         args: ShearArgs,
     },
@@ -359,7 +359,7 @@ struct SweepArgs {
     profile: String,
     /// Codes, comma separated (missing ones are skipped, and said so).
     #[arg(long, default_value = "native", value_delimiter = ',')]
-    codes: Vec<String>,
+    codes: Vec<CodeName>,
     /// Bridge volumes with units, comma separated (default: the profile's sweep).
     #[arg(long, value_delimiter = ',')]
     vb: Vec<String>,

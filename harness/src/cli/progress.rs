@@ -143,3 +143,44 @@ pub(super) fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> 
     println!("    wrote {}", run.dir.display());
     Ok(s)
 }
+
+/// Run a [`wetcell::run::Runner`] with a progress bar and log lines, then
+/// print its summary.
+pub(super) fn run_with_progress(runner: wetcell::run::Runner, label: &str) -> Result<ShearSummary> {
+    let job = match runner {
+        wetcell::run::Runner::Native(r) => return shear_run(*r, label),
+        wetcell::run::Runner::Job(j) => j,
+    };
+    println!(
+        "{label}: running {} on `{}` ({} particles, {} steps) in {} ...",
+        job.code,
+        job.job.name,
+        job.job.particles.len(),
+        job.job.steps,
+        job.dir.display()
+    );
+    let pb = bar(job.job.steps, label);
+    let mut log = LogTicker::new();
+    let start = std::time::Instant::now();
+    let dir = job.dir.clone();
+    let s = wetcell::run::Runner::Job(job).run(&mut |done, total| {
+        pb.set_position(done);
+        log.line(|| {
+            format!(
+                "[{:.0} s] {label}: step {done}/{total}",
+                start.elapsed().as_secs_f64()
+            )
+        });
+    })?;
+    pb.finish_and_clear();
+    let w = s.window_s.unwrap_or((f64::NAN, f64::NAN));
+    println!(
+        "{label}: {} ({}), t = {:.3} s ({} steps) after {:.1} s wall; full-cell torque over {:.3} to {:.3} s ({} samples): {:.5e} +- {:.1e} N m",
+        s.code, s.code_version, s.simulated_s, s.steps, s.wall_s, w.0, w.1, s.samples, s.torque_mean_nm, s.torque_se_nm
+    );
+    println!(
+        "    wrote {} (the code's own files in work/)",
+        dir.display()
+    );
+    Ok(s)
+}

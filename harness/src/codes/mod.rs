@@ -21,8 +21,9 @@ use std::fmt;
 use wetcell_adapters::{Code, Job};
 use wetcell_engine::{BridgeLaw, CoulombLimit, Lever, NormalInLimit};
 
-/// A code wetcell can run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// A code wetcell can run (on the command line a `clap::ValueEnum`: an
+/// unknown name is refused with the list of known ones, naming the flag).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
 pub enum CodeName {
     /// The embedded engine.
     Native,

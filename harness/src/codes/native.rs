@@ -9,6 +9,17 @@ use wetcell_adapters::{
 };
 use wetcell_engine::{Boundary, Particles, Partner, Simulation};
 
+/// The native engine's version line, with the physics version that names
+/// its results ([`crate::PHYSICS_VERSION`]): the one every run summary,
+/// store key and bench table of native runs records.
+pub fn version_line() -> String {
+    format!(
+        "wetcell native engine {} (physics {})",
+        env!("CARGO_PKG_VERSION"),
+        crate::PHYSICS_VERSION
+    )
+}
+
 /// The native engine as a [`Code`].
 #[derive(Clone, Debug, Default)]
 pub struct Native {
@@ -24,10 +35,7 @@ impl Code for Native {
     }
 
     fn version(&self) -> Result<String, AdapterError> {
-        Ok(format!(
-            "wetcell native engine {}",
-            env!("CARGO_PKG_VERSION")
-        ))
+        Ok(version_line())
     }
 
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {

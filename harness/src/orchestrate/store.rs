@@ -23,9 +23,10 @@
 //! them (the determinism tests check this).
 
 use crate::case::Case;
-use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearRun, ShearSummary};
+use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearSummary};
 use crate::files::state;
 use crate::host::{hostname, pid_alive};
+use crate::run;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -862,115 +863,78 @@ fn execute_inner(
     threads: usize,
     progress: &mut (dyn FnMut(u64, u64) + Send),
 ) -> Result<ShearSummary> {
-    let st_path = store.state_path_of(spec)?;
     let dir = store.run_dir(spec);
-    let volume = spec.volume_nl * 1e-12;
-    if spec.code == "native" && spec.laws == "profile" {
-        let run = if dir.join("checkpoint.bin").exists() {
-            let mut r = ShearRun::resume_with(
-                &dir,
-                Some(threads),
-                spec.until_steady.map(|_| spec.duration_s),
-                spec.until_steady,
-            )?;
-            r.opts.checkpoint_wall_s = store.checkpoint_wall_s;
-            r
-        } else {
-            let opts = ShearOptions {
-                volume_m3: volume,
-                duration_s: spec.duration_s,
-                threads,
-                snapshots: spec.snapshots,
-                until_steady: spec.until_steady,
-                keep_checkpoints: spec.keep_checkpoints,
-                checkpoint_wall_s: store.checkpoint_wall_s,
-                ..ShearOptions::default()
-            };
-            if dir.exists() {
-                // A start killed before its first checkpoint: begin again.
-                std::fs::remove_dir_all(&dir)
-                    .with_context(|| format!("cannot remove {}", dir.display()))?;
-            }
-            match &spec.parent {
-                Some(pk) => {
-                    let pspec = store.spec(pk)?;
-                    if store.status(pk)?.state != RunState::Done {
-                        bail!("its parent run {pk} ({}) is not done", pspec.describe());
-                    }
-                    let pdir = store.run_dir(&pspec);
-                    let variant = if spec.settings.is_empty() {
-                        None
-                    } else {
-                        let p = pdir.join("state.csv");
-                        Some(spec.case_over(&shearcell::read_case(&state::read(&p)?, &p)?)?)
-                    };
-                    {
-                        let at = spec.parent_step.map_or(BranchPoint::End, BranchPoint::Step);
-                        ShearRun::branch_with(&pdir, at, variant.as_ref(), opts, &dir)?
-                    }
-                }
-                None => {
-                    let start_state = store.run_root(&spec.key()).join("initial-state.csv");
-                    let st = state::read(&st_path)?;
-                    let mut st0 = replica_state(&st, spec.seed);
-                    if !spec.settings.is_empty() {
-                        st0.case_toml = spec
-                            .case_over(&shearcell::read_case(&st, &st_path)?)?
-                            .to_toml();
-                    }
-                    state::write(&start_state, &st0)?;
-                    ShearRun::start(&start_state, opts, &dir)?
-                }
-            }
-        };
-        let mut run = run;
-        return run.run(None, progress);
-    }
-    // The job-based codes: from the first step, in a fresh work folder.
-    let st = replica_state(&state::read(&st_path)?, spec.seed);
-    let case = spec.case_over(&shearcell::read_case(&st, &st_path)?)?;
-    let base = shearcell::crosscode_job(&case, &st, volume, spec.duration_s)?;
+    let code = crate::codes::CodeName::parse(&spec.code, "run spec code")?;
     let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
-    let job = laws.apply(&base);
-    let name = crate::codes::CodeName::parse(&spec.code, "run spec code")?;
-    let code = name.open(name.run_width(threads));
-    let work = store.run_root(&spec.key()).join("work");
-    if work.exists() {
-        std::fs::remove_dir_all(&work)
-            .with_context(|| format!("cannot remove {}", work.display()))?;
-    }
-    progress(0, job.steps);
-    // While the program runs, its progress file gives the steps done
-    // (LIGGGHTS' and LAMMPS' torque rows, YADE's progress.txt).
-    let code = code.as_ref();
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let o = std::thread::scope(|s| {
-        let probe = code.progress_file().map(|f| work.join(f));
-        if let Some(file) = probe {
-            let (stop, steps, progress) = (&stop, job.steps, &mut *progress);
-            s.spawn(move || {
-                let mut last = 0;
-                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                    std::thread::sleep(std::time::Duration::from_millis(500));
-                    match wetcell_adapters::steps_in(&file) {
-                        Some(d) if d > last && d <= steps => {
-                            last = d;
-                            progress(d, steps);
-                        }
-                        _ => {}
-                    }
-                }
-            });
+    let native = code == crate::codes::CodeName::Native && laws == crate::codes::Laws::Profile;
+    let opts = ShearOptions {
+        volume_m3: spec.volume_nl * 1e-12,
+        duration_s: spec.duration_s,
+        threads,
+        snapshots: spec.snapshots,
+        until_steady: spec.until_steady,
+        keep_checkpoints: spec.keep_checkpoints,
+        checkpoint_wall_s: store.checkpoint_wall_s,
+        ..ShearOptions::default()
+    };
+    let start = if native && dir.join("checkpoint.bin").exists() {
+        run::Start::Resume {
+            duration_s: spec.until_steady.map(|_| spec.duration_s),
+            until_steady: spec.until_steady,
         }
-        let o = wetcell_adapters::run_job(code, &job, Some(&work));
-        stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        o
-    })?;
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let s = shearcell::write_crosscode_outputs(&dir, &case, &st, volume, code.name(), laws, &o)?;
-    std::fs::remove_dir_all(&work).ok();
-    progress(job.steps, job.steps);
-    Ok(s)
+    } else {
+        if native && dir.exists() {
+            // A start killed before its first checkpoint: begin again (a
+            // job run starts again by itself).
+            std::fs::remove_dir_all(&dir)
+                .with_context(|| format!("cannot remove {}", dir.display()))?;
+        }
+        match &spec.parent {
+            Some(pk) => {
+                let pspec = store.spec(pk)?;
+                if store.status(pk)?.state != RunState::Done {
+                    bail!("its parent run {pk} ({}) is not done", pspec.describe());
+                }
+                let pdir = store.run_dir(&pspec);
+                let variant = if spec.settings.is_empty() {
+                    None
+                } else {
+                    let p = pdir.join("state.csv");
+                    Some(Box::new(
+                        spec.case_over(&shearcell::read_case(&state::read(&p)?, &p)?)?,
+                    ))
+                };
+                run::Start::Branch {
+                    parent: pdir,
+                    at: spec.parent_step.map_or(BranchPoint::End, BranchPoint::Step),
+                    variant,
+                }
+            }
+            None => {
+                // The replica's state with the spec's settings, as the run
+                // starts from it.
+                let st_path = store.state_path_of(spec)?;
+                let start_state = store.run_root(&spec.key()).join("initial-state.csv");
+                let st = state::read(&st_path)?;
+                let mut st0 = replica_state(&st, spec.seed);
+                if !spec.settings.is_empty() {
+                    st0.case_toml = spec
+                        .case_over(&shearcell::read_case(&st, &st_path)?)?
+                        .to_toml();
+                }
+                state::write(&start_state, &st0)?;
+                run::Start::State(start_state)
+            }
+        }
+    };
+    let spec = run::Spec {
+        code,
+        laws,
+        start,
+        opts,
+        keep_work: false,
+    };
+    run::Runner::open(&spec, &dir)?.run(progress)
 }
 
 impl Store {

@@ -31,7 +31,7 @@ pub struct SweepOptions {
     /// Profile name or case file.
     pub profile: String,
     /// Codes asked for.
-    pub codes: Vec<String>,
+    pub codes: Vec<CodeName>,
     /// Bridge volumes, m^3.
     pub volumes_m3: Vec<f64>,
     /// Replicas per (code, volume); replica 0 starts from the prepared
@@ -128,17 +128,18 @@ pub type Availability = (Vec<(String, String)>, Vec<String>);
 
 /// The version line of each code asked for; codes that are missing or
 /// cannot run the case are left out with the reason.
-pub fn available_codes(case: &Case, codes: &[String]) -> Result<Availability> {
+pub fn available_codes(case: &Case, codes: &[CodeName]) -> Result<Availability> {
     let cell = shearcell::Cell::of(case)?;
     let mut ok = Vec::new();
     let mut skipped = Vec::new();
-    for c in codes {
-        let name = CodeName::parse(c, "--codes")?;
+    let mut seen = Vec::new();
+    for &name in codes {
+        if seen.contains(&name) {
+            continue;
+        }
+        seen.push(name);
         if !name.is_external() {
-            ok.push((
-                "native".to_string(),
-                format!("wetcell native engine {}", env!("CARGO_PKG_VERSION")),
-            ));
+            ok.push(("native".to_string(), crate::codes::native::version_line()));
             continue;
         }
         if cell.n != 1 && !name.has_angular_periodicity() {
@@ -180,31 +181,20 @@ pub fn plan(
         .collect::<Result<_>>()?;
     let mut runs = Vec::new();
     for &v in &opts.volumes_m3 {
+        let planned = crate::run::plan(&case, &st, &names, v, duration)?;
         for r in 0..opts.replicas.max(1) {
-            // Every code its own laws, native also the others' (codes::plan).
-            for (name, l) in crate::codes::plan(&names) {
+            // Every code its own laws, native also the others'; a code that
+            // cannot express this volume's job is left out with the reason,
+            // and so is native's twin of it (run::plan).
+            for p in &planned {
+                let (name, l) = (p.code, p.laws);
                 let (code, version) =
                     &codes[names.iter().position(|n| *n == name).expect("planned")];
-                // A code that cannot express this volume's job is left out
-                // with the reason, and so is native's twin of it.
-                let owner = if name.is_external() {
-                    Some(name)
-                } else if l != crate::codes::Laws::Profile {
-                    names
-                        .iter()
-                        .copied()
-                        .find(|c| c.is_external() && c.own_laws() == l)
-                } else {
-                    None
-                };
-                if let Some(peer) = owner {
-                    let job = l.apply(&shearcell::crosscode_job(&case, &st, v, duration)?);
-                    if let Err(e) = peer.open(1).check(&job) {
-                        if r == 0 {
-                            skipped.push(format!("{name} ({l} laws) at {} nl: {e}", v * 1e12));
-                        }
-                        continue;
+                if let Some(e) = &p.skipped {
+                    if r == 0 {
+                        skipped.push(format!("{name} ({l} laws) at {} nl: {e}", v * 1e12));
                     }
+                    continue;
                 }
                 {
                     let spec = RunSpec {

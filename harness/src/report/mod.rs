@@ -1993,7 +1993,9 @@ mod tests {
         let base = Options::default();
         let v = variants(&base);
         assert_eq!(v[0].1, base, "the first row is the report's own analysis");
-        assert_eq!(v.len(), 12);
+        // The base, 11 analysis choices and the two other treatments of
+        // contacts with wall particles.
+        assert_eq!(v.len(), 14);
         for (name, o) in &v[1..] {
             let changed = [
                 o.cg_width_d != base.cg_width_d,
@@ -2003,6 +2005,7 @@ mod tests {
                 o.bottom_gap_d != base.bottom_gap_d,
                 o.shear_stress != base.shear_stress,
                 o.contact_stress_only != base.contact_stress_only,
+                o.wall_contacts != base.wall_contacts,
             ];
             assert_eq!(
                 changed.iter().filter(|c| **c).count(),
