@@ -788,6 +788,25 @@ fn campaign_args_at(store: &Path, precision: &str, pre_precision: &str) -> Vec<S
     a
 }
 
+/// Regression: `campaign --status` on a store whose branches are not added
+/// yet (their pre-shear still running; here an empty store) wrote its
+/// results, then failed reading the branches' status ("cannot read
+/// .../status.json"). It lists them as not done and exits 0.
+#[test]
+fn campaign_status_before_its_branches_are_in_the_store_succeeds() {
+    let d = tempfile::tempdir().unwrap();
+    let store = d.path().join("store");
+    let out = d.path().join("out");
+    let mut a = campaign_args(&store);
+    a.extend(["--status".into(), "--out".into(), out.display().to_string()]);
+    let o = run(&a);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(!t.contains("status.json"), "{t}");
+    assert!(t.contains("no report yet"), "{t}");
+    assert!(out.join("campaign.json").exists() && out.join("campaign.md").exists());
+}
+
 #[test]
 fn campaign_tightened_later_continues_its_runs_bit_for_bit() {
     let base = tempfile::tempdir().unwrap();

@@ -850,7 +850,9 @@ pub fn write(out: &Path, store: &Store, plan: &Plan, s: &Summary, command: &str)
 pub fn report_dirs(store: &Store, plan: &Plan) -> Result<Vec<PathBuf>> {
     let mut v = Vec::new();
     for (k, s) in &plan.branches {
-        if store.status(k)?.state == RunState::Done {
+        // A branch not yet in the store (its pre-shear still running) is
+        // not done; `campaign --status` reads such a store.
+        if matches!(store.status(k).map(|s| s.state), Ok(RunState::Done)) {
             v.push(store.run_dir(s));
         }
     }
