@@ -66,22 +66,8 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 /// Check that LAMMPS can express the job exactly.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    let l = &c.laws;
-    // A sector first: it is why a shear cell cannot run here at all (its
-    // backing walls would be refused too).
-    if matches!(c.boundary, Boundary::Sector { n } if n > 1) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: LAMMPS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
-        ));
-    }
-    planes(job)?;
-    if l.bridge.wet() {
-        return Err(unsupported(
-            job,
-            "LAMMPS has no liquid bridge law (pair granular's cohesion is JKR or DMT adhesion, not a capillary bridge): only dry jobs (0 nl)",
-        ));
-    }
+    // The boundary first: a sector is why a shear cell cannot run here at
+    // all (its backing walls would be refused too).
     if !matches!(
         c.boundary,
         Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
@@ -89,6 +75,14 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
         return Err(unsupported(
             job,
             "periodic boundaries: LAMMPS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
+        ));
+    }
+    let l = &c.laws;
+    planes(job)?;
+    if l.bridge.wet() {
+        return Err(unsupported(
+            job,
+            "LAMMPS has no liquid bridge law (pair granular's cohesion is JKR or DMT adhesion, not a capillary bridge): only dry jobs (0 nl)",
         ));
     }
     if let Boundary::PeriodicXY { .. } = c.boundary {

@@ -73,9 +73,12 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 /// Check that LIGGGHTS can express the job.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    // A sector first: it is why a shear cell cannot run here at all (its
-    // backing walls would be refused too).
-    if matches!(c.boundary, Boundary::Sector { n } if n > 1) {
+    // The boundary first: a sector is why a shear cell cannot run here at
+    // all (its backing walls would be refused too).
+    if !matches!(
+        c.boundary,
+        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
+    ) {
         return Err(unsupported(
             job,
             "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
@@ -86,15 +89,6 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
         return Err(unsupported(
             job,
             "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
-        ));
-    }
-    if !matches!(
-        c.boundary,
-        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
-    ) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
         ));
     }
     if let Boundary::PeriodicXY { .. } = c.boundary {

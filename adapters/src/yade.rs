@@ -95,9 +95,12 @@ fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
 /// Check that the job can be written for YADE.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    // A sector first: it is why a shear cell cannot run here at all (its
-    // backing walls would be refused too).
-    if matches!(c.boundary, Boundary::Sector { n } if n > 1) {
+    // The boundary first: a sector is why a shear cell cannot run here at
+    // all (its backing walls would be refused too).
+    if !matches!(
+        c.boundary,
+        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
+    ) {
         return Err(unsupported(
             job,
             "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
@@ -121,11 +124,6 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
                 "a periodic x-y box is translated with floor planes (normal +z) only and without torque groups or snapshots",
             ));
         }
-    } else if !matches!(c.boundary, Boundary::Open | Boundary::Sector { n: 1 }) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
-        ));
     }
     match c.laws.bridge {
         BridgeLaw::Willett(w) if w.wet() => {

@@ -193,8 +193,7 @@ fn kept_run(
     dir: &std::path::Path,
     dt: f64,
 ) -> Result<Option<ShearSummary>> {
-    let native = spec.code == CodeName::Native && spec.laws == wetcell::codes::Laws::Profile;
-    if !native || !dir.join("checkpoint.bin").exists() {
+    if !spec.is_native_run() || !dir.join("checkpoint.bin").exists() {
         return Ok(None);
     }
     let opts = &spec.opts;

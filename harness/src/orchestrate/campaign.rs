@@ -952,33 +952,37 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
         // A run with too few samples for the plateau rule (a branch that has
         // only begun) is listed as not steady, with the reason, and left out
         // of the fit; it does not stop the pool.
-        let sample = match plateau::check(t, x, &s.criteria) {
-            Ok(c) => Sample {
-                replica: name.to_string(),
-                runs,
-                keys,
-                volume_nl: r.volume_nl,
-                torque_nm: c.mean,
-                se_nm: c.se,
-                n_eff: c.n_eff,
-                window_s: [c.window_start, c.window_end],
-                steady: c.steady,
-                core_s,
-            },
-            Err(e) => Sample {
-                replica: name.to_string(),
-                runs: format!("{runs} (no check: {e})"),
-                keys,
-                volume_nl: r.volume_nl,
-                torque_nm: f64::NAN,
-                se_nm: f64::NAN,
-                n_eff: 0.0,
-                window_s: [f64::NAN, f64::NAN],
-                steady: false,
-                core_s,
-            },
-        };
-        out.push(sample);
+        let (runs, torque_nm, se_nm, n_eff, window_s, steady) =
+            match plateau::check(t, x, &s.criteria) {
+                Ok(c) => (
+                    runs,
+                    c.mean,
+                    c.se,
+                    c.n_eff,
+                    [c.window_start, c.window_end],
+                    c.steady,
+                ),
+                Err(e) => (
+                    format!("{runs} (no check: {e})"),
+                    f64::NAN,
+                    f64::NAN,
+                    0.0,
+                    [f64::NAN, f64::NAN],
+                    false,
+                ),
+            };
+        out.push(Sample {
+            replica: name.to_string(),
+            runs,
+            keys,
+            volume_nl: r.volume_nl,
+            torque_nm,
+            se_nm,
+            n_eff,
+            window_s,
+            steady,
+            core_s,
+        });
         Ok(())
     };
     let pre = of("pre-shear", 0.0);

@@ -866,7 +866,7 @@ fn execute_inner(
     let dir = store.run_dir(spec);
     let code = crate::codes::CodeName::parse(&spec.code, "run spec code")?;
     let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
-    let native = code == crate::codes::CodeName::Native && laws == crate::codes::Laws::Profile;
+    let native = run::is_native_run(code, laws);
     let opts = ShearOptions {
         volume_m3: spec.volume_nl * 1e-12,
         duration_s: spec.duration_s,

@@ -104,12 +104,25 @@ pub fn job(case: &Case, st: &State, laws: Laws, volume_m3: f64, duration_s: f64)
     Ok(laws.apply(&shearcell::crosscode_job(case, st, volume_m3, duration_s)?))
 }
 
+/// Whether (code, laws) runs as a checkpointed native [`ShearRun`] (the
+/// native engine with the case's own laws); every other run is a job.
+pub fn is_native_run(code: CodeName, laws: Laws) -> bool {
+    code == CodeName::Native && laws == Laws::Profile
+}
+
+impl Spec {
+    /// [`is_native_run`] of this spec.
+    pub fn is_native_run(&self) -> bool {
+        is_native_run(self.code, self.laws)
+    }
+}
+
 impl Runner {
     /// Set up `spec` in `dir`: a native run started, resumed or branched
     /// there, or a job built for its code (refused with the adapter's reason
     /// when the code cannot express it).
     pub fn open(spec: &Spec, dir: &Path) -> Result<Runner> {
-        if spec.code == CodeName::Native && spec.laws == Laws::Profile {
+        if spec.is_native_run() {
             let run = match &spec.start {
                 Start::State(p) => ShearRun::start(p, spec.opts.clone(), dir)?,
                 Start::Resume {
