@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use wetcell::bench::{self, Work};
+use wetcell::codes::CodeName;
 
 /// A small bed case: the bench bed's laws, 200 spheres in an 8.8 mm box.
 fn small_bed_case(dir: &Path) -> PathBuf {
@@ -131,7 +132,7 @@ fn tiled_bed_is_the_same_bed_repeated() {
     let state = small_bed(dir.path());
     let spec = |tile| bench::RunSpec {
         work: Work::Bed,
-        code: "native".into(),
+        code: CodeName::Native,
         width: 1,
         state: state.clone(),
         steps: 10,
@@ -165,11 +166,18 @@ fn tiled_bed_is_the_same_bed_repeated() {
 fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
     let dir = tempfile::tempdir().unwrap();
     let state = small_bed(dir.path());
-    for code in ["liggghts", "yade", "lammps"] {
-        if let Err(e) = bench::external(code, 1).unwrap().version() {
+    for code in [CodeName::Liggghts, CodeName::Yade, CodeName::Lammps] {
+        if let Err(e) = code.open(1).version() {
             panic!("{code} is not installed ({e}): scripts/test.sh installs it");
         }
-        let p = bench::parity(Work::Bed, &state, code, 100, &dir.path().join(code)).unwrap();
+        let p = bench::parity(
+            Work::Bed,
+            &state,
+            code,
+            100,
+            &dir.path().join(code.as_str()),
+        )
+        .unwrap();
         assert!(
             p.pass,
             "{code}: dx/d {:.2e} (tol {:.0e}), kinetic {:.2e} (tol {:.0e})",
@@ -188,13 +196,13 @@ fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() 
     let (_, st) = crate::crosscode::tiny360_easo();
     let state = dir.path().join("state.csv");
     wetcell::files::state::write(&state, st).unwrap();
-    if let Err(e) = bench::external("lammps", 1).unwrap().version() {
+    if let Err(e) = CodeName::Lammps.open(1).version() {
         panic!("lammps is not installed ({e}): scripts/test.sh installs it");
     }
     let p = bench::parity(
         Work::ShearDry,
         &state,
-        "lammps",
+        CodeName::Lammps,
         100,
         &dir.path().join("dry"),
     )
@@ -204,8 +212,14 @@ fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() 
         "dx/d {:.2e} (tol {:.0e}), kinetic {:.2e} (tol {:.0e})",
         p.max_dx_over_d, p.tol_dx, p.max_dx_over_d, p.tol_kinetic
     );
-    let e = bench::parity(Work::Shear, &state, "lammps", 100, &dir.path().join("wet"))
-        .expect_err("LAMMPS ran the wet shear bench");
+    let e = bench::parity(
+        Work::Shear,
+        &state,
+        CodeName::Lammps,
+        100,
+        &dir.path().join("wet"),
+    )
+    .expect_err("LAMMPS ran the wet shear bench");
     assert!(format!("{e:#}").to_lowercase().contains("bridge"), "{e:#}");
 }
 
@@ -220,7 +234,7 @@ fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() 
 #[test]
 #[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_behind() {
-    if let Err(e) = bench::external("yade", 1).unwrap().version() {
+    if let Err(e) = CodeName::Yade.open(1).version() {
         panic!("YADE is not installed ({e}): scripts/test.sh installs it");
     }
     let dir = tempfile::tempdir().unwrap();
@@ -232,7 +246,14 @@ fn yade_parity_holds_on_a_falling_bed_whose_velocities_yade_reads_half_a_step_be
     let lifted = dir.path().join("lifted.csv");
     wetcell::files::state::write(&lifted, &st).unwrap();
     let steps = 400;
-    let p = bench::parity(Work::Bed, &lifted, "yade", steps, &dir.path().join("yade")).unwrap();
+    let p = bench::parity(
+        Work::Bed,
+        &lifted,
+        CodeName::Yade,
+        steps,
+        &dir.path().join("yade"),
+    )
+    .unwrap();
     let (dt, d) = (1.3e-5, 2.2e-3);
     let t = steps as f64 * dt;
     let unaligned = 9.81 * dt * t / 2.0 / d;

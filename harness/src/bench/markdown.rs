@@ -88,7 +88,7 @@ pub fn render(r: &BenchReport) -> String {
     let natives: Vec<_> = r
         .measurements
         .iter()
-        .filter(|m| m.spec.code == "native" && !m.stages_s.is_empty())
+        .filter(|m| m.spec.code == crate::codes::CodeName::Native && !m.stages_s.is_empty())
         .collect();
     if let Some(first) = natives.first() {
         let _ = write!(

@@ -26,7 +26,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use wetcell_adapters::{Code, Job};
+use wetcell_adapters::Job;
 use wetcell_engine::{Boundary, DVec3, ParticleInit, Particles, Simulation, StageTimings};
 
 /// Result of one timed run.
@@ -213,8 +213,8 @@ impl Work {
 pub struct RunSpec {
     /// The work.
     pub work: Work,
-    /// `native`, `liggghts` or `yade`.
-    pub code: String,
+    /// The code.
+    pub code: CodeName,
     /// Threads (native, YADE) or MPI ranks (LIGGGHTS).
     pub width: usize,
     /// State file of the work.
@@ -344,8 +344,8 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
     let job = bench_job(spec)?;
     std::fs::create_dir_all(&spec.dir)
         .with_context(|| format!("cannot create {}", spec.dir.display()))?;
-    match spec.code.as_str() {
-        "native" => {
+    match spec.code {
+        CodeName::Native => {
             let mut sim = native_sim(&job, spec.width)?;
             let before: StageTimings = sim.timings();
             let path = spec.dir.join("torque.csv");
@@ -391,13 +391,13 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
                 version: crate::codes::native::version_line(),
             })
         }
-        "liggghts" | "yade" | "lammps" => {
-            let code = external(&spec.code, spec.width)?;
+        CodeName::Liggghts | CodeName::Yade | CodeName::Lammps => {
+            let code = spec.code.open(spec.width);
             let out = wetcell_adapters::run_job(code.as_ref(), &job, Some(&spec.dir))?;
-            let log = match spec.code.as_str() {
-                "liggghts" => Some(wetcell_adapters::liggghts::LOG),
-                "lammps" => Some(wetcell_adapters::lammps::LOG),
-                _ => None,
+            let log = match spec.code {
+                CodeName::Liggghts => Some(wetcell_adapters::liggghts::LOG),
+                CodeName::Lammps => Some(wetcell_adapters::lammps::LOG),
+                CodeName::Yade | CodeName::Native => None,
             };
             let loop_s = if let Some(log) = log {
                 let p = spec.dir.join(log);
@@ -429,13 +429,7 @@ pub fn run_worker(spec: &RunSpec) -> Result<WorkerResult> {
                 version: out.version,
             })
         }
-        other => bail!("--codes: unknown code `{other}` (native, liggghts, yade, lammps)"),
     }
-}
-
-/// An external code with `width` ranks (LIGGGHTS, LAMMPS) or threads (YADE).
-pub fn external(code: &str, width: usize) -> Result<Box<dyn Code>> {
-    Ok(CodeName::parse(code, "--codes")?.open(width))
 }
 
 /// One run of a measurement.
@@ -483,11 +477,9 @@ pub struct Measurement {
 impl Measurement {
     /// Label: code and width.
     pub fn label(&self) -> String {
-        let unit = CodeName::parse(&self.spec.code, "code")
-            .map(|c| c.width_unit())
-            .unwrap_or("thread");
+        let unit = self.spec.code.width_unit();
         let s = if self.spec.width == 1 { "" } else { "s" };
-        let laws = if self.spec.laws != Laws::Profile && self.spec.code == "native" {
+        let laws = if self.spec.laws != Laws::Profile && self.spec.code == CodeName::Native {
             format!(" ({} laws)", self.spec.laws)
         } else {
             String::new()
@@ -599,7 +591,7 @@ pub struct Ratio {
     /// The work.
     pub work: Work,
     /// The peer code.
-    pub peer: String,
+    pub peer: CodeName,
     /// Threads of the native run and ranks or threads of the peer's.
     pub width: usize,
     /// Native median particle-steps/s over the peer's (per core alike, same width).
@@ -614,7 +606,7 @@ pub struct Parity {
     /// The work.
     pub work: Work,
     /// The peer.
-    pub code: String,
+    pub code: CodeName,
     /// Steps compared.
     pub steps: u64,
     /// Largest position difference over the particles, in diameters.
@@ -636,27 +628,27 @@ pub struct Parity {
 /// round-off growth; YADE clips the normal force, puts the floor contact point
 /// on the plane ([`wetcell_adapters::yade::periodic_floors`])
 /// and integrates a leapfrog in another order, so it gets wider bounds.
-pub fn parity_tolerances(code: &str) -> (f64, f64) {
+pub fn parity_tolerances(code: CodeName) -> (f64, f64) {
     match code {
         // LAMMPS runs the same laws, its levers included (the full radii:
         // `laws = lammps` sets them natively).
-        "liggghts" | "lammps" => (1e-6, 1e-3),
-        _ => (1e-4, 5e-2),
+        CodeName::Liggghts | CodeName::Lammps => (1e-6, 1e-3),
+        CodeName::Yade | CodeName::Native => (1e-4, 5e-2),
     }
 }
 
 /// Run `steps` steps of the work natively and in `code` and compare the
 /// final positions, velocities and the kinetic energy (the YADE job for
 /// YADE, run natively too).
-pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> Result<Parity> {
+pub fn parity(work: Work, state: &Path, code: CodeName, steps: u64, dir: &Path) -> Result<Parity> {
     let spec = RunSpec {
         work,
-        code: code.into(),
+        code,
         width: 1,
         state: state.to_path_buf(),
         steps,
         tile: 1,
-        laws: CodeName::parse(code, "--codes")?.own_laws(),
+        laws: code.own_laws(),
         dir: dir.to_path_buf(),
     };
     let mut job = bench_job(&spec)?;
@@ -665,11 +657,11 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
     job.torque_groups.clear();
     job.momentum_group.clear();
     let mut sim = native_sim(&job, 1)?;
-    if code == "yade" {
+    if code == CodeName::Yade {
         sim = native_sim(&leapfrog_start(&job, &sim), 1)?;
     }
     sim.run(steps)?;
-    let peer = external(code, 1)?;
+    let peer = code.open(1);
     let out = wetcell_adapters::run_job(peer.as_ref(), &job, Some(dir))?;
     let traj = out
         .outputs
@@ -705,7 +697,7 @@ pub fn parity(work: Work, state: &Path, code: &str, steps: u64, dir: &Path) -> R
     let (tol_dx, tol_kinetic) = parity_tolerances(code);
     Ok(Parity {
         work,
-        code: code.into(),
+        code,
         steps,
         max_dx_over_d: dx,
         max_dv_over_vmax: dv / vmax.max(1e-300),
@@ -785,7 +777,7 @@ pub fn scaling(
         let steps = ((budget / n as f64).round() as u64).max(200);
         let spec = RunSpec {
             work: Work::Bed,
-            code: "native".into(),
+            code: CodeName::Native,
             width: threads,
             state: seed.to_path_buf(),
             steps,
@@ -1043,7 +1035,7 @@ impl BenchReport {
     pub fn derive(&mut self) {
         self.ratios.clear();
         self.speedup_2_over_1.clear();
-        let find = |work: Work, code: &str, width: usize, laws: Laws| {
+        let find = |work: Work, code: CodeName, width: usize, laws: Laws| {
             self.measurements.iter().find(|m| {
                 m.spec.work == work
                     && m.spec.code == code
@@ -1053,17 +1045,17 @@ impl BenchReport {
         };
         for work in [Work::Bed, Work::Shear, Work::ShearDry] {
             for m in &self.measurements {
-                if m.spec.work != work || m.spec.code == "native" {
+                if m.spec.work != work || m.spec.code == CodeName::Native {
                     continue;
                 }
-                let yade = m.spec.code == "yade";
+                let yade = m.spec.code == CodeName::Yade;
                 // The native run of the same job (the peer's laws, where measured).
-                let n = find(work, "native", m.spec.width, m.spec.laws)
-                    .or_else(|| find(work, "native", m.spec.width, Laws::Profile));
+                let n = find(work, CodeName::Native, m.spec.width, m.spec.laws)
+                    .or_else(|| find(work, CodeName::Native, m.spec.width, Laws::Profile));
                 if let Some(n) = n {
                     self.ratios.push(Ratio {
                         work,
-                        peer: m.spec.code.clone(),
+                        peer: m.spec.code,
                         width: m.spec.width,
                         native_over_peer: n.rate.median / m.rate.median,
                         target: if yade { 30.0 } else { 5.0 },
@@ -1071,8 +1063,8 @@ impl BenchReport {
                 }
             }
             if let (Some(a), Some(b)) = (
-                find(work, "native", 1, Laws::Profile),
-                find(work, "native", 2, Laws::Profile),
+                find(work, CodeName::Native, 1, Laws::Profile),
+                find(work, CodeName::Native, 2, Laws::Profile),
             ) {
                 self.speedup_2_over_1
                     .push((work, b.rate.median / a.rate.median));
@@ -1100,7 +1092,7 @@ pub struct Options {
         default_value = "native,liggghts,yade,lammps",
         value_delimiter = ','
     )]
-    pub codes: Vec<String>,
+    pub codes: Vec<CodeName>,
     /// Threads (native, YADE) and MPI ranks (LIGGGHTS) to time.
     #[arg(long, default_value = "1,2", value_delimiter = ',')]
     pub widths: Vec<usize>,
@@ -1177,17 +1169,16 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     prov.codes
         .push(("native".into(), crate::codes::native::version_line()));
     let mut available = vec![];
-    for code in &o.codes {
-        let name = CodeName::parse(code, "--codes")?;
+    for &name in &o.codes {
         if !name.is_external() {
             continue;
         }
         match name.open(1).version() {
             Ok(v) => {
-                prov.codes.push((code.clone(), v));
-                available.push(code.clone());
+                prov.codes.push((name.to_string(), v));
+                available.push(name);
             }
-            Err(e) => report.skipped.push(format!("{code}: {e}")),
+            Err(e) => report.skipped.push(format!("{name}: {e}")),
         }
     }
     for &work in &o.work {
@@ -1208,44 +1199,33 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                 }
             },
         };
-        let spec = |code: &str, width: usize, laws: Laws| RunSpec {
+        let spec = |code: CodeName, width: usize, laws: Laws| RunSpec {
             work,
-            code: code.into(),
+            code,
             width,
             state: state.clone(),
             steps,
             tile: 1,
             laws,
-            dir: dir.join(format!(
-                "{work:?}-{code}-{width}{}",
-                CodeName::parse(code, "code")
-                    .map(|c| laws.dir_tag(c))
-                    .unwrap_or("")
-            )),
+            dir: dir.join(format!("{work:?}-{code}-{width}{}", laws.dir_tag(code))),
         };
         // Which peers can express this work.
         let mut peers: Vec<CodeName> = vec![];
-        for code in &available {
-            let name = CodeName::parse(code, "--codes")?;
-            let job = bench_job(&spec(code, 1, name.own_laws()))?;
-            let ok = match name {
-                CodeName::Liggghts => wetcell_adapters::liggghts::check(&job),
-                CodeName::Lammps => wetcell_adapters::lammps::check(&job),
-                _ => wetcell_adapters::yade::check(&job),
-            };
-            match ok {
+        for &name in &available {
+            let job = bench_job(&spec(name, 1, name.own_laws()))?;
+            match name.open(1).check(&job) {
                 Ok(()) => peers.push(name),
                 Err(e) => report.skipped.push(format!("{}: {e}", work.label())),
             }
         }
         let mut planned = peers.clone();
-        if o.codes.iter().any(|c| c == "native") {
+        if o.codes.contains(&CodeName::Native) {
             planned.insert(0, CodeName::Native);
         }
         for &width in &o.widths {
             let mut todo = vec![];
             for (name, laws) in crate::codes::plan(&planned) {
-                todo.push(spec(name.as_str(), width, laws));
+                todo.push(spec(name, width, laws));
             }
             say(&format!(
                 "{}: width {width}: {} in turn, {} rounds ...",
@@ -1254,7 +1234,7 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                     .map(|s| format!(
                         "{}{}",
                         s.code,
-                        if s.laws != Laws::Profile && s.code == "native" {
+                        if s.laws != Laws::Profile && s.code == CodeName::Native {
                             format!(" ({} laws)", s.laws)
                         } else {
                             String::new()
@@ -1285,7 +1265,7 @@ pub fn run(o: &Options, say: &mut dyn FnMut(&str)) -> Result<BenchReport> {
                 match parity(
                     work,
                     &state,
-                    c.as_str(),
+                    *c,
                     o.parity_steps,
                     &dir.join(format!("parity-{work:?}-{c}")),
                 ) {

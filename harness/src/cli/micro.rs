@@ -34,8 +34,7 @@ pub(super) fn run(command: Command) -> Result<ExitCode> {
                     );
                 }
             }
-            let all = code.trim() == "all";
-            let names = CodeName::parse_list(&code, "--code")?;
+            let (names, all) = wetcell::codes::CodeOrAll::expand(&code);
             let codes: Vec<&str> = names.iter().map(|c| c.as_str()).collect();
             let mut rows = Vec::new();
             let mut skipped = Vec::new();
@@ -92,11 +91,14 @@ fn user_case(
     file: &std::path::Path,
     out: &std::path::Path,
     every: u64,
-    code: &str,
+    code: &[wetcell::codes::CodeOrAll],
 ) -> Result<ExitCode> {
-    if code.trim() != "native" {
+    let (names, _) = wetcell::codes::CodeOrAll::expand(code);
+    if names != [CodeName::Native] {
+        let names: Vec<&str> = names.iter().map(|c| c.as_str()).collect();
         anyhow::bail!(
-            "--code {code} with --file: a user's case runs on the native engine only (leave --code out)"
+            "--code {} with --file: a user's case runs on the native engine only (leave --code out)",
+            names.join(",")
         );
     }
     let case = wetcell::case::load_file(file)?;

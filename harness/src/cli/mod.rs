@@ -63,9 +63,9 @@ enum Command {
         /// Directory for micro.csv and micro.json (with --file: the CSV files).
         #[arg(long, default_value = "wetcell-out/micro")]
         out: PathBuf,
-        /// Codes to run: native, liggghts, yade, lammps (comma separated), or all.
-        #[arg(long, default_value = "native")]
-        code: String,
+        /// Codes to run (comma separated), or all (the missing ones skipped).
+        #[arg(long, default_value = "native", value_delimiter = ',')]
+        code: Vec<wetcell::codes::CodeOrAll>,
     },
     /// Prepare a shear cell: particle walls, insertion, settling; writes DIR/state.csv.
     Prepare {
@@ -383,9 +383,9 @@ struct SweepArgs {
     /// Do not write particle and contact snapshots.
     #[arg(long)]
     no_snapshots: bool,
-    /// Where runs run: `local` workers, or `slurm` job arrays (sbatch).
-    #[arg(long, default_value = "local")]
-    executor: String,
+    /// Where runs run: local workers, or Slurm job arrays (sbatch).
+    #[arg(long, value_enum, default_value_t = wetcell::orchestrate::sweep::Executor::Local)]
+    executor: wetcell::orchestrate::sweep::Executor,
     /// With --executor slurm: write the batch scripts, submit nothing.
     #[arg(long)]
     dry_run: bool,

@@ -23,7 +23,20 @@ use wetcell_engine::{BridgeLaw, CoulombLimit, Lever, NormalInLimit};
 
 /// A code wetcell can run (on the command line a `clap::ValueEnum`: an
 /// unknown name is refused with the list of known ones, naming the flag).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    clap::ValueEnum,
+    Serialize,
+    Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum CodeName {
     /// The embedded engine.
     Native,
@@ -61,21 +74,6 @@ impl CodeName {
             Some(&c) => Ok(c),
             None => bail!("{what} {name}: expected {}", names_or()),
         }
-    }
-
-    /// A comma-separated list of codes, or `all`; repeated names once.
-    pub fn parse_list(text: &str, what: &str) -> Result<Vec<CodeName>> {
-        if text.trim() == "all" {
-            return Ok(CodeName::ALL.to_vec());
-        }
-        let mut out = Vec::new();
-        for name in text.split(',') {
-            let c = CodeName::parse(name, what)?;
-            if !out.contains(&c) {
-                out.push(c);
-            }
-        }
-        Ok(out)
     }
 
     /// Whether it is an external program (not the embedded engine).
@@ -140,6 +138,61 @@ impl CodeName {
 impl fmt::Display for CodeName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+/// One code or `all` of them: a list flag that takes `all` (`micro --code`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CodeOrAll {
+    /// One code.
+    One(CodeName),
+    /// Every code ([`CodeName::ALL`]); the missing ones are skipped.
+    All,
+}
+
+impl clap::ValueEnum for CodeOrAll {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[
+            CodeOrAll::One(CodeName::Native),
+            CodeOrAll::One(CodeName::Liggghts),
+            CodeOrAll::One(CodeName::Yade),
+            CodeOrAll::One(CodeName::Lammps),
+            CodeOrAll::All,
+        ]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        match self {
+            CodeOrAll::One(c) => c.to_possible_value(),
+            CodeOrAll::All => Some(
+                clap::builder::PossibleValue::new("all")
+                    .help("every code; the missing ones are skipped with the reason"),
+            ),
+        }
+    }
+}
+
+impl CodeOrAll {
+    /// The codes of a list, each once in the order given (`all` in place of
+    /// every code), and whether `all` was among them.
+    pub fn expand(list: &[CodeOrAll]) -> (Vec<CodeName>, bool) {
+        let mut out = Vec::new();
+        let mut all = false;
+        for c in list {
+            let add: &[CodeName] = match c {
+                CodeOrAll::One(c) => std::slice::from_ref(c),
+                CodeOrAll::All => {
+                    all = true;
+                    &CodeName::ALL
+                }
+            };
+            for &c in add {
+                if !out.contains(&c) {
+                    out.push(c);
+                }
+            }
+        }
+        (out, all)
     }
 }
 
@@ -302,11 +355,25 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("--code ligghts") && e.contains("lammps"), "{e}");
-        assert_eq!(CodeName::parse_list("all", "--code").unwrap().len(), 4);
+        use clap::ValueEnum;
+        let list = |t: &str| {
+            let v: Vec<CodeOrAll> = t
+                .split(',')
+                .map(|n| CodeOrAll::from_str(n, false).unwrap())
+                .collect();
+            CodeOrAll::expand(&v)
+        };
+        assert_eq!(list("all"), (CodeName::ALL.to_vec(), true));
         assert_eq!(
-            CodeName::parse_list("yade,native,yade", "--code").unwrap(),
-            vec![CodeName::Yade, CodeName::Native]
+            list("yade,native,yade"),
+            (vec![CodeName::Yade, CodeName::Native], false)
         );
+        assert_eq!(list("lammps,all").0[0], CodeName::Lammps);
+        assert!(CodeOrAll::from_str("ligghts", false).is_err());
+        // The serde names are the command-line names (run records, bench JSON).
+        for c in CodeName::ALL {
+            assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{c}\""));
+        }
         for l in [Laws::Profile, Laws::Yade, Laws::Lammps] {
             assert_eq!(Laws::parse(l.as_str(), "laws").unwrap(), l);
         }

@@ -557,6 +557,139 @@ pub fn report(
     Ok(checks)
 }
 
+/// Where a sweep's runs run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Executor {
+    /// Local worker processes sharing `--cores`.
+    Local,
+    /// Slurm job arrays (`sbatch`), one task per run.
+    Slurm,
+}
+
+impl std::fmt::Display for Executor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Executor::Local => "local",
+            Executor::Slurm => "slurm",
+        })
+    }
+}
+
+/// How a sweep is run, beside what it runs ([`SweepOptions`]).
+#[derive(Clone, Debug)]
+pub struct Execution {
+    /// Local workers or Slurm.
+    pub executor: Executor,
+    /// Slurm only: write the batch scripts, submit nothing.
+    pub dry_run: bool,
+    /// Seconds between the local workers' progress lines.
+    pub progress_every: Duration,
+    /// The nightly additions (history, trend figures and checks).
+    pub nightly: Option<Nightly>,
+}
+
+/// What a sweep came to.
+#[derive(Debug)]
+pub enum Outcome {
+    /// A Slurm dry run: its scripts are written, nothing was submitted.
+    DryRun,
+    /// The runs ran (or had run before).
+    Ran(Ran),
+}
+
+/// A sweep whose runs ran.
+#[derive(Debug)]
+pub struct Ran {
+    /// Keys of every run of the plan, in plan order.
+    pub keys: Vec<String>,
+    /// The report directory and the history's gate checks, when a report
+    /// was written (at least one run finished).
+    pub report: Option<(PathBuf, Vec<crate::report::junit::TestCase>)>,
+    /// Why no report was written, when runs failed and none could be made.
+    pub no_report: Option<String>,
+    /// The runs that failed.
+    pub failures: Vec<Failure>,
+}
+
+/// A whole sweep in `store`: prepare (a Slurm job of its own with
+/// `--executor slurm`), plan, run what is not done, and report the finished
+/// runs into `STORE/report` (with the history when nightly). The gate on
+/// that report is the caller's: it reads the report directory.
+pub fn execute(
+    store: &Store,
+    opts: &SweepOptions,
+    how: &Execution,
+    say: &(dyn Fn(String) + Sync),
+) -> Result<Outcome> {
+    let slurm = how.executor == Executor::Slurm;
+    if slurm && !how.dry_run {
+        crate::orchestrate::slurm::check_available()?;
+    }
+    let case = profiles::load(&opts.profile)?;
+    if slurm && !store.state_dir(&case).join("state.csv").exists() {
+        // The preparation as a Slurm job of its own (a dry run only writes
+        // its script: the runs cannot be planned without the state).
+        crate::orchestrate::slurm::prepare(store, &opts.profile, opts.cores, how.dry_run, say)?;
+        if how.dry_run {
+            return Ok(Outcome::DryRun);
+        }
+    }
+    let plan = plan(store, opts, opts.cores, &mut |s| say(s))?;
+    for s in &plan.skipped {
+        say(format!("skipped {s}"));
+    }
+    let todo = todo(store, &plan, &mut |s| say(s))?;
+    let nt = native_threads(opts.threads_per_run, opts.cores, todo.len());
+    say(format!(
+        "sweep `{}` in {}: {} runs planned, {} done before, {} to do; {} cores, {} threads per native run, executor {}",
+        plan.case.spec.name,
+        store.root.display(),
+        plan.runs.len(),
+        plan.runs.len() - todo.len(),
+        todo.len(),
+        opts.cores,
+        nt,
+        how.executor
+    ));
+    let failures = if slurm {
+        let f = crate::orchestrate::slurm::run(store, &todo, &plan.case, nt, how.dry_run, say)?;
+        if how.dry_run {
+            return Ok(Outcome::DryRun);
+        }
+        f
+    } else {
+        run_local(
+            store,
+            &todo,
+            &plan.case,
+            opts.cores,
+            nt,
+            how.progress_every,
+            say,
+        )?
+    };
+    let keys: Vec<String> = plan.runs.iter().map(|r| r.0.clone()).collect();
+    let dirs = done_dirs(store, &plan)?;
+    let (mut rep, mut no_report) = (None, None);
+    if dirs.is_empty() {
+        no_report = Some("no finished runs".to_string());
+    } else {
+        let rdir = store.root.join("report");
+        let golden = crate::report::gate::built_in(&plan.case.spec.name)?;
+        match report(&dirs, &rdir, golden.as_ref(), how.nightly.as_ref()) {
+            Ok(checks) => rep = Some((rdir, checks)),
+            Err(e) if !failures.is_empty() => no_report = Some(format!("{e:#}")),
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(Outcome::Ran(Ran {
+        keys,
+        report: rep,
+        no_report,
+        failures,
+    }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
