@@ -237,4 +237,35 @@ fn an_unknown_code_is_refused_naming_the_flag_and_the_known_codes() {
         assert!(t.contains("native, liggghts, yade, lammps"), "{cmd}: {t}");
         assert!(!out.exists(), "{cmd}: nothing written");
     }
+    // The bench and micro take codes the same way (micro also `all`), and
+    // the sweep's executor is one of two.
+    for (args, known) in [
+        (
+            vec!["bench", "--codes", "native,ligghts", "--dir"],
+            "native, liggghts, yade, lammps",
+        ),
+        (
+            vec!["micro", "--code", "ligghts", "--out"],
+            "native, liggghts, yade, lammps, all",
+        ),
+        (
+            vec![
+                "sweep",
+                "--profile",
+                "smoke",
+                "--executor",
+                "slrum",
+                "--store",
+            ],
+            "local, slurm",
+        ),
+    ] {
+        let mut args = args;
+        args.push(out.to_str().unwrap());
+        let o = wetcell(&args);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {t}");
+        assert!(t.contains(known), "{args:?}: {t}");
+        assert!(!out.exists(), "{args:?}: nothing written");
+    }
 }

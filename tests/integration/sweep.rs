@@ -1093,8 +1093,22 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
         "{mean} against {}",
         dry.torque_nm
     );
+    // Every sample is a branch of the one pre-shear: one packing, whose
+    // intercept is T0 and whose slope is b.
+    let pre_key = &dry.keys[0];
+    assert!(
+        p.samples.iter().all(|s| &s.packing == pre_key),
+        "{:?}",
+        p.samples
+    );
+    assert_eq!(
+        (p.packings.intercepts.len(), p.packings.informing_b),
+        (1, 1)
+    );
     let (b, bp) = (&p.coefficients[1], &p.coefficients[2]);
     assert_eq!((b.name.as_str(), bp.name.as_str()), ("b", "b_prime"));
+    assert_eq!(b.estimate, p.packings.b);
+    assert_eq!(p.coefficients[0].estimate, p.packings.intercepts[0].t0_nm);
     assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
     assert!(text_out.contains("| T0 [N m] |"), "{text_out}");
     assert!(
@@ -1143,6 +1157,12 @@ fn pool_lists_a_branch_too_short_to_check_instead_of_failing() {
         .samples
         .iter()
         .any(|s| s.replica == "seed2" && s.volume_nl == 0.0));
+    // Seed 2 is a packing of its own (its dry torque its own intercept),
+    // and with no steady wet sample it does not inform b.
+    assert_eq!(
+        (p.packings.intercepts.len(), p.packings.informing_b),
+        (2, 1)
+    );
 }
 
 #[test]

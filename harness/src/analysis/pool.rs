@@ -10,17 +10,33 @@
 //!
 //! - Per volume the samples are pooled by inverse-variance weights:
 //!   `T = sum w_i T_i / sum w_i`, `SE = (sum w_i)^(-1/2)`, `w_i = SE_i^-2`.
-//! - T = T0 + b V_b^(1/3) (eq. 9) is fitted to every sample by weighted
-//!   least squares ([`fit::wls_line`], `Auto`: the SEs are multiplied by the
-//!   Birge ratio sqrt(chi^2/dof) where it exceeds 1). b' is the same fit
-//!   against S_c = (1 + theta/2) V_b^(1/3) (eq. 4): b' = b / (1 + theta/2).
-//! - Degrees of freedom of the verdicts: n - 2 where the SEs were scaled
-//!   (they then come from the residuals); otherwise the SEs are the
-//!   samples' own, each with `n_eff - 1` degrees of freedom, and a
-//!   coefficient `sum c_i T_i` with variance `sum c_i^2 SE_i^2` gets the
-//!   Welch-Satterthwaite degrees of freedom (Satterthwaite 1946, Biometrics
-//!   Bulletin 2(6) 110-114: `nu = (sum v_i)^2 / sum v_i^2 / nu_i`,
-//!   `v_i = c_i^2 SE_i^2`).
+//! - The verdicts come from T = T0_i + b V_b^(1/3) (eq. 9) with one
+//!   intercept per packing (a packing: one prepared and pre-sheared state;
+//!   its branches share it) and one slope ([`PackingFit`]). Packings differ
+//!   in their dry torque by more than their SEs (seeds 1-4: 0.117 to 0.131
+//!   N m, SEs about 0.005), so one intercept for every sample puts that
+//!   spread into the residuals, and the Birge scale then inflates the SE of
+//!   b with a variance the slope does not have. The slope is the "within"
+//!   estimator of panel data (each packing centred on its own weighted
+//!   means; J. M. Wooldridge, Econometric Analysis of Cross Section and
+//!   Panel Data, 2nd ed. 2010, section 10.5): only packings with two
+//!   volumes inform it, and its SE is scaled by the Birge ratio of the
+//!   within residuals (n - k - 1 degrees of freedom, k packings) where that
+//!   exceeds 1. T0 is the random-effects mean of the packings' intercepts
+//!   (R. DerSimonian and N. Laird, Controlled Clinical Trials 7, 177-188
+//!   (1986): the spread between packings tau^2 from Cochran's Q), its SE
+//!   with tau^2 in it, so that the paper's T0 is compared with the mean over
+//!   packings rather than with one packing's. b' = b / (1 + theta/2) (eq. 4:
+//!   S_c = (1 + theta/2) V_b^(1/3)).
+//! - The line with one intercept for every sample ([`fit::wls_line`],
+//!   `Auto`) is kept beside it as a cross-check (the pool's `fit`).
+//! - Degrees of freedom of the verdicts: the residuals' where the SEs were
+//!   scaled; otherwise the SEs are the samples' own, each with `n_eff - 1`
+//!   degrees of freedom, and a coefficient `sum c_i T_i` with variance
+//!   `sum c_i^2 SE_i^2` gets the Welch-Satterthwaite degrees of freedom
+//!   (Satterthwaite 1946, Biometrics Bulletin 2(6) 110-114:
+//!   `nu = (sum v_i)^2 / sum v_i^2 / nu_i`, `v_i = c_i^2 SE_i^2`); T0's
+//!   between-packing part `tau^2 sum u_i^2` enters that sum with k - 1.
 //! - T0, b and b' are compared with the paper by
 //!   [`verdict::compare_to_published`] at the margins of
 //!   `reference/paper.toml`. An inconclusive verdict gives the factor by
@@ -45,6 +61,11 @@ pub struct Sample {
     /// once.
     #[serde(default)]
     pub keys: Vec<String>,
+    /// The packing: the key of the pre-shear its runs start from (branches
+    /// of one pre-shear share it; two campaigns of one store too). Empty:
+    /// the replica's own.
+    #[serde(default)]
+    pub packing: String,
     /// Bridge volume, nl.
     pub volume_nl: f64,
     /// Mean torque over the steady window, N m.
@@ -102,8 +123,11 @@ pub struct Pool {
     pub samples: Vec<Sample>,
     /// Per volume.
     pub pooled: Vec<Pooled>,
-    /// T against V_b^(1/3) over every steady sample.
+    /// T against V_b^(1/3) over every steady sample, one intercept for all
+    /// (a cross-check: the verdicts come from `packings`).
     pub fit: fit::LineFit,
+    /// One intercept per packing and one slope: the verdicts' model.
+    pub packings: PackingFit,
     /// How the degrees of freedom were taken.
     pub dof_rule: String,
     /// T0, b, b'.
@@ -114,6 +138,205 @@ pub struct Pool {
     pub b_to_10_percent_core_h: f64,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
+}
+
+/// One packing's intercept in [`PackingFit`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Intercept {
+    /// The packing (a pre-shear key, or the replica's name).
+    pub packing: String,
+    /// The replicas (campaigns) whose samples it has.
+    pub replicas: Vec<String>,
+    /// Its steady samples.
+    pub samples: usize,
+    /// Its volumes, nl.
+    pub volumes_nl: Vec<f64>,
+    /// T0_i = mean T - b mean x (weighted by 1/SE^2), N m.
+    pub t0_nm: f64,
+    /// Its SE (within: its samples' and the slope's), N m.
+    pub se_nm: f64,
+}
+
+/// T = T0_i + b V_b^(1/3): one intercept per packing, one slope.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PackingFit {
+    /// Samples.
+    pub n: usize,
+    /// The packings' intercepts.
+    pub intercepts: Vec<Intercept>,
+    /// Packings with two or more volumes (the ones that inform b).
+    pub informing_b: usize,
+    /// The slope, N.
+    pub b: f64,
+    /// Its SE (scaled when `scaled`), N.
+    pub se_b: f64,
+    /// Its degrees of freedom.
+    pub dof_b: f64,
+    /// Residual degrees of freedom, n - k - 1.
+    pub dof: usize,
+    /// chi^2 of the within residuals over `dof` (NaN when dof = 0).
+    pub chi2_per_dof: f64,
+    /// Whether the SEs were scaled by sqrt(chi2_per_dof).
+    pub scaled: bool,
+    /// Spread of the packings' intercepts beyond their errors (the
+    /// DerSimonian-Laird tau), N m; 0 with one packing.
+    pub tau_nm: f64,
+    /// Cochran's Q of the intercepts (k - 1 degrees of freedom).
+    pub q: f64,
+    /// T0: the packings' random-effects mean, N m.
+    pub t0_nm: f64,
+    /// Its SE (tau^2 included), N m.
+    pub se_t0_nm: f64,
+    /// Its degrees of freedom.
+    pub dof_t0: f64,
+}
+
+/// Fit [`PackingFit`] to the samples: `(x_j, T_j, SE_j, nu_j, packing)`.
+fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
+    let key = |s: &Sample| {
+        if s.packing.is_empty() {
+            s.replica.clone()
+        } else {
+            s.packing.clone()
+        }
+    };
+    let mut names: Vec<String> = Vec::new();
+    for s in steady {
+        let k = key(s);
+        if !names.contains(&k) {
+            names.push(k);
+        }
+    }
+    let x: Vec<f64> = steady
+        .iter()
+        .map(|s| (s.volume_nl * 1e-12).cbrt())
+        .collect();
+    let w: Vec<f64> = steady.iter().map(|s| s.se_nm.powi(-2)).collect();
+    let nu: Vec<f64> = steady.iter().map(|s| (s.n_eff - 1.0).max(1.0)).collect();
+    let group: Vec<usize> = steady
+        .iter()
+        .map(|s| names.iter().position(|n| *n == key(s)).unwrap())
+        .collect();
+    let k = names.len();
+    let (mut sw, mut sx, mut sy) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+    for j in 0..steady.len() {
+        let g = group[j];
+        sw[g] += w[j];
+        sx[g] += w[j] * x[j];
+        sy[g] += w[j] * steady[j].torque_nm;
+    }
+    let xm: Vec<f64> = (0..k).map(|g| sx[g] / sw[g]).collect();
+    let ym: Vec<f64> = (0..k).map(|g| sy[g] / sw[g]).collect();
+    let dx: Vec<f64> = (0..steady.len()).map(|j| x[j] - xm[group[j]]).collect();
+    let sxx: f64 = (0..steady.len()).map(|j| w[j] * dx[j] * dx[j]).sum();
+    if sxx <= 0.0 {
+        return Err(format!(
+            "{} packing(s), none with steady samples at two volumes: b needs a dry and a wet run of one packing",
+            k
+        ));
+    }
+    let b = (0..steady.len())
+        .map(|j| w[j] * dx[j] * (steady[j].torque_nm - ym[group[j]]))
+        .sum::<f64>()
+        / sxx;
+    let chi2: f64 = (0..steady.len())
+        .map(|j| w[j] * (steady[j].torque_nm - ym[group[j]] - b * dx[j]).powi(2))
+        .sum();
+    let dof = steady.len().saturating_sub(k + 1);
+    let chi2_per_dof = if dof > 0 { chi2 / dof as f64 } else { f64::NAN };
+    let scaled = dof > 0 && chi2_per_dof > 1.0;
+    let s2 = if scaled { chi2_per_dof } else { 1.0 };
+    let var_b = s2 / sxx;
+    // Satterthwaite over sums c_j T_j with the samples' own dof; where the
+    // SEs were scaled, the within part is one variance estimate (the
+    // residuals') with n - k - 1 dof.
+    let satterthwaite = |parts: &[(f64, f64)]| -> f64 {
+        let num = parts.iter().map(|p| p.0).sum::<f64>().powi(2);
+        let den: f64 = parts.iter().map(|(v, n)| v * v / n).sum();
+        if den > 0.0 {
+            num / den
+        } else {
+            f64::INFINITY
+        }
+    };
+    let within_dof = |c: &[f64]| -> Vec<(f64, f64)> {
+        let v = (0..steady.len()).map(|j| ((c[j] * steady[j].se_nm).powi(2) * s2, nu[j]));
+        if scaled {
+            vec![(v.map(|p| p.0).sum(), dof as f64)]
+        } else {
+            v.collect()
+        }
+    };
+    let c_b: Vec<f64> = (0..steady.len()).map(|j| w[j] * dx[j] / sxx).collect();
+    let dof_b = satterthwaite(&within_dof(&c_b));
+    // The intercepts and their variances (cov(mean T_i, b) = 0: the
+    // weighted deviations of a packing sum to zero).
+    let t0i: Vec<f64> = (0..k).map(|g| ym[g] - b * xm[g]).collect();
+    let vi: Vec<f64> = (0..k).map(|g| s2 / sw[g] + xm[g] * xm[g] * var_b).collect();
+    // DerSimonian-Laird: Q = sum q_i (T0_i - mean_q)^2, q_i = 1/v_i;
+    // tau^2 = max(0, (Q - (k - 1)) / (sum q - sum q^2 / sum q)).
+    let q: Vec<f64> = vi.iter().map(|v| v.recip()).collect();
+    let sq: f64 = q.iter().sum();
+    let mq = (0..k).map(|g| q[g] * t0i[g]).sum::<f64>() / sq;
+    let cochran: f64 = (0..k).map(|g| q[g] * (t0i[g] - mq).powi(2)).sum();
+    let tau2 = if k > 1 {
+        ((cochran - (k - 1) as f64) / (sq - q.iter().map(|q| q * q).sum::<f64>() / sq)).max(0.0)
+    } else {
+        0.0
+    };
+    let u: Vec<f64> = vi.iter().map(|v| (v + tau2).recip()).collect();
+    let su: f64 = u.iter().sum();
+    let un: Vec<f64> = u.iter().map(|u| u / su).collect();
+    let t0 = (0..k).map(|g| un[g] * t0i[g]).sum::<f64>();
+    // T0 = sum_i u_i mean T_i - b X, X = sum_i u_i mean x_i: coefficients
+    // c_j = u_g w_j / W_g - X c_b,j on the samples, plus tau^2 sum u_i^2.
+    let xx: f64 = (0..k).map(|g| un[g] * xm[g]).sum();
+    let c_t0: Vec<f64> = (0..steady.len())
+        .map(|j| un[group[j]] * w[j] / sw[group[j]] - xx * c_b[j])
+        .collect();
+    let mut parts = within_dof(&c_t0);
+    let between = tau2 * un.iter().map(|u| u * u).sum::<f64>();
+    if between > 0.0 {
+        parts.push((between, (k - 1) as f64));
+    }
+    let var_t0: f64 = parts.iter().map(|p| p.0).sum();
+    let intercepts = (0..k)
+        .map(|g| {
+            let at: Vec<&&Sample> = (0..steady.len())
+                .filter(|&j| group[j] == g)
+                .map(|j| &steady[j])
+                .collect();
+            let mut replicas: Vec<String> = at.iter().map(|s| s.replica.clone()).collect();
+            replicas.dedup();
+            let mut volumes_nl: Vec<f64> = at.iter().map(|s| s.volume_nl).collect();
+            volumes_nl.sort_by(f64::total_cmp);
+            volumes_nl.dedup();
+            Intercept {
+                packing: names[g].clone(),
+                replicas,
+                samples: at.len(),
+                volumes_nl,
+                t0_nm: t0i[g],
+                se_nm: vi[g].sqrt(),
+            }
+        })
+        .collect::<Vec<_>>();
+    Ok(PackingFit {
+        n: steady.len(),
+        informing_b: intercepts.iter().filter(|i| i.volumes_nl.len() > 1).count(),
+        intercepts,
+        b,
+        se_b: var_b.sqrt(),
+        dof_b,
+        dof,
+        chi2_per_dof,
+        scaled,
+        tau_nm: tau2.sqrt(),
+        q: cochran,
+        t0_nm: t0,
+        se_t0_nm: var_t0.sqrt(),
+        dof_t0: satterthwaite(&parts),
+    })
 }
 
 /// A published value and its margin, for [`pool`].
@@ -173,56 +396,49 @@ pub fn pool(
     let y: Vec<f64> = steady.iter().map(|s| s.torque_nm).collect();
     let sig: Vec<f64> = steady.iter().map(|s| s.se_nm).collect();
     let f = fit::wls_line(&x, &y, &sig, SeScaling::Auto)?;
-    // The coefficients as sums c_i T_i of the samples (weighted least
-    // squares, w_i = 1/SE_i^2), for the Satterthwaite degrees of freedom.
-    let w: Vec<f64> = sig.iter().map(|s| s.powi(-2)).collect();
-    let sw: f64 = w.iter().sum();
-    let xm = w.iter().zip(&x).map(|(w, x)| w * x).sum::<f64>() / sw;
-    let sxx: f64 = w.iter().zip(&x).map(|(w, x)| w * (x - xm).powi(2)).sum();
-    let c_b: Vec<f64> = w.iter().zip(&x).map(|(w, x)| w * (x - xm) / sxx).collect();
-    let c_a: Vec<f64> = w.iter().zip(&c_b).map(|(w, cb)| w / sw - xm * cb).collect();
-    let satterthwaite = |c: &[f64]| -> f64 {
-        let v: Vec<f64> = c.iter().zip(&sig).map(|(c, s)| (c * s).powi(2)).collect();
-        let num = v.iter().sum::<f64>().powi(2);
-        let den: f64 = v
-            .iter()
-            .zip(&steady)
-            .map(|(v, s)| v * v / (s.n_eff - 1.0).max(1.0))
-            .sum();
-        num / den
-    };
-    let (dof_a, dof_b, dof_rule) = if f.scaled {
-        (
-            f.dof as f64,
-            f.dof as f64,
+    let pf = packing_fit(&steady)?;
+    let dof_rule = format!(
+        "{}; T0 {}",
+        if pf.scaled {
             format!(
-                "n - 2 = {}: the SEs were scaled by the Birge ratio sqrt(chi^2/dof) = {:.3}",
-                f.dof,
-                f.chi2_per_dof.sqrt()
-            ),
-        )
-    } else {
-        (
-            satterthwaite(&c_a),
-            satterthwaite(&c_b),
+                "b: n - k - 1 = {}, the SEs scaled by the Birge ratio of the within residuals sqrt(chi^2/dof) = {:.3}",
+                pf.dof,
+                pf.chi2_per_dof.sqrt()
+            )
+        } else {
             format!(
-                "Welch-Satterthwaite over the samples' n_eff - 1 (chi^2/dof = {:.3} <= 1: the SEs are the samples' own)",
-                f.chi2_per_dof
-            ),
-        )
-    };
+                "b: Welch-Satterthwaite over the samples' n_eff - 1 (within chi^2/dof = {:.3}: the SEs are the samples' own)",
+                pf.chi2_per_dof
+            )
+        },
+        if pf.tau_nm > 0.0 {
+            format!(
+                "with the spread between packings (tau = {:.5} N m, Q = {:.2} on {} dof) counted on k - 1 = {}",
+                pf.tau_nm,
+                pf.q,
+                pf.intercepts.len() - 1,
+                pf.intercepts.len() - 1
+            )
+        } else {
+            format!(
+                "with no spread between packings beyond their errors (tau = 0, Q = {:.2} over {} packing(s))",
+                pf.q,
+                pf.intercepts.len()
+            )
+        }
+    );
     let core_s: f64 = steady.iter().map(|s| s.core_s).sum();
     let core_h = core_s / 3600.0;
     let mut coefficients = Vec::new();
     for (name, unit, est, se, dof, target) in [
-        ("T0", "N m", f.a, f.se_a, dof_a, t0),
-        ("b", "N", f.b, f.se_b, dof_b, b),
+        ("T0", "N m", pf.t0_nm, pf.se_t0_nm, pf.dof_t0, t0),
+        ("b", "N", pf.b, pf.se_b, pf.dof_b, b),
         (
             "b_prime",
             "N",
-            f.b / rupture_factor,
-            f.se_b / rupture_factor,
-            dof_b,
+            pf.b / rupture_factor,
+            pf.se_b / rupture_factor,
+            pf.dof_b,
             b_prime,
         ),
     ] {
@@ -242,6 +458,7 @@ pub fn pool(
         samples: samples.to_vec(),
         pooled,
         fit: f,
+        packings: pf,
         dof_rule,
         coefficients,
         core_h,
@@ -280,20 +497,63 @@ pub fn markdown(p: &Pool) -> String {
         );
     }
     let f = &p.fit;
+    let pf = &p.packings;
     let _ = write!(
         s,
-        "\n## T = T0 + b V_b^(1/3) over every steady sample\n\n\
-         {} samples, chi^2/dof = {:.3}, SEs {}; degrees of freedom: {}. \
-         b' = b / (1 + theta/2) = b / {:.5}.\n\n",
-        f.n,
-        f.chi2_per_dof,
-        if f.scaled {
+        "\n## T = T0_i + b V_b^(1/3): one intercept per packing, one slope\n\n\
+         {} steady samples of {} packing(s), {} of them with two or more volumes (only those inform b). \
+         Within residuals: chi^2/dof = {:.3} on {} dof, SEs {}. Degrees of freedom: {}. \
+         b' = b / (1 + theta/2) = b / {:.5}.\n\n\
+         | packing | replicas | samples | V_b [nl] | T0_i [N m] | SE [N m] |\n|---|---|---:|---|---:|---:|\n",
+        pf.n,
+        pf.intercepts.len(),
+        pf.informing_b,
+        pf.chi2_per_dof,
+        pf.dof,
+        if pf.scaled {
             "scaled by the Birge ratio"
         } else {
             "as stated"
         },
         p.dof_rule,
         p.rupture_factor
+    );
+    for i in &pf.intercepts {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.5} | {:.5} |",
+            i.packing,
+            i.replicas.join(", "),
+            i.samples,
+            i.volumes_nl
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            i.t0_nm,
+            i.se_nm
+        );
+    }
+    let _ = write!(
+        s,
+        "\nT0 = {:.5} +- {:.5} N m (random-effects mean of the intercepts, tau = {:.5} N m), \
+         b = {:.2} +- {:.2} N. Cross-check, one intercept for every sample: T0 = {:.5} +- {:.5} N m, \
+         b = {:.2} +- {:.2} N (chi^2/dof = {:.3}{}).\n\n",
+        pf.t0_nm,
+        pf.se_t0_nm,
+        pf.tau_nm,
+        pf.b,
+        pf.se_b,
+        f.a,
+        f.se_a,
+        f.b,
+        f.se_b,
+        f.chi2_per_dof,
+        if f.scaled {
+            ", SEs scaled by the Birge ratio"
+        } else {
+            ""
+        }
     );
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
     for c in &p.coefficients {
@@ -335,6 +595,7 @@ mod tests {
             replica: "r".into(),
             runs: "branch".into(),
             keys: Vec::new(),
+            packing: String::new(),
             volume_nl: v,
             torque_nm: t,
             se_nm: se,
@@ -403,6 +664,72 @@ mod tests {
         );
         let x = (200e-12f64).cbrt();
         assert!((p.coefficients[1].se - 0.004 * 1.5f64.sqrt() / x).abs() < 1e-9);
+    }
+
+    #[test]
+    fn each_packing_gets_its_own_intercept_and_only_packings_with_two_volumes_give_b() {
+        // Packing A: T = 0.12 + 30 x at 0 and 200 nl; packing B dry only at
+        // 0.14 N m (its own T0). SEs 1e-5 N m. The slope is A's alone: 30 N
+        // (relative 1e-9); one intercept for all would pull it to about
+        // (0.12 + 30 x2 - 0.13) / x2 = 30 - 0.01/x2 = 12.9 N. The intercepts
+        // 0.12 and 0.14 differ by 2000 SEs: tau^2 = (Q - 1) / (sum q -
+        // sum q^2 / sum q) with nearly equal q gives tau = 0.01/sqrt(2) x 2
+        // = 0.01414 N m (relative 1e-3), T0 their mean 0.13 (1e-3), its
+        // dof k - 1 = 1 (the between part dominates).
+        let x2 = (200e-12f64).cbrt();
+        let mut s = vec![
+            sample(0.0, 0.12, 1e-5, 51.0),
+            sample(200.0, 0.12 + 30.0 * x2, 1e-5, 51.0),
+            sample(0.0, 0.14, 1e-5, 51.0),
+        ];
+        s[0].packing = "A".into();
+        s[1].packing = "A".into();
+        s[2].packing = "B".into();
+        let p = pool(&s, target(0.13), target(30.0), target(25.0), 1.2).unwrap();
+        let pf = &p.packings;
+        assert_eq!((pf.intercepts.len(), pf.informing_b), (2, 1));
+        assert!((pf.b - 30.0).abs() < 1e-9 * 30.0, "{}", pf.b);
+        assert!((p.fit.b - 30.0).abs() > 10.0, "common line {}", p.fit.b);
+        assert!(
+            (pf.tau_nm - 0.02 / 2f64.sqrt()).abs() < 1e-3 * 0.01414,
+            "{}",
+            pf.tau_nm
+        );
+        assert!((pf.t0_nm - 0.13).abs() < 1e-3 * 0.13, "{}", pf.t0_nm);
+        assert!((pf.dof_t0 - 1.0).abs() < 1e-3, "{}", pf.dof_t0);
+        assert_eq!(p.coefficients[1].estimate, pf.b);
+        // Without a packing with two volumes there is no b.
+        let dry_and_wet_apart = vec![s[0].clone(), s[2].clone(), {
+            let mut w = s[1].clone();
+            w.packing = "C".into();
+            w
+        }];
+        let e = pool(
+            &dry_and_wet_apart,
+            target(0.13),
+            target(30.0),
+            target(25.0),
+            1.2,
+        )
+        .unwrap_err();
+        assert!(e.contains("none with steady samples at two volumes"), "{e}");
+    }
+
+    #[test]
+    fn scaled_errors_take_the_residual_dof_once() {
+        // One packing, four volumes off a line: chi^2/dof > 1, so b's SE is
+        // scaled and its dof is n - k - 1 = 2 exactly (not a Satterthwaite
+        // sum of parts that share that one estimate).
+        let x = |v: f64| (v * 1e-12f64).cbrt();
+        let s: Vec<Sample> = [(0.0, 0.0), (14.0, 0.01), (75.0, -0.01), (200.0, 0.01)]
+            .iter()
+            .map(|&(v, e)| sample(v, 0.12 + 30.0 * x(v) + e, 1e-3, 21.0))
+            .collect();
+        let p = pool(&s, target(0.12), target(30.0), target(25.0), 1.2).unwrap();
+        assert!(p.packings.scaled);
+        assert_eq!(p.packings.dof, 2);
+        assert_eq!(p.coefficients[1].dof, 2.0);
+        assert_eq!(p.coefficients[0].dof, 2.0);
     }
 
     #[test]

@@ -318,11 +318,13 @@ pub fn bench_job(spec: &RunSpec) -> Result<Job> {
             } else {
                 case.bridge_volume
             };
+            // The runner's job (crate::run::job: the laws applied), timed
+            // without snapshots.
             let mut job =
-                shearcell::crosscode_job(&case, &st, volume, spec.steps as f64 * case.dt)?;
+                crate::run::job(&case, &st, spec.laws, volume, spec.steps as f64 * case.dt)?;
             job.steps = spec.steps;
             job.snapshot_every = 0;
-            job
+            return Ok(job);
         }
     };
     job = spec.laws.apply(&job);

@@ -940,6 +940,13 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
             .and_then(|k| series.iter().find(|(i, _)| *i == k).map(|(_, t)| (k, t)))
     };
     let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
+    // The packing: the pre-shear every branch of the campaign starts from.
+    let packing = s
+        .runs
+        .iter()
+        .find(|r| r.role == "pre-shear")
+        .map(|r| r.key.clone())
+        .unwrap_or_default();
     let mut out = Vec::new();
     let mut push = |runs: String,
                     keys: Vec<String>,
@@ -975,6 +982,7 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
             replica: name.to_string(),
             runs,
             keys,
+            packing: packing.clone(),
             volume_nl: r.volume_nl,
             torque_nm,
             se_nm,
