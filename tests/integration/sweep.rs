@@ -1107,7 +1107,34 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     );
     let (b, bp) = (&p.coefficients[1], &p.coefficients[2]);
     assert_eq!((b.name.as_str(), bp.name.as_str()), ("b", "b_prime"));
-    assert_eq!(b.estimate, p.packings.b);
+    // b is the packing's paired slope: its five wet branches, each against
+    // the dry trajectory at the same time stamps (the dry mean over the
+    // 200 nl branch's window redone here from the two files).
+    assert_eq!(p.paired.len(), 1);
+    let q = &p.paired[0];
+    assert_eq!((q.diffs.len(), q.packing.as_str()), (5, pre_key.as_str()));
+    assert_eq!(b.estimate, q.b);
+    assert_eq!(p.slope.packings[0].method, "paired");
+    let d200 = q.diffs.iter().find(|d| d.volume_nl == 200.0).unwrap();
+    let dry_rows: std::collections::HashMap<i64, f64> = {
+        let pre = rows("pre-shear-0nl.csv");
+        let end = pre.last().unwrap().0;
+        pre.into_iter()
+            .chain(rows("branch-0nl.csv").into_iter().filter(|r| r.0 > end))
+            .map(|(t, x)| ((t * 1e6).round() as i64, x))
+            .collect()
+    };
+    let same: Vec<(f64, f64)> = rows("branch-200nl.csv")
+        .into_iter()
+        .filter(|r| r.0 >= d200.window_s[0] && r.0 <= d200.window_s[1])
+        .map(|(t, x)| (x, dry_rows[&((t * 1e6).round() as i64)]))
+        .collect();
+    assert_eq!(same.len(), d200.n);
+    let dry_mean = same.iter().map(|r| r.1).sum::<f64>() / same.len() as f64;
+    let diff_mean = same.iter().map(|r| r.0 - r.1).sum::<f64>() / same.len() as f64;
+    assert!((dry_mean - d200.dry_nm).abs() <= 1e-12 * dry_mean);
+    assert!((diff_mean - d200.diff_nm).abs() <= 1e-12 * dry_mean);
+    assert!(d200.correlation > 0.3, "{d200:?}");
     assert_eq!(p.coefficients[0].estimate, p.packings.intercepts[0].t0_nm);
     assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
     assert!(text_out.contains("| T0 [N m] |"), "{text_out}");

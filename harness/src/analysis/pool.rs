@@ -10,26 +10,29 @@
 //!
 //! - Per volume the samples are pooled by inverse-variance weights:
 //!   `T = sum w_i T_i / sum w_i`, `SE = (sum w_i)^(-1/2)`, `w_i = SE_i^-2`.
-//! - The verdicts come from T = T0_i + b V_b^(1/3) (eq. 9) with one
-//!   intercept per packing (a packing: one prepared and pre-sheared state;
-//!   its branches share it) and one slope ([`PackingFit`]). Packings differ
-//!   in their dry torque by more than their SEs (seeds 1-4: 0.117 to 0.131
-//!   N m, SEs about 0.005), so one intercept for every sample puts that
-//!   spread into the residuals, and the Birge scale then inflates the SE of
-//!   b with a variance the slope does not have. The slope is the "within"
-//!   estimator of panel data (each packing centred on its own weighted
-//!   means; J. M. Wooldridge, Econometric Analysis of Cross Section and
-//!   Panel Data, 2nd ed. 2010, section 10.5): only packings with two
-//!   volumes inform it, and its SE is scaled by the Birge ratio of the
-//!   within residuals (n - k - 1 degrees of freedom, k packings) where that
-//!   exceeds 1. T0 is the random-effects mean of the packings' intercepts
-//!   (R. DerSimonian and N. Laird, Controlled Clinical Trials 7, 177-188
-//!   (1986): the spread between packings tau^2 from Cochran's Q), its SE
-//!   with tau^2 in it, so that the paper's T0 is compared with the mean over
-//!   packings rather than with one packing's. b' = b / (1 + theta/2) (eq. 4:
-//!   S_c = (1 + theta/2) V_b^(1/3)).
+//! - T0 comes from T = T0_i + b V_b^(1/3) (eq. 9) with one intercept per
+//!   packing (a packing: one prepared and pre-sheared state; its branches
+//!   share it) and one slope ([`PackingFit`]), so that a packing with only
+//!   a dry sample gives its own intercept and nothing to b. The slope is
+//!   the "within" estimator of panel data (each packing centred on its own
+//!   weighted means; J. M. Wooldridge, Econometric Analysis of Cross
+//!   Section and Panel Data, 2nd ed. 2010, section 10.5), its SE scaled by
+//!   the Birge ratio of the within residuals (n - k - 1 degrees of freedom,
+//!   k packings) where that exceeds 1. T0 is the random-effects mean of the
+//!   packings' intercepts (R. DerSimonian and N. Laird, Controlled Clinical
+//!   Trials 7, 177-188 (1986): the spread between packings tau^2 from
+//!   Cochran's Q), its SE with tau^2 in it: the paper's T0 is compared with
+//!   the mean over packings, not with one packing's.
+//! - b comes from each packing's own slope ([`Slopes`]): the paired one
+//!   where the packing has a dry continuation over its wet branches'
+//!   windows ([`super::paired`]: the wet minus the dry torque at the same
+//!   times, which cancels the packing's slow rearrangements that both
+//!   follow from the branch point), else the line through its own dry and
+//!   wet means. The packings' slopes are independent and combine by
+//!   inverse-variance weights.
 //! - The line with one intercept for every sample ([`fit::wls_line`],
-//!   `Auto`) is kept beside it as a cross-check (the pool's `fit`).
+//!   `Auto`) is kept beside them as a cross-check (the pool's `fit`).
+//!   b' = b / (1 + theta/2) (eq. 4: S_c = (1 + theta/2) V_b^(1/3)).
 //! - Degrees of freedom of the verdicts: the residuals' where the SEs were
 //!   scaled; otherwise the SEs are the samples' own, each with `n_eff - 1`
 //!   degrees of freedom, and a coefficient `sum c_i T_i` with variance
@@ -126,8 +129,15 @@ pub struct Pool {
     /// T against V_b^(1/3) over every steady sample, one intercept for all
     /// (a cross-check: the verdicts come from `packings`).
     pub fit: fit::LineFit,
-    /// One intercept per packing and one slope: the verdicts' model.
+    /// One intercept per packing and one slope: T0's model (its slope a
+    /// cross-check of `slope`).
     pub packings: PackingFit,
+    /// Each packing's paired differences (wet branch minus dry continuation
+    /// over the same times), where it has them.
+    #[serde(default)]
+    pub paired: Vec<super::paired::PairedSlope>,
+    /// b per packing and combined: the verdicts' b.
+    pub slope: Slopes,
     /// How the degrees of freedom were taken.
     pub dof_rule: String,
     /// T0, b, b'.
@@ -339,6 +349,163 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     })
 }
 
+/// One packing's slope in [`Slopes`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PackingSlope {
+    /// The packing.
+    pub packing: String,
+    /// Its replicas.
+    pub replicas: Vec<String>,
+    /// `paired` (its wet branches against its dry continuation over the
+    /// same times, [`super::paired`]) or `unpaired` (its own dry and wet
+    /// means, each over its own window).
+    pub method: String,
+    /// b, N.
+    pub b: f64,
+    /// Its SE, N.
+    pub se: f64,
+    /// Its degrees of freedom.
+    pub dof: f64,
+}
+
+/// b from the packings' own slopes, combined by inverse-variance weights
+/// (the packings are independent), the SE scaled by the Birge ratio of
+/// their spread where it exceeds 1 (k - 1 dof), else Welch-Satterthwaite
+/// over the packings' dof.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Slopes {
+    /// Per packing with two volumes.
+    pub packings: Vec<PackingSlope>,
+    /// Combined b, N.
+    pub b: f64,
+    /// Its SE, N.
+    pub se: f64,
+    /// Its degrees of freedom.
+    pub dof: f64,
+    /// chi^2 / (k - 1) of the packings' slopes about it (NaN for one).
+    pub chi2_per_dof: f64,
+    /// Whether the SE was scaled.
+    pub scaled: bool,
+}
+
+/// The packings' slopes: the paired one where a packing has it, else its
+/// unpaired within slope; combined.
+fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<Slopes, String> {
+    let key = |s: &Sample| {
+        if s.packing.is_empty() {
+            s.replica.clone()
+        } else {
+            s.packing.clone()
+        }
+    };
+    let mut names: Vec<String> = Vec::new();
+    for s in steady {
+        if !names.contains(&key(s)) {
+            names.push(key(s));
+        }
+    }
+    for p in paired {
+        if !names.contains(&p.packing) {
+            names.push(p.packing.clone());
+        }
+    }
+    let mut out = Vec::new();
+    for name in &names {
+        let at: Vec<&&Sample> = steady.iter().filter(|s| key(s) == *name).collect();
+        let mut replicas: Vec<String> = at.iter().map(|s| s.replica.clone()).collect();
+        replicas.dedup();
+        if let Some(p) = paired.iter().find(|p| p.packing == *name) {
+            if replicas.is_empty() {
+                replicas.push(p.replica.clone());
+            }
+            out.push(PackingSlope {
+                packing: name.clone(),
+                replicas,
+                method: "paired".into(),
+                b: p.b,
+                se: p.se_b,
+                dof: p.dof,
+            });
+            continue;
+        }
+        let w: Vec<f64> = at.iter().map(|s| s.se_nm.powi(-2)).collect();
+        let x: Vec<f64> = at.iter().map(|s| (s.volume_nl * 1e-12).cbrt()).collect();
+        let y: Vec<f64> = at.iter().map(|s| s.torque_nm).collect();
+        let sw: f64 = w.iter().sum();
+        let xm = w.iter().zip(&x).map(|(w, x)| w * x).sum::<f64>() / sw;
+        let ym = w.iter().zip(&y).map(|(w, y)| w * y).sum::<f64>() / sw;
+        let sxx: f64 = w.iter().zip(&x).map(|(w, x)| w * (x - xm).powi(2)).sum();
+        if sxx <= 0.0 {
+            continue;
+        }
+        let b = (0..at.len())
+            .map(|j| w[j] * (x[j] - xm) * (y[j] - ym))
+            .sum::<f64>()
+            / sxx;
+        let n = at.len();
+        let chi2: f64 = (0..n)
+            .map(|j| w[j] * (y[j] - ym - b * (x[j] - xm)).powi(2))
+            .sum();
+        let scaled = n > 2 && chi2 / (n - 2) as f64 > 1.0;
+        let s2 = if scaled { chi2 / (n - 2) as f64 } else { 1.0 };
+        let se = (s2 / sxx).sqrt();
+        let dof = if scaled {
+            (n - 2) as f64
+        } else {
+            let v: Vec<(f64, f64)> = (0..n)
+                .map(|j| {
+                    (
+                        (w[j] * (x[j] - xm) / sxx * at[j].se_nm).powi(2),
+                        (at[j].n_eff - 1.0).max(1.0),
+                    )
+                })
+                .collect();
+            v.iter().map(|p| p.0).sum::<f64>().powi(2)
+                / v.iter().map(|(v, d)| v * v / d).sum::<f64>()
+        };
+        out.push(PackingSlope {
+            packing: name.clone(),
+            replicas,
+            method: "unpaired".into(),
+            b,
+            se,
+            dof,
+        });
+    }
+    if out.is_empty() {
+        return Err(
+            "no packing has steady samples at two volumes or paired differences: b needs a dry and a wet run of one packing".into(),
+        );
+    }
+    let w: Vec<f64> = out.iter().map(|p| p.se.powi(-2)).collect();
+    let sw: f64 = w.iter().sum();
+    let b = out.iter().zip(&w).map(|(p, w)| w * p.b).sum::<f64>() / sw;
+    let k = out.len();
+    let chi2: f64 = out.iter().zip(&w).map(|(p, w)| w * (p.b - b).powi(2)).sum();
+    let chi2_per_dof = if k > 1 {
+        chi2 / (k - 1) as f64
+    } else {
+        f64::NAN
+    };
+    let scaled = k > 1 && chi2_per_dof > 1.0;
+    let se = (sw.recip() * if scaled { chi2_per_dof } else { 1.0 }).sqrt();
+    let dof = if scaled {
+        (k - 1) as f64
+    } else {
+        // v_g = (w_g / sum w)^2 se_g^2 = w_g / (sum w)^2.
+        let v: Vec<f64> = w.iter().map(|w| w / (sw * sw)).collect();
+        v.iter().sum::<f64>().powi(2) / v.iter().zip(&out).map(|(v, p)| v * v / p.dof).sum::<f64>()
+    };
+    Ok(Slopes {
+        packings: out,
+        b,
+        se,
+        dof,
+        chi2_per_dof,
+        scaled,
+    })
+}
+
 /// A published value and its margin, for [`pool`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
@@ -352,6 +519,7 @@ pub struct Target {
 /// the paper's (`t0`, `b`, `b_prime`); `rupture_factor` = 1 + theta/2.
 pub fn pool(
     samples: &[Sample],
+    paired: &[super::paired::PairedSlope],
     t0: Target,
     b: Target,
     b_prime: Target,
@@ -397,17 +565,29 @@ pub fn pool(
     let sig: Vec<f64> = steady.iter().map(|s| s.se_nm).collect();
     let f = fit::wls_line(&x, &y, &sig, SeScaling::Auto)?;
     let pf = packing_fit(&steady)?;
+    let sl = slopes(&steady, paired)?;
     let dof_rule = format!(
-        "{}; T0 {}",
+        "b: {} packing slope(s) ({} paired), {}; T0 (intercepts with the within slope: {}) {}",
+        sl.packings.len(),
+        sl.packings.iter().filter(|p| p.method == "paired").count(),
+        if sl.scaled {
+            format!(
+                "their spread scaled the SE by sqrt(chi^2/dof) = {:.3} on k - 1 = {} dof",
+                sl.chi2_per_dof.sqrt(),
+                sl.packings.len() - 1
+            )
+        } else {
+            "Welch-Satterthwaite over the packings' dof".to_string()
+        },
         if pf.scaled {
             format!(
-                "b: n - k - 1 = {}, the SEs scaled by the Birge ratio of the within residuals sqrt(chi^2/dof) = {:.3}",
+                "n - k - 1 = {}, the SEs scaled by the Birge ratio of the within residuals sqrt(chi^2/dof) = {:.3}",
                 pf.dof,
                 pf.chi2_per_dof.sqrt()
             )
         } else {
             format!(
-                "b: Welch-Satterthwaite over the samples' n_eff - 1 (within chi^2/dof = {:.3}: the SEs are the samples' own)",
+                "the samples' own SEs, within chi^2/dof = {:.3}",
                 pf.chi2_per_dof
             )
         },
@@ -432,13 +612,13 @@ pub fn pool(
     let mut coefficients = Vec::new();
     for (name, unit, est, se, dof, target) in [
         ("T0", "N m", pf.t0_nm, pf.se_t0_nm, pf.dof_t0, t0),
-        ("b", "N", pf.b, pf.se_b, pf.dof_b, b),
+        ("b", "N", sl.b, sl.se, sl.dof, b),
         (
             "b_prime",
             "N",
-            pf.b / rupture_factor,
-            pf.se_b / rupture_factor,
-            pf.dof_b,
+            sl.b / rupture_factor,
+            sl.se / rupture_factor,
+            sl.dof,
             b_prime,
         ),
     ] {
@@ -459,6 +639,8 @@ pub fn pool(
         pooled,
         fit: f,
         packings: pf,
+        paired: paired.to_vec(),
+        slope: sl,
         dof_rule,
         coefficients,
         core_h,
@@ -537,7 +719,7 @@ pub fn markdown(p: &Pool) -> String {
     let _ = write!(
         s,
         "\nT0 = {:.5} +- {:.5} N m (random-effects mean of the intercepts, tau = {:.5} N m), \
-         b = {:.2} +- {:.2} N. Cross-check, one intercept for every sample: T0 = {:.5} +- {:.5} N m, \
+         within slope b = {:.2} +- {:.2} N. Cross-check, one intercept for every sample: T0 = {:.5} +- {:.5} N m, \
          b = {:.2} +- {:.2} N (chi^2/dof = {:.3}{}).\n\n",
         pf.t0_nm,
         pf.se_t0_nm,
@@ -553,6 +735,81 @@ pub fn markdown(p: &Pool) -> String {
             ", SEs scaled by the Birge ratio"
         } else {
             ""
+        }
+    );
+    if !p.paired.is_empty() {
+        s.push_str("### b from paired differences: each wet branch minus the dry continuation of its packing at the same times\n\n| packing | V_b [nl] | window [s] | T wet [N m] | T dry, same times [N m] | difference [N m] | SE [N m] | n_eff | corr(wet, dry) | b of this volume [N] |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
+        for q in &p.paired {
+            for d in &q.diffs {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.2}-{:.2} | {:.5} | {:.5} | {:+.5} | {:.5} | {:.1} | {:.2} | {:.1} |",
+                    q.packing,
+                    d.volume_nl,
+                    d.window_s[0],
+                    d.window_s[1],
+                    d.wet_nm,
+                    d.dry_nm,
+                    d.diff_nm,
+                    d.se_nm,
+                    d.n_eff,
+                    d.correlation,
+                    d.b_n
+                );
+            }
+            let _ = writeln!(
+                s,
+                "\n{}: b = {:.2} +- {:.2} N (generalised least squares through the origin with the differences' covariances{}; chi^2/dof = {:.3}{}, {:.1} dof){}\n",
+                q.packing,
+                q.b,
+                q.se_b,
+                if q.shrunk > 0 {
+                    format!(", off-diagonal part halved {} time(s) to be positive definite", q.shrunk)
+                } else {
+                    String::new()
+                },
+                q.chi2_per_dof,
+                if q.scaled { ", SE scaled" } else { "" },
+                q.dof,
+                if q.unpaired.is_empty() {
+                    String::new()
+                } else {
+                    format!("; not paired: {}", q.unpaired.join("; "))
+                }
+            );
+        }
+    }
+    s.push_str("### b per packing, combined\n\n| packing | replicas | method | b [N] | SE [N] | dof |\n|---|---|---|---:|---:|---:|\n");
+    for q in &p.slope.packings {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} | {:.2} | {:.1} |",
+            q.packing,
+            q.replicas.join(", "),
+            q.method,
+            q.b,
+            q.se,
+            q.dof
+        );
+    }
+    let _ = write!(
+        s,
+        "\nCombined (inverse-variance weights): b = {:.2} +- {:.2} N on {:.1} dof{}.\n\n",
+        p.slope.b,
+        p.slope.se,
+        p.slope.dof,
+        if p.slope.scaled {
+            format!(
+                ", SE scaled by the spread of the packings' slopes (chi^2/dof = {:.3})",
+                p.slope.chi2_per_dof
+            )
+        } else if p.slope.packings.len() > 1 {
+            format!(
+                ", the packings' slopes consistent (chi^2/dof = {:.3})",
+                p.slope.chi2_per_dof
+            )
+        } else {
+            String::new()
         }
     );
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
@@ -621,7 +878,7 @@ mod tests {
             .iter()
             .map(|&v| sample(v, 0.12 + 30.0 * (v * 1e-12f64).cbrt(), 1e-7, 50.0))
             .collect();
-        let p = pool(&s, target(0.12), target(30.0), target(30.0 / 1.2), 1.2).unwrap();
+        let p = pool(&s, &[], target(0.12), target(30.0), target(30.0 / 1.2), 1.2).unwrap();
         assert!((p.fit.a - 0.12).abs() < 1e-9 * 0.12);
         assert!((p.fit.b - 30.0).abs() < 1e-6 * 30.0);
         assert!((p.coefficients[2].estimate - 25.0).abs() < 1e-6 * 25.0);
@@ -637,7 +894,7 @@ mod tests {
             sample(0.0, 4.0, 2.0, 31.0),
             sample(200.0, 2.0, 1.0, 31.0),
         ];
-        let p = pool(&s, target(1.0), target(1.0), target(1.0), 1.2).unwrap();
+        let p = pool(&s, &[], target(1.0), target(1.0), target(1.0), 1.2).unwrap();
         // (1 x 1 + 4 x 1/4) / (1 + 1/4) = 1.6; SE = (1.25)^-1/2.
         assert!((p.pooled[0].torque_nm - 1.6).abs() < 1e-12);
         assert!((p.pooled[0].se_nm - 1.25f64.powf(-0.5)).abs() < 1e-12);
@@ -655,7 +912,7 @@ mod tests {
             sample(0.0, 0.12, 0.004, 21.0),
             sample(200.0, 0.15, 0.004, 21.0),
         ];
-        let p = pool(&s, target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
+        let p = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
         assert!(!p.fit.scaled);
         assert!(
             (p.coefficients[1].dof - 40.0).abs() < 1e-9,
@@ -685,7 +942,7 @@ mod tests {
         s[0].packing = "A".into();
         s[1].packing = "A".into();
         s[2].packing = "B".into();
-        let p = pool(&s, target(0.13), target(30.0), target(25.0), 1.2).unwrap();
+        let p = pool(&s, &[], target(0.13), target(30.0), target(25.0), 1.2).unwrap();
         let pf = &p.packings;
         assert_eq!((pf.intercepts.len(), pf.informing_b), (2, 1));
         assert!((pf.b - 30.0).abs() < 1e-9 * 30.0, "{}", pf.b);
@@ -697,7 +954,9 @@ mod tests {
         );
         assert!((pf.t0_nm - 0.13).abs() < 1e-3 * 0.13, "{}", pf.t0_nm);
         assert!((pf.dof_t0 - 1.0).abs() < 1e-3, "{}", pf.dof_t0);
-        assert_eq!(p.coefficients[1].estimate, pf.b);
+        assert_eq!(p.coefficients[1].estimate, p.slope.b);
+        assert!((p.slope.b - pf.b).abs() < 1e-9 * 30.0);
+        assert_eq!(p.slope.packings[0].method, "unpaired");
         // Without a packing with two volumes there is no b.
         let dry_and_wet_apart = vec![s[0].clone(), s[2].clone(), {
             let mut w = s[1].clone();
@@ -706,6 +965,7 @@ mod tests {
         }];
         let e = pool(
             &dry_and_wet_apart,
+            &[],
             target(0.13),
             target(30.0),
             target(25.0),
@@ -713,6 +973,76 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("none with steady samples at two volumes"), "{e}");
+    }
+
+    #[test]
+    fn a_packings_paired_slope_replaces_its_unpaired_one_and_packings_combine_by_inverse_variance()
+    {
+        // Packing A: dry 0.12 and 200 nl on T = 0.12 + 30 x (unpaired: 30 N)
+        // with a paired slope 25 +- 1 N (20 dof): A's slope is the paired
+        // one. Packing B: 0 and 200 nl on 0.13 + 35 x, SEs 1e-3 N m, so its
+        // unpaired slope is 35 N with SE sqrt(2) 1e-3 / x2 = 2.42 N. The
+        // combined b = (25/1 + 35/2.42^2) / (1 + 1/2.42^2) = 26.46 N; the
+        // two slopes differ by 3.8 SE, so chi^2/dof > 1 scales the SE.
+        let x2 = (200e-12f64).cbrt();
+        let mut s = vec![
+            sample(0.0, 0.12, 1e-3, 51.0),
+            sample(200.0, 0.12 + 30.0 * x2, 1e-3, 51.0),
+            sample(0.0, 0.13, 1e-3, 51.0),
+            sample(200.0, 0.13 + 35.0 * x2, 1e-3, 51.0),
+        ];
+        for (k, p) in ["A", "A", "B", "B"].iter().enumerate() {
+            s[k].packing = p.to_string();
+        }
+        let paired = super::super::paired::PairedSlope {
+            replica: "r".into(),
+            packing: "A".into(),
+            diffs: vec![],
+            cov: vec![],
+            shrunk: 0,
+            b: 25.0,
+            se_b: 1.0,
+            dof: 20.0,
+            chi2_per_dof: f64::NAN,
+            scaled: false,
+            unpaired: vec![],
+        };
+        let p = pool(
+            &s,
+            &[paired],
+            target(0.125),
+            target(30.0),
+            target(25.0),
+            1.2,
+        )
+        .unwrap();
+        let sl = &p.slope;
+        assert_eq!(sl.packings.len(), 2);
+        assert_eq!(
+            (sl.packings[0].method.as_str(), sl.packings[0].b),
+            ("paired", 25.0)
+        );
+        assert_eq!(sl.packings[1].method, "unpaired");
+        let se_b = 2f64.sqrt() * 1e-3 / x2;
+        assert!((sl.packings[1].b - 35.0).abs() < 1e-9 * 35.0);
+        assert!((sl.packings[1].se - se_b).abs() < 1e-9 * se_b);
+        let wb = se_b.powi(-2);
+        let want = (25.0 + 35.0 * wb) / (1.0 + wb);
+        assert!((sl.b - want).abs() < 1e-9 * want, "{} against {want}", sl.b);
+        let chi2 = (25.0 - want).powi(2) + wb * (35.0 - want).powi(2);
+        assert!(sl.scaled && (sl.chi2_per_dof - chi2).abs() < 1e-9 * chi2);
+        assert!((sl.se - (chi2 / (1.0 + wb)).sqrt()).abs() < 1e-9);
+        assert_eq!(sl.dof, 1.0);
+        assert_eq!(p.coefficients[1].estimate, sl.b);
+        assert!(pool_markdown_has(
+            &p,
+            "| A | r | paired | 25.00 | 1.00 | 20.0 |"
+        ));
+    }
+
+    fn pool_markdown_has(p: &Pool, row: &str) -> bool {
+        let m = markdown(p);
+        m.contains(row) || panic!("{row} not in\n{m}")
     }
 
     #[test]
@@ -725,7 +1055,7 @@ mod tests {
             .iter()
             .map(|&(v, e)| sample(v, 0.12 + 30.0 * x(v) + e, 1e-3, 21.0))
             .collect();
-        let p = pool(&s, target(0.12), target(30.0), target(25.0), 1.2).unwrap();
+        let p = pool(&s, &[], target(0.12), target(30.0), target(25.0), 1.2).unwrap();
         assert!(p.packings.scaled);
         assert_eq!(p.packings.dof, 2);
         assert_eq!(p.coefficients[1].dof, 2.0);
@@ -739,7 +1069,7 @@ mod tests {
             sample(200.0, 0.15, 0.004, 21.0),
         ];
         s[1].steady = false;
-        let e = pool(&s, target(0.12), target(33.0), target(28.0), 1.17).unwrap_err();
+        let e = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17).unwrap_err();
         assert!(e.contains("two volumes"), "{e}");
     }
 
@@ -750,7 +1080,7 @@ mod tests {
             sample(0.0, 0.12, 0.01, 21.0),
             sample(200.0, 0.14, 0.01, 21.0),
         ];
-        let p = pool(&s, target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
+        let p = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
         let b = &p.coefficients[1];
         assert_eq!(format!("{:?}", b.comparison.verdict), "Inconclusive");
         // Three samples of one core hour each.

@@ -923,6 +923,110 @@ pub fn write_effects(
     Ok(md)
 }
 
+/// A campaign's dry trajectory: the pre-shear and its 0 nl continuation
+/// joined (the branch continues it bit for bit from its end), or one of
+/// them alone.
+enum Dry {
+    Joined {
+        t: Vec<f64>,
+        x: Vec<f64>,
+        pre: usize,
+        branch: usize,
+    },
+    One {
+        run: usize,
+        t: Vec<f64>,
+        x: Vec<f64>,
+    },
+}
+
+fn dry_trajectory(s: &Summary, series: &[(usize, shearcell::TimeSeries)]) -> Option<Dry> {
+    let of = |role: &str| {
+        s.runs
+            .iter()
+            .position(|r| r.role == role && r.volume_nl == 0.0)
+            .and_then(|k| series.iter().find(|(i, _)| *i == k).map(|(_, t)| (k, t)))
+    };
+    match (of("pre-shear"), of("branch")) {
+        (Some((kp, tp)), Some((kb, tb)))
+            if (s.runs[kb].start_s - s.runs[kp].simulated_s).abs() < 1e-6 =>
+        {
+            let end = tp.t.last().copied().unwrap_or(f64::NEG_INFINITY);
+            let (mut t, mut x) = (tp.t.clone(), tp.torque_full.clone());
+            for (ti, xi) in tb.t.iter().zip(&tb.torque_full) {
+                if *ti > end {
+                    t.push(*ti);
+                    x.push(*xi);
+                }
+            }
+            Some(Dry::Joined {
+                t,
+                x,
+                pre: kp,
+                branch: kb,
+            })
+        }
+        (_, Some((kb, tb))) => Some(Dry::One {
+            run: kb,
+            t: tb.t.clone(),
+            x: tb.torque_full.clone(),
+        }),
+        (Some((kp, tp)), None) => Some(Dry::One {
+            run: kp,
+            t: tp.t.clone(),
+            x: tp.torque_full.clone(),
+        }),
+        (None, None) => None,
+    }
+}
+
+/// The paired slope of a campaign's packing ([`crate::analysis::paired`]):
+/// its steady wet branches (from `samples`, this campaign's) against its
+/// dry trajectory at the same times. `Ok(Err(why))` when it has none.
+pub fn paired_slope_of(
+    name: &str,
+    path: &Path,
+    samples: &[crate::analysis::pool::Sample],
+) -> Result<std::result::Result<crate::analysis::paired::PairedSlope, String>> {
+    use crate::analysis::paired::{paired_slope, Branch};
+    let (s, series) = read_with_series(path)?;
+    let (t, x) = match dry_trajectory(&s, &series) {
+        Some(Dry::Joined { t, x, .. }) | Some(Dry::One { t, x, .. }) => (t, x),
+        None => return Ok(Err(format!("{name}: no dry trajectory"))),
+    };
+    let mut branches = Vec::new();
+    for smp in samples
+        .iter()
+        .filter(|m| m.steady && m.volume_nl > 0.0 && m.runs == "branch")
+    {
+        let Some(k) = s.runs.iter().position(|r| smp.keys.contains(&r.key)) else {
+            continue;
+        };
+        let Some((_, ts)) = series.iter().find(|(i, _)| *i == k) else {
+            continue;
+        };
+        branches.push((smp, ts));
+    }
+    if branches.is_empty() {
+        return Ok(Err(format!("{name}: no steady wet branch")));
+    }
+    let packing = samples
+        .first()
+        .map(|m| m.packing.clone())
+        .unwrap_or_default();
+    let bs: Vec<Branch> = branches
+        .iter()
+        .map(|(m, ts)| Branch {
+            key: &m.keys[0],
+            volume_nl: m.volume_nl,
+            window_s: m.window_s,
+            t: &ts.t,
+            x: &ts.torque_full,
+        })
+        .collect();
+    Ok(paired_slope(name, &packing, &t, &x, &bs))
+}
+
 /// A campaign's steady torques as samples of a pool
 /// ([`crate::analysis::pool`]), from its `campaign.json` and time series
 /// (today's plateau rule, the campaign's thresholds). The dry sample is
@@ -933,12 +1037,6 @@ pub fn write_effects(
 pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool::Sample>> {
     use crate::analysis::pool::Sample;
     let (s, series) = read_with_series(path)?;
-    let of = |role: &str, v: f64| {
-        s.runs
-            .iter()
-            .position(|r| r.role == role && r.volume_nl == v)
-            .and_then(|k| series.iter().find(|(i, _)| *i == k).map(|(_, t)| (k, t)))
-    };
     let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
     // The packing: the pre-shear every branch of the campaign starts from.
     let packing = s
@@ -993,47 +1091,33 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
         });
         Ok(())
     };
-    let pre = of("pre-shear", 0.0);
-    match (pre, of("branch", 0.0)) {
-        (Some((kp, tp)), Some((kb, tb)))
-            if (s.runs[kb].start_s - s.runs[kp].simulated_s).abs() < 1e-6 =>
-        {
-            let end = tp.t.last().copied().unwrap_or(f64::NEG_INFINITY);
-            let (mut t, mut x) = (tp.t.clone(), tp.torque_full.clone());
-            for (ti, xi) in tb.t.iter().zip(&tb.torque_full) {
-                if *ti > end {
-                    t.push(*ti);
-                    x.push(*xi);
-                }
-            }
-            let core = cost(&s.runs[kp]) + cost(&s.runs[kb]);
-            let keys = vec![s.runs[kp].key.clone(), s.runs[kb].key.clone()];
+    match dry_trajectory(&s, &series) {
+        Some(Dry::Joined { t, x, pre, branch }) => {
+            let core = cost(&s.runs[pre]) + cost(&s.runs[branch]);
+            let keys = vec![s.runs[pre].key.clone(), s.runs[branch].key.clone()];
             push(
                 "pre-shear + branch 0 nl".into(),
                 keys,
-                &s.runs[kb],
+                &s.runs[branch],
                 &t,
                 &x,
                 core,
             )?;
         }
-        (_, Some((kb, tb))) => push(
-            "branch".into(),
-            vec![s.runs[kb].key.clone()],
-            &s.runs[kb],
-            &tb.t,
-            &tb.torque_full,
-            cost(&s.runs[kb]),
+        Some(Dry::One { run, t, x }) => push(
+            if s.runs[run].role == "pre-shear" {
+                "pre-shear"
+            } else {
+                "branch"
+            }
+            .into(),
+            vec![s.runs[run].key.clone()],
+            &s.runs[run],
+            &t,
+            &x,
+            cost(&s.runs[run]),
         )?,
-        (Some((kp, tp)), None) => push(
-            "pre-shear".into(),
-            vec![s.runs[kp].key.clone()],
-            &s.runs[kp],
-            &tp.t,
-            &tp.torque_full,
-            cost(&s.runs[kp]),
-        )?,
-        (None, None) => {}
+        None => {}
     }
     for (k, t) in &series {
         let r = &s.runs[*k];
@@ -1059,6 +1143,8 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let mut samples = Vec::new();
     let mut unrecorded = Vec::new();
     let mut shared = Vec::new();
+    let mut paired = Vec::new();
+    let mut no_pairs = Vec::new();
     for (n, p) in campaigns {
         match read_summary(p)?.paper_cell {
             Some(false) => anyhow::bail!(
@@ -1068,7 +1154,20 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             Some(true) => {}
             None => unrecorded.push(n.as_str()),
         }
-        for x in pool_samples(n, p)? {
+        let mine = pool_samples(n, p)?;
+        let packing = mine.first().map(|m| m.packing.clone()).unwrap_or_default();
+        if paired
+            .iter()
+            .any(|q: &crate::analysis::paired::PairedSlope| q.packing == packing)
+        {
+            no_pairs.push(format!("{n}: its packing's pairs entered already"));
+        } else {
+            match paired_slope_of(n, p, &mine)? {
+                Ok(q) => paired.push(q),
+                Err(why) => no_pairs.push(why),
+            }
+        }
+        for x in mine {
             // A run an earlier campaign brought already (one pre-shear in
             // two campaigns of a store) enters once.
             match samples.iter().find(|s: &&crate::analysis::pool::Sample| {
@@ -1101,6 +1200,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     );
     let p = pool::pool(
         &samples,
+        &paired,
         target("T0")?,
         target("b")?,
         target("b_prime")?,
@@ -1127,6 +1227,13 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             format!(
                 " Left out, their runs entered already: {}.",
                 shared.join("; ")
+            )
+        } + &if no_pairs.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " No paired differences (b from their own means instead): {}.",
+                no_pairs.join("; ")
             )
         },
         pool::markdown(&p)

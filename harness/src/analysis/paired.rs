@@ -1,0 +1,481 @@
+//! The slope b from paired differences: each wet branch against the dry
+//! continuation of its own packing over the same times (issue 16, item 4).
+//!
+//! A branch starts from the pre-shear's end, so for seconds afterwards its
+//! torque follows the same slow rearrangements of the packing as the dry
+//! continuation from that point: in the base campaign (seed 1) the wet and
+//! the dry torque over the same window correlate by 0.3 to 0.7, and the dry
+//! torque over a branch's window differs from the dry run's long mean by up
+//! to 0.015 N m (0.113 over 10.6-13 s against 0.128 over 9-27 s). The
+//! difference d(t) = T_wet(t) - T_dry(t) at the same time stamps cancels
+//! that shared part (common random numbers: the variance of a difference
+//! is Var_w + Var_d - 2 Cov), so its mean, with its own block-averaging SE
+//! ([`super::steady::block_average`], the Lee 2011 rule), measures the
+//! torque increase of that volume with about half the SE of the two means
+//! apart.
+//!
+//! The differences of one packing share its dry series, so they are
+//! correlated: their covariances are estimated from the blocked means over
+//! the overlap of their windows (block length the larger of the two chosen
+//! ones; with fewer than four blocks from the raw correlation over the
+//! overlap), `Cov(D_i, D_j) = n_O Gamma_ij / (n_i n_j)` with the long-run
+//! cross-covariance `Gamma_ij = B cov(block means)` (for i = j this is the
+//! blocking SE squared). b is the generalised least-squares line through
+//! the origin, D = b V_b^(1/3): `b = x' C^-1 D / x' C^-1 x`,
+//! `Var b = 1 / x' C^-1 x`, its SE scaled by sqrt(chi^2 / (k - 1)) where
+//! that exceeds 1 (Birge). A covariance matrix that is not positive
+//! definite has its off-diagonal part halved until it is.
+
+use super::steady::{block_average, PlateauRule};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// One wet branch as [`paired_slope`] takes it.
+#[derive(Clone, Copy, Debug)]
+pub struct Branch<'a> {
+    /// Its store key.
+    pub key: &'a str,
+    /// Bridge volume, nl.
+    pub volume_nl: f64,
+    /// Its steady window, s.
+    pub window_s: [f64; 2],
+    /// Time stamps, s.
+    pub t: &'a [f64],
+    /// Torque, N m.
+    pub x: &'a [f64],
+}
+
+/// One wet branch minus the dry continuation over the same times.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PairedDiff {
+    /// The branch's store key.
+    pub key: String,
+    /// Bridge volume, nl.
+    pub volume_nl: f64,
+    /// The window paired (the branch's steady window), s.
+    pub window_s: [f64; 2],
+    /// Time stamps paired.
+    pub n: usize,
+    /// Mean wet torque over them, N m.
+    pub wet_nm: f64,
+    /// Mean dry torque over the same times, N m.
+    pub dry_nm: f64,
+    /// Mean difference, N m.
+    pub diff_nm: f64,
+    /// Its SE (block averaging of the difference), N m.
+    pub se_nm: f64,
+    /// Effective independent samples of the difference.
+    pub n_eff: f64,
+    /// Correlation of the wet and the dry torque over the window.
+    pub correlation: f64,
+    /// b of this volume alone, D / V_b^(1/3), N.
+    pub b_n: f64,
+}
+
+/// The paired slope of one packing.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PairedSlope {
+    /// The campaign (replica).
+    pub replica: String,
+    /// The packing (its pre-shear key).
+    pub packing: String,
+    /// The differences.
+    pub diffs: Vec<PairedDiff>,
+    /// Their covariance matrix, (N m)^2.
+    pub cov: Vec<Vec<f64>>,
+    /// How many times the off-diagonal part was halved to make it positive
+    /// definite.
+    pub shrunk: usize,
+    /// b, N.
+    pub b: f64,
+    /// Its SE (scaled when `scaled`), N.
+    pub se_b: f64,
+    /// Degrees of freedom: k - 1 where scaled, else the smallest n_eff - 1.
+    pub dof: f64,
+    /// chi^2 / (k - 1) of the line through the origin (NaN for k = 1).
+    pub chi2_per_dof: f64,
+    /// Whether the SE was scaled by sqrt(chi2_per_dof).
+    pub scaled: bool,
+    /// Branches that could not be paired, with the reason.
+    pub unpaired: Vec<String>,
+}
+
+fn stamp(t: f64) -> i64 {
+    (t * 1e6).round() as i64
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+fn cov(a: &[f64], b: &[f64]) -> f64 {
+    let (ma, mb) = (mean(a), mean(b));
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - ma) * (y - mb))
+        .sum::<f64>()
+        / (a.len() as f64 - 1.0)
+}
+
+fn block_means(x: &[f64], b: usize) -> Vec<f64> {
+    x.chunks_exact(b.max(1)).map(mean).collect()
+}
+
+/// Lower Cholesky factor of `a`, or None when it is not positive definite.
+fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let k = a.len();
+    let mut l = vec![vec![0.0; k]; k];
+    for i in 0..k {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|m| l[i][m] * l[j][m]).sum();
+            if i == j {
+                let d = a[i][i] - s;
+                if d <= 0.0 || !d.is_finite() {
+                    return None;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (a[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solve L L' y = v.
+fn solve(l: &[Vec<f64>], v: &[f64]) -> Vec<f64> {
+    let k = l.len();
+    let mut z = vec![0.0; k];
+    for i in 0..k {
+        z[i] = (v[i] - (0..i).map(|m| l[i][m] * z[m]).sum::<f64>()) / l[i][i];
+    }
+    let mut y = vec![0.0; k];
+    for i in (0..k).rev() {
+        y[i] = (z[i] - (i + 1..k).map(|m| l[m][i] * y[m]).sum::<f64>()) / l[i][i];
+    }
+    y
+}
+
+struct Series {
+    stamps: Vec<i64>,
+    d: Vec<f64>,
+    block: usize,
+}
+
+/// The paired slope of one packing: its dry trajectory (`dry_t`, `dry_x`:
+/// the pre-shear and its 0 nl continuation) and its wet branches. None when
+/// no branch could be paired (the reasons in the error).
+pub fn paired_slope(
+    replica: &str,
+    packing: &str,
+    dry_t: &[f64],
+    dry_x: &[f64],
+    branches: &[Branch<'_>],
+) -> Result<PairedSlope, String> {
+    let dry: HashMap<i64, f64> = dry_t
+        .iter()
+        .zip(dry_x)
+        .map(|(t, x)| (stamp(*t), *x))
+        .collect();
+    let mut diffs = Vec::new();
+    let mut series = Vec::new();
+    let mut unpaired = Vec::new();
+    for b in branches {
+        let inside: Vec<(f64, f64)> =
+            b.t.iter()
+                .zip(b.x)
+                .filter(|(t, _)| **t >= b.window_s[0] && **t <= b.window_s[1])
+                .map(|(t, x)| (*t, *x))
+                .collect();
+        let pairs: Vec<(i64, f64, f64)> = inside
+            .iter()
+            .filter_map(|(t, x)| dry.get(&stamp(*t)).map(|d| (stamp(*t), *x, *d)))
+            .collect();
+        if inside.is_empty() || pairs.len() < 32 || (pairs.len() as f64) < 0.9 * inside.len() as f64
+        {
+            unpaired.push(format!(
+                "{} nl [{}]: {} of its {} steady time stamps have a dry torque (the dry continuation must cover the branch's window)",
+                b.volume_nl,
+                b.key,
+                pairs.len(),
+                inside.len()
+            ));
+            continue;
+        }
+        let wet: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+        let dr: Vec<f64> = pairs.iter().map(|p| p.2).collect();
+        let d: Vec<f64> = pairs.iter().map(|p| p.1 - p.2).collect();
+        let ba = block_average(&d, PlateauRule::Lee2011)?;
+        let n = d.len();
+        let x = (b.volume_nl * 1e-12).cbrt();
+        let diff = mean(&d);
+        diffs.push(PairedDiff {
+            key: b.key.to_string(),
+            volume_nl: b.volume_nl,
+            window_s: b.window_s,
+            n,
+            wet_nm: mean(&wet),
+            dry_nm: mean(&dr),
+            diff_nm: diff,
+            se_nm: ba.se,
+            n_eff: n as f64 * (ba.naive_se / ba.se).powi(2),
+            correlation: cov(&wet, &dr) / (cov(&wet, &wet) * cov(&dr, &dr)).sqrt(),
+            b_n: diff / x,
+        });
+        series.push(Series {
+            stamps: pairs.iter().map(|p| p.0).collect(),
+            d,
+            block: ba.block_size,
+        });
+    }
+    if diffs.is_empty() {
+        return Err(format!(
+            "{replica}: no wet branch could be paired with the dry continuation: {}",
+            unpaired.join("; ")
+        ));
+    }
+    let k = diffs.len();
+    let mut c = vec![vec![0.0; k]; k];
+    for i in 0..k {
+        c[i][i] = diffs[i].se_nm.powi(2);
+        for j in 0..i {
+            let at: HashMap<i64, f64> = series[j]
+                .stamps
+                .iter()
+                .zip(&series[j].d)
+                .map(|(s, d)| (*s, *d))
+                .collect();
+            let (a, bb): (Vec<f64>, Vec<f64>) = series[i]
+                .stamps
+                .iter()
+                .zip(&series[i].d)
+                .filter_map(|(s, d)| at.get(s).map(|e| (*d, *e)))
+                .unzip();
+            let n_o = a.len();
+            let v = if n_o < 2 {
+                0.0
+            } else {
+                let bl = series[i].block.max(series[j].block);
+                let gamma = if n_o / bl >= 4 {
+                    bl as f64 * cov(&block_means(&a, bl), &block_means(&bb, bl))
+                } else {
+                    let rho = cov(&a, &bb) / (cov(&a, &a) * cov(&bb, &bb)).sqrt();
+                    let gi = diffs[i].n as f64 * c[i][i];
+                    let gj = diffs[j].n as f64 * diffs[j].se_nm.powi(2);
+                    if rho.is_finite() {
+                        rho * (gi * gj).sqrt()
+                    } else {
+                        0.0
+                    }
+                };
+                n_o as f64 * gamma / (diffs[i].n as f64 * diffs[j].n as f64)
+            };
+            c[i][j] = v;
+            c[j][i] = v;
+        }
+    }
+    let mut shrunk = 0;
+    let l = loop {
+        if let Some(l) = cholesky(&c) {
+            break l;
+        }
+        shrunk += 1;
+        for (i, row) in c.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                if i != j {
+                    *v *= if shrunk > 20 { 0.0 } else { 0.5 };
+                }
+            }
+        }
+        if shrunk > 21 {
+            return Err(format!(
+                "{replica}: the differences' variances are not positive"
+            ));
+        }
+    };
+    let x: Vec<f64> = diffs.iter().map(|d| (d.volume_nl * 1e-12).cbrt()).collect();
+    let dv: Vec<f64> = diffs.iter().map(|d| d.diff_nm).collect();
+    let cx = solve(&l, &x);
+    let xcx: f64 = x.iter().zip(&cx).map(|(a, b)| a * b).sum();
+    let b = cx.iter().zip(&dv).map(|(a, b)| a * b).sum::<f64>() / xcx;
+    let r: Vec<f64> = dv.iter().zip(&x).map(|(d, x)| d - b * x).collect();
+    let cr = solve(&l, &r);
+    let chi2: f64 = r.iter().zip(&cr).map(|(a, b)| a * b).sum();
+    let chi2_per_dof = if k > 1 {
+        chi2 / (k - 1) as f64
+    } else {
+        f64::NAN
+    };
+    let scaled = k > 1 && chi2_per_dof > 1.0;
+    let se_b = (xcx.recip() * if scaled { chi2_per_dof } else { 1.0 }).sqrt();
+    let dof = if scaled {
+        (k - 1) as f64
+    } else {
+        diffs
+            .iter()
+            .map(|d| (d.n_eff - 1.0).max(1.0))
+            .fold(f64::INFINITY, f64::min)
+    };
+    Ok(PairedSlope {
+        replica: replica.to_string(),
+        packing: packing.to_string(),
+        diffs,
+        cov: c,
+        shrunk,
+        b,
+        se_b,
+        dof,
+        chi2_per_dof,
+        scaled,
+        unpaired,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An AR(1) series with correlation `phi` per step, unit innovations
+    /// scaled by `s`, from a fixed linear congruential generator (Box-Muller).
+    fn ar1(n: usize, phi: f64, s: f64, seed: u64) -> Vec<f64> {
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut u = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let mut x = 0.0;
+        (0..n)
+            .map(|_| {
+                let g = (-2.0 * u().ln()).sqrt() * (2.0 * std::f64::consts::PI * u()).cos();
+                x = phi * x + s * g;
+                x
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_shared_slow_mode_cancels_in_the_difference_and_b_is_recovered() {
+        // Dry: 0.12 + slow AR(1) (phi 0.99, sd about 0.007) + fast noise;
+        // wet branches of 14, 75 and 200 nl: the same slow part + 30 N x
+        // V^(1/3) + their own fast noise. The paired SE must be well below
+        // the two means' SEs apart (the slow part is most of the variance),
+        // b within 3 SE of 30 N, chi^2/dof sane.
+        let n = 4000;
+        let t: Vec<f64> = (0..n).map(|i| 9.0 + 0.01 * i as f64).collect();
+        let slow = ar1(n, 0.99, 0.001, 1);
+        let dry: Vec<f64> = slow
+            .iter()
+            .zip(ar1(n, 0.5, 0.004, 2))
+            .map(|(s, f)| 0.12 + s + f)
+            .collect();
+        let wets: Vec<(f64, Vec<f64>)> = [14.0, 75.0, 200.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let x = (v * 1e-12f64).cbrt();
+                let w = slow
+                    .iter()
+                    .zip(ar1(n, 0.5, 0.004, 10 + k as u64))
+                    .map(|(s, f)| 0.12 + 30.0 * x + s + f)
+                    .collect();
+                (v, w)
+            })
+            .collect();
+        let keys = ["a", "b", "c"];
+        let branches: Vec<Branch> = wets
+            .iter()
+            .zip(keys)
+            .map(|((v, w), key)| Branch {
+                key,
+                volume_nl: *v,
+                window_s: [9.5, 48.0],
+                t: &t,
+                x: w,
+            })
+            .collect();
+        let p = paired_slope("r", "p", &t, &dry, &branches).unwrap();
+        assert_eq!(p.diffs.len(), 3);
+        assert!(p.unpaired.is_empty());
+        assert!((p.b - 30.0).abs() < 3.0 * p.se_b, "b {} +- {}", p.b, p.se_b);
+        let d = &p.diffs[2];
+        let apart = {
+            let w: Vec<f64> = t
+                .iter()
+                .zip(&wets[2].1)
+                .filter(|(t, _)| **t >= 9.5)
+                .map(|x| *x.1)
+                .collect();
+            let dr: Vec<f64> = t
+                .iter()
+                .zip(&dry)
+                .filter(|(t, _)| **t >= 9.5)
+                .map(|x| *x.1)
+                .collect();
+            let a = block_average(&w, PlateauRule::Lee2011).unwrap().se;
+            let b = block_average(&dr, PlateauRule::Lee2011).unwrap().se;
+            a.hypot(b)
+        };
+        assert!(
+            d.se_nm < 0.6 * apart,
+            "paired {} against apart {}",
+            d.se_nm,
+            apart
+        );
+        assert!(d.correlation > 0.3, "{}", d.correlation);
+        // The differences share the dry series' fast noise: positive covariances.
+        assert!(p.cov[1][0] > 0.0 && p.cov[2][1] > 0.0, "{:?}", p.cov);
+        assert_eq!(p.shrunk, 0);
+    }
+
+    #[test]
+    fn exact_differences_give_the_slope_and_a_branch_beyond_the_dry_run_is_not_paired() {
+        // wet = dry + 30 x exactly, plus a tiny independent ripple so that
+        // the SEs are not zero: b = 30 N to 1e-6; a branch whose window lies
+        // past the dry run's end is listed as unpaired with the reason.
+        let n = 1000;
+        let t: Vec<f64> = (0..n).map(|i| 9.0 + 0.01 * i as f64).collect();
+        let dry = ar1(n, 0.9, 0.003, 5)
+            .iter()
+            .map(|v| 0.12 + v)
+            .collect::<Vec<_>>();
+        let x = (200e-12f64).cbrt();
+        let ripple = ar1(n, 0.0, 1e-9, 6);
+        let wet: Vec<f64> = dry
+            .iter()
+            .zip(&ripple)
+            .map(|(d, r)| d + 30.0 * x + r)
+            .collect();
+        let late_t: Vec<f64> = t.iter().map(|t| t + 20.0).collect();
+        let branches = [
+            Branch {
+                key: "w",
+                volume_nl: 200.0,
+                window_s: [9.0, 19.0],
+                t: &t,
+                x: &wet,
+            },
+            Branch {
+                key: "late",
+                volume_nl: 75.0,
+                window_s: [29.0, 39.0],
+                t: &late_t,
+                x: &wet,
+            },
+        ];
+        let p = paired_slope("r", "p", &t, &dry, &branches).unwrap();
+        assert!((p.b - 30.0).abs() < 1e-6 * 30.0, "{}", p.b);
+        assert_eq!(p.unpaired.len(), 1);
+        assert!(
+            p.unpaired[0].contains("75 nl [late]: 0 of its"),
+            "{:?}",
+            p.unpaired
+        );
+        assert!((p.diffs[0].correlation - 1.0).abs() < 1e-6);
+        let none = paired_slope("r", "p", &t, &dry, &branches[1..]).unwrap_err();
+        assert!(none.contains("no wet branch could be paired"), "{none}");
+    }
+}
