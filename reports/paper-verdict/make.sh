@@ -13,19 +13,28 @@
 #               the pre-shear is the same run as seed 1's and enters once)
 #   seed N      seedN (run.seed = N: its own preparation, pre-shear, branches)
 #
+# Seeds 3 and 4 ran --vb 200nl until session 16, then --vb 0nl,200nl (the
+# dry continuation pairs with the wet branch at the same times: b from
+# paired differences, analysis/paired.rs); new replicas should run
+# --vb 0nl,200nl from the start.
+#
 # A replica's campaign.json is written from its store, while the store
 # exists (stores do not outlive a session's machine), with the command that
 # ran it plus --status, for example
 #   wetcell campaign --profile paper --set run.seed=3 --store /work/stores/seed3 \
 #     --vb 200nl --precision 0.02 --pre-precision 0.05 --status --out $O/seed3
-# STATUS="3 4" does that first for those seeds from /work/stores/seedN.
+# STATUS="3 4" does that first for those seeds from /work/stores/seedN
+# (with WETCELL_STATUS=BIN, the binary whose physics version the keys hold).
 set -e
 cd "$(dirname "$0")/../.."
 W=${WETCELL:-target/release/wetcell}
+# The binary that reads the stores (its physics version must be the one
+# their keys hold; seeds 3 and 4: physics 1, /work/bin/wetcell-s15).
+WS=${WETCELL_STATUS:-$W}
 O=${OUT:-reports/paper-verdict}
 for s in ${STATUS:-}; do
-  $W campaign --profile paper --set run.seed=$s --store /work/stores/seed$s \
-    --vb 200nl --precision 0.02 --pre-precision 0.05 --status --out "$O/seed$s"
+  $WS campaign --profile paper --set run.seed=$s --store /work/stores/seed$s \
+    --vb ${VB:-0nl,200nl} --precision 0.02 --pre-precision 0.05 --status --out "$O/seed$s"
   rm -rf "$O/seed$s/report"
 done
 args=(--campaign "seed 1 (session 11, branches from 9 s)=reports/paper-settings/base/campaign.json")
