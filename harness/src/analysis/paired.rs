@@ -20,11 +20,19 @@
 //! ones; with fewer than four blocks from the raw correlation over the
 //! overlap), `Cov(D_i, D_j) = n_O Gamma_ij / (n_i n_j)` with the long-run
 //! cross-covariance `Gamma_ij = B cov(block means)` (for i = j this is the
-//! blocking SE squared). b is the generalised least-squares line through
-//! the origin, D = b V_b^(1/3): `b = x' C^-1 D / x' C^-1 x`,
-//! `Var b = 1 / x' C^-1 x`, its SE scaled by sqrt(chi^2 / (k - 1)) where
-//! that exceeds 1 (Birge). A covariance matrix that is not positive
-//! definite has its off-diagonal part halved until it is.
+//! blocking SE squared). b is the line through the origin, D = b V_b^(1/3),
+//! weighted by 1/Var D_i alone, `b = sum w x D / sum w x^2`, with the
+//! variance from the full covariance matrix, `Var b = sum_ij w_i w_j x_i
+//! x_j C_ij / (sum w x^2)^2` (working independence with the sandwich
+//! variance: K.-Y. Liang and S. L. Zeger, Biometrika 73, 13-22 (1986)).
+//! Generalised least squares with the estimated C was tried first: on seed
+//! 1 it put the line above four of the five differences (48.1 N against
+//! 42.9 N here), the known behaviour of GLS with strongly correlated,
+//! estimated covariances (Peelle's pertinent puzzle), so C sets the
+//! error, not the weights. The SE is scaled by sqrt(chi^2 / (k - 1)),
+//! chi^2 = r' C^-1 r of the residuals, where that exceeds 1 (Birge). A
+//! covariance matrix that is not positive definite has its off-diagonal
+//! part halved until it is.
 
 use super::steady::{block_average, PlateauRule};
 use serde::{Deserialize, Serialize};
@@ -295,9 +303,16 @@ pub fn paired_slope(
     };
     let x: Vec<f64> = diffs.iter().map(|d| (d.volume_nl * 1e-12).cbrt()).collect();
     let dv: Vec<f64> = diffs.iter().map(|d| d.diff_nm).collect();
-    let cx = solve(&l, &x);
-    let xcx: f64 = x.iter().zip(&cx).map(|(a, b)| a * b).sum();
-    let b = cx.iter().zip(&dv).map(|(a, b)| a * b).sum::<f64>() / xcx;
+    // Weights 1/Var D_i (working independence), the variance from the full
+    // covariance matrix (the sandwich).
+    let w: Vec<f64> = (0..k).map(|i| c[i][i].recip()).collect();
+    let swxx: f64 = (0..k).map(|i| w[i] * x[i] * x[i]).sum();
+    let b = (0..k).map(|i| w[i] * x[i] * dv[i]).sum::<f64>() / swxx;
+    let var_b: f64 = (0..k)
+        .flat_map(|i| (0..k).map(move |j| (i, j)))
+        .map(|(i, j)| w[i] * w[j] * x[i] * x[j] * c[i][j])
+        .sum::<f64>()
+        / (swxx * swxx);
     let r: Vec<f64> = dv.iter().zip(&x).map(|(d, x)| d - b * x).collect();
     let cr = solve(&l, &r);
     let chi2: f64 = r.iter().zip(&cr).map(|(a, b)| a * b).sum();
@@ -307,7 +322,7 @@ pub fn paired_slope(
         f64::NAN
     };
     let scaled = k > 1 && chi2_per_dof > 1.0;
-    let se_b = (xcx.recip() * if scaled { chi2_per_dof } else { 1.0 }).sqrt();
+    let se_b = (var_b * if scaled { chi2_per_dof } else { 1.0 }).sqrt();
     let dof = if scaled {
         (k - 1) as f64
     } else {

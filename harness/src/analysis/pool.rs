@@ -759,7 +759,7 @@ pub fn markdown(p: &Pool) -> String {
             }
             let _ = writeln!(
                 s,
-                "\n{}: b = {:.2} +- {:.2} N (generalised least squares through the origin with the differences' covariances{}; chi^2/dof = {:.3}{}, {:.1} dof){}\n",
+                "\n{}: b = {:.2} +- {:.2} N (line through the origin weighted by 1/SE^2, its SE from the differences' covariances{}; chi^2/dof = {:.3}{}, {:.1} dof){}\n",
                 q.packing,
                 q.b,
                 q.se_b,

@@ -1238,7 +1238,17 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         },
         pool::markdown(&p)
     );
+    let figs = crate::report::pool_figures(&p, target("T0")?.value, target("b")?.value)?;
+    let md = format!(
+        "{md}\n## Figures\n\n{}",
+        figs.iter()
+            .map(|(f, _)| format!("- [{f}]({f})\n"))
+            .collect::<String>()
+    );
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for (f, svg) in &figs {
+        crate::files::output::write_atomic(&out.join(f), svg.as_bytes())?;
+    }
     crate::files::output::write_atomic(&out.join("pool.md"), md.as_bytes())?;
     crate::files::output::write_atomic(
         &out.join("pool.json"),

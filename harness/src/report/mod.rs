@@ -1156,6 +1156,114 @@ fn xy(title: &str, x: &str, y: &str, series: Vec<figures::Series>) -> figures::X
     }
 }
 
+/// Fig. 4a of pooled replicas ([`crate::analysis::pool`]): every steady
+/// sample per packing with the pool's line T0 + b V_b^(1/3) and the paper's
+/// (`paper_t0` N m, `paper_b` N), and, where packings have paired
+/// differences, the torque increase over the dry continuation at the same
+/// times against b V_b^(1/3) and the paper's. (file name, SVG) each.
+pub fn pool_figures(
+    p: &crate::analysis::pool::Pool,
+    paper_t0: f64,
+    paper_b: f64,
+) -> Result<Vec<(String, String)>> {
+    let x_of = |v: f64| (v * 1e-12f64).cbrt() * 1e3;
+    let xmax = p
+        .samples
+        .iter()
+        .filter(|s| s.steady)
+        .map(|s| x_of(s.volume_nl))
+        .fold(0.0f64, f64::max)
+        .max(1e-3);
+    let short = |k: &str| k.chars().take(8).collect::<String>();
+    let label = |packing: &str| {
+        let reps: Vec<&str> = p
+            .samples
+            .iter()
+            .filter(|s| s.packing == packing || (s.packing.is_empty() && s.replica == packing))
+            .map(|s| s.replica.as_str())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        format!("{} ({})", reps.join(", "), short(packing))
+    };
+    let line = |a: f64, b: f64| [(0.0, a), (xmax, a + b * xmax * 1e-3)];
+    let mut series = vec![
+        figures::Series::dashed_line(
+            format!("paper: {paper_t0} N m + {paper_b} N V_b^(1/3)"),
+            0,
+            &line(paper_t0, paper_b),
+        ),
+        figures::Series::line(
+            format!(
+                "pooled: T0 {:.4} N m, b {:.1} +- {:.1} N",
+                p.coefficients[0].estimate, p.slope.b, p.slope.se
+            ),
+            1,
+            &line(p.coefficients[0].estimate, p.slope.b),
+        ),
+    ];
+    for (k, i) in p.packings.intercepts.iter().enumerate() {
+        let pts: Vec<figures::Point> = p
+            .samples
+            .iter()
+            .filter(|s| {
+                s.steady
+                    && s.se_nm > 0.0
+                    && (s.packing == i.packing || (s.packing.is_empty() && s.replica == i.packing))
+            })
+            .map(|s| (x_of(s.volume_nl), s.torque_nm, Some(s.se_nm)))
+            .collect();
+        series.push(figures::Series::points(label(&i.packing), k + 2, pts));
+    }
+    let mut out = vec![(
+        "fig4a_pool.svg".to_string(),
+        figures::xy_figure(&xy(
+            "Fig. 4a, replicas pooled: steady torque T against V_b^(1/3) (+- SE)",
+            "V_b^(1/3) (mm)",
+            "T (N m)",
+            series,
+        ))?,
+    )];
+    if !p.paired.is_empty() {
+        let mut series = vec![
+            figures::Series::dashed_line(format!("paper: b = {paper_b} N"), 0, &line(0.0, paper_b)),
+            figures::Series::line(
+                format!("pooled: b = {:.1} +- {:.1} N", p.slope.b, p.slope.se),
+                1,
+                &line(0.0, p.slope.b),
+            ),
+        ];
+        for (k, q) in p.paired.iter().enumerate() {
+            let pts: Vec<figures::Point> = q
+                .diffs
+                .iter()
+                .map(|d| (x_of(d.volume_nl), d.diff_nm, Some(d.se_nm)))
+                .collect();
+            series.push(figures::Series::points(
+                format!(
+                    "{} ({}): b = {:.1} +- {:.1} N",
+                    q.replica,
+                    short(&q.packing),
+                    q.b,
+                    q.se_b
+                ),
+                k + 2,
+                pts,
+            ));
+        }
+        out.push((
+            "fig4a_pool_paired.svg".to_string(),
+            figures::xy_figure(&xy(
+                "Torque increase over the dry continuation at the same times (+- SE)",
+                "V_b^(1/3) (mm)",
+                "T - T_dry (N m)",
+                series,
+            ))?,
+        ));
+    }
+    Ok(out)
+}
+
 /// The paper's figures redrawn with every code's points: (file name, SVG).
 pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
     let paper = crate::reference::paper()?;
