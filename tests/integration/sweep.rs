@@ -1135,6 +1135,15 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     assert!((dry_mean - d200.dry_nm).abs() <= 1e-12 * dry_mean);
     assert!((diff_mean - d200.diff_nm).abs() <= 1e-12 * dry_mean);
     assert!(d200.correlation > 0.3, "{d200:?}");
+    // The two figures, linked from pool.md, with the paper's line in each.
+    for (f, legend) in [
+        ("fig4a_pool.svg", "paper: 0.1248 N m + 33.46 N"),
+        ("fig4a_pool_paired.svg", "paper: b = 33.46 N"),
+    ] {
+        let svg = std::fs::read_to_string(out.path().join(f)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains(legend), "{f}");
+        assert!(text_out.contains(&format!("[{f}]({f})")), "{f} not linked");
+    }
     assert_eq!(p.coefficients[0].estimate, p.packings.intercepts[0].t0_nm);
     assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
     assert!(text_out.contains("| T0 [N m] |"), "{text_out}");
