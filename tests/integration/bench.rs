@@ -181,7 +181,7 @@ fn peers_agree_with_native_on_the_first_steps_of_the_bed() {
         assert!(
             p.pass,
             "{code}: dx/d {:.2e} (tol {:.0e}), kinetic {:.2e} (tol {:.0e})",
-            p.max_dx_over_d, p.tol_dx, p.max_dx_over_d, p.tol_kinetic
+            p.max_dx_over_d, p.tol_dx, p.kinetic_rel, p.tol_kinetic
         );
     }
 }
@@ -210,7 +210,7 @@ fn lammps_joins_the_dry_shear_bench_and_agrees_with_native_on_its_first_steps() 
     assert!(
         p.pass,
         "dx/d {:.2e} (tol {:.0e}), kinetic {:.2e} (tol {:.0e})",
-        p.max_dx_over_d, p.tol_dx, p.max_dx_over_d, p.tol_kinetic
+        p.max_dx_over_d, p.tol_dx, p.kinetic_rel, p.tol_kinetic
     );
     let e = bench::parity(
         Work::Shear,

@@ -35,6 +35,7 @@
 //! part halved until it is.
 
 use super::steady::{block_average, PlateauRule};
+use crate::stats::mean;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -112,17 +113,10 @@ fn stamp(t: f64) -> i64 {
     (t * 1e6).round() as i64
 }
 
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len() as f64
-}
-
+/// Sample covariance (n - 1).
 fn cov(a: &[f64], b: &[f64]) -> f64 {
-    let (ma, mb) = (mean(a), mean(b));
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - ma) * (y - mb))
-        .sum::<f64>()
-        / (a.len() as f64 - 1.0)
+    use statrs::statistics::Statistics;
+    a.iter().covariance(b.iter())
 }
 
 fn block_means(x: &[f64], b: usize) -> Vec<f64> {

@@ -85,6 +85,42 @@ pub struct Sample {
     pub core_s: f64,
 }
 
+impl Sample {
+    /// The packing it belongs to: [`Sample::packing`], or the replica's
+    /// name where that is empty.
+    pub fn packing_key(&self) -> &str {
+        if self.packing.is_empty() {
+            &self.replica
+        } else {
+            &self.packing
+        }
+    }
+}
+
+/// The packings of `samples`, in order of first appearance.
+fn packing_names(samples: &[&Sample]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for s in samples {
+        if !names.iter().any(|n| n == s.packing_key()) {
+            names.push(s.packing_key().to_string());
+        }
+    }
+    names
+}
+
+/// Welch-Satterthwaite degrees of freedom of a sum of variance parts
+/// `(v_i, nu_i)`: `(sum v_i)^2 / sum v_i^2 / nu_i` (Satterthwaite 1946);
+/// infinite when every part is zero.
+fn satterthwaite(parts: &[(f64, f64)]) -> f64 {
+    let num = parts.iter().map(|p| p.0).sum::<f64>().powi(2);
+    let den: f64 = parts.iter().map(|(v, n)| v * v / n).sum();
+    if den > 0.0 {
+        num / den
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The samples of one volume pooled.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Pooled {
@@ -203,20 +239,7 @@ pub struct PackingFit {
 
 /// Fit [`PackingFit`] to the samples: `(x_j, T_j, SE_j, nu_j, packing)`.
 fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
-    let key = |s: &Sample| {
-        if s.packing.is_empty() {
-            s.replica.clone()
-        } else {
-            s.packing.clone()
-        }
-    };
-    let mut names: Vec<String> = Vec::new();
-    for s in steady {
-        let k = key(s);
-        if !names.contains(&k) {
-            names.push(k);
-        }
-    }
+    let names = packing_names(steady);
     let x: Vec<f64> = steady
         .iter()
         .map(|s| (s.volume_nl * 1e-12).cbrt())
@@ -225,7 +248,7 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     let nu: Vec<f64> = steady.iter().map(|s| (s.n_eff - 1.0).max(1.0)).collect();
     let group: Vec<usize> = steady
         .iter()
-        .map(|s| names.iter().position(|n| *n == key(s)).unwrap())
+        .map(|s| names.iter().position(|n| n == s.packing_key()).unwrap())
         .collect();
     let k = names.len();
     let (mut sw, mut sx, mut sy) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
@@ -260,15 +283,6 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     // Satterthwaite over sums c_j T_j with the samples' own dof; where the
     // SEs were scaled, the within part is one variance estimate (the
     // residuals') with n - k - 1 dof.
-    let satterthwaite = |parts: &[(f64, f64)]| -> f64 {
-        let num = parts.iter().map(|p| p.0).sum::<f64>().powi(2);
-        let den: f64 = parts.iter().map(|(v, n)| v * v / n).sum();
-        if den > 0.0 {
-            num / den
-        } else {
-            f64::INFINITY
-        }
-    };
     let within_dof = |c: &[f64]| -> Vec<(f64, f64)> {
         let v = (0..steady.len()).map(|j| ((c[j] * steady[j].se_nm).powi(2) * s2, nu[j]));
         if scaled {
@@ -391,19 +405,7 @@ pub struct Slopes {
 /// The packings' slopes: the paired one where a packing has it, else its
 /// unpaired within slope; combined.
 fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<Slopes, String> {
-    let key = |s: &Sample| {
-        if s.packing.is_empty() {
-            s.replica.clone()
-        } else {
-            s.packing.clone()
-        }
-    };
-    let mut names: Vec<String> = Vec::new();
-    for s in steady {
-        if !names.contains(&key(s)) {
-            names.push(key(s));
-        }
-    }
+    let mut names = packing_names(steady);
     for p in paired {
         if !names.contains(&p.packing) {
             names.push(p.packing.clone());
@@ -411,62 +413,30 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
     }
     let mut out = Vec::new();
     for name in &names {
-        let at: Vec<&&Sample> = steady.iter().filter(|s| key(s) == *name).collect();
+        let at: Vec<&Sample> = steady
+            .iter()
+            .copied()
+            .filter(|s| s.packing_key() == name)
+            .collect();
         let mut replicas: Vec<String> = at.iter().map(|s| s.replica.clone()).collect();
         replicas.dedup();
-        if let Some(p) = paired.iter().find(|p| p.packing == *name) {
-            if replicas.is_empty() {
-                replicas.push(p.replica.clone());
+        let (method, b, se, dof) = match paired.iter().find(|p| p.packing == *name) {
+            Some(p) => {
+                if replicas.is_empty() {
+                    replicas.push(p.replica.clone());
+                }
+                ("paired", p.b, p.se_b, p.dof)
             }
-            out.push(PackingSlope {
-                packing: name.clone(),
-                replicas,
-                method: "paired".into(),
-                b: p.b,
-                se: p.se_b,
-                dof: p.dof,
-            });
-            continue;
-        }
-        let w: Vec<f64> = at.iter().map(|s| s.se_nm.powi(-2)).collect();
-        let x: Vec<f64> = at.iter().map(|s| (s.volume_nl * 1e-12).cbrt()).collect();
-        let y: Vec<f64> = at.iter().map(|s| s.torque_nm).collect();
-        let sw: f64 = w.iter().sum();
-        let xm = w.iter().zip(&x).map(|(w, x)| w * x).sum::<f64>() / sw;
-        let ym = w.iter().zip(&y).map(|(w, y)| w * y).sum::<f64>() / sw;
-        let sxx: f64 = w.iter().zip(&x).map(|(w, x)| w * (x - xm).powi(2)).sum();
-        if sxx <= 0.0 {
-            continue;
-        }
-        let b = (0..at.len())
-            .map(|j| w[j] * (x[j] - xm) * (y[j] - ym))
-            .sum::<f64>()
-            / sxx;
-        let n = at.len();
-        let chi2: f64 = (0..n)
-            .map(|j| w[j] * (y[j] - ym - b * (x[j] - xm)).powi(2))
-            .sum();
-        let scaled = n > 2 && chi2 / (n - 2) as f64 > 1.0;
-        let s2 = if scaled { chi2 / (n - 2) as f64 } else { 1.0 };
-        let se = (s2 / sxx).sqrt();
-        let dof = if scaled {
-            (n - 2) as f64
-        } else {
-            let v: Vec<(f64, f64)> = (0..n)
-                .map(|j| {
-                    (
-                        (w[j] * (x[j] - xm) / sxx * at[j].se_nm).powi(2),
-                        (at[j].n_eff - 1.0).max(1.0),
-                    )
-                })
-                .collect();
-            v.iter().map(|p| p.0).sum::<f64>().powi(2)
-                / v.iter().map(|(v, d)| v * v / d).sum::<f64>()
+            // The packing's own line: the within fit of one packing.
+            None => match packing_fit(&at) {
+                Ok(f) => ("unpaired", f.b, f.se_b, f.dof_b),
+                Err(_) => continue,
+            },
         };
         out.push(PackingSlope {
             packing: name.clone(),
             replicas,
-            method: "unpaired".into(),
+            method: method.into(),
             b,
             se,
             dof,
@@ -493,8 +463,12 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
         (k - 1) as f64
     } else {
         // v_g = (w_g / sum w)^2 se_g^2 = w_g / (sum w)^2.
-        let v: Vec<f64> = w.iter().map(|w| w / (sw * sw)).collect();
-        v.iter().sum::<f64>().powi(2) / v.iter().zip(&out).map(|(v, p)| v * v / p.dof).sum::<f64>()
+        let parts: Vec<(f64, f64)> = w
+            .iter()
+            .zip(&out)
+            .map(|(w, p)| (w / (sw * sw), p.dof))
+            .collect();
+        satterthwaite(&parts)
     };
     Ok(Slopes {
         packings: out,

@@ -982,17 +982,18 @@ fn dry_trajectory(s: &Summary, series: &[(usize, shearcell::TimeSeries)]) -> Opt
 
 /// The paired slope of a campaign's packing ([`crate::analysis::paired`]):
 /// its steady wet branches (from `samples`, this campaign's) against its
-/// dry trajectory at the same times. `Ok(Err(why))` when it has none.
-pub fn paired_slope_of(
+/// dry trajectory at the same times; why it has none otherwise.
+fn paired_slope_of(
     name: &str,
-    path: &Path,
+    s: &Summary,
+    series: &[(usize, shearcell::TimeSeries)],
+    dry: Option<&Dry>,
     samples: &[crate::analysis::pool::Sample],
-) -> Result<std::result::Result<crate::analysis::paired::PairedSlope, String>> {
+) -> std::result::Result<crate::analysis::paired::PairedSlope, String> {
     use crate::analysis::paired::{paired_slope, Branch};
-    let (s, series) = read_with_series(path)?;
-    let (t, x) = match dry_trajectory(&s, &series) {
+    let (t, x) = match dry {
         Some(Dry::Joined { t, x, .. }) | Some(Dry::One { t, x, .. }) => (t, x),
-        None => return Ok(Err(format!("{name}: no dry trajectory"))),
+        None => return Err(format!("{name}: no dry trajectory")),
     };
     let mut branches = Vec::new();
     for smp in samples
@@ -1008,7 +1009,7 @@ pub fn paired_slope_of(
         branches.push((smp, ts));
     }
     if branches.is_empty() {
-        return Ok(Err(format!("{name}: no steady wet branch")));
+        return Err(format!("{name}: no steady wet branch"));
     }
     let packing = samples
         .first()
@@ -1024,7 +1025,17 @@ pub fn paired_slope_of(
             x: &ts.torque_full,
         })
         .collect();
-    Ok(paired_slope(name, &packing, &t, &x, &bs))
+    paired_slope(name, &packing, t, x, &bs)
+}
+
+/// A campaign read for the pool ([`pool_campaign`]).
+pub struct PoolCampaign {
+    /// Its steady torques as samples.
+    pub samples: Vec<crate::analysis::pool::Sample>,
+    /// Its packing's paired slope, or why it has none.
+    pub paired: std::result::Result<crate::analysis::paired::PairedSlope, String>,
+    /// Whether its cell is the paper's (None: recorded before that field).
+    pub paper_cell: Option<bool>,
 }
 
 /// A campaign's steady torques as samples of a pool
@@ -1033,8 +1044,9 @@ pub fn paired_slope_of(
 /// the pre-shear and its continuation, the 0 nl branch, as one trajectory
 /// (the branch continues it bit for bit from its end); each wet branch is
 /// a sample of its own. Direct runs (from rest, another protocol) are left
-/// out.
-pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool::Sample>> {
+/// out. With them, the packing's paired slope and whether the cell is the
+/// paper's; the campaign is read once.
+pub fn pool_campaign(name: &str, path: &Path) -> Result<PoolCampaign> {
     use crate::analysis::pool::Sample;
     let (s, series) = read_with_series(path)?;
     let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
@@ -1091,31 +1103,32 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
         });
         Ok(())
     };
-    match dry_trajectory(&s, &series) {
+    let dry = dry_trajectory(&s, &series);
+    match &dry {
         Some(Dry::Joined { t, x, pre, branch }) => {
-            let core = cost(&s.runs[pre]) + cost(&s.runs[branch]);
-            let keys = vec![s.runs[pre].key.clone(), s.runs[branch].key.clone()];
+            let core = cost(&s.runs[*pre]) + cost(&s.runs[*branch]);
+            let keys = vec![s.runs[*pre].key.clone(), s.runs[*branch].key.clone()];
             push(
                 "pre-shear + branch 0 nl".into(),
                 keys,
-                &s.runs[branch],
-                &t,
-                &x,
+                &s.runs[*branch],
+                t,
+                x,
                 core,
             )?;
         }
         Some(Dry::One { run, t, x }) => push(
-            if s.runs[run].role == "pre-shear" {
+            if s.runs[*run].role == "pre-shear" {
                 "pre-shear"
             } else {
                 "branch"
             }
             .into(),
-            vec![s.runs[run].key.clone()],
-            &s.runs[run],
-            &t,
-            &x,
-            cost(&s.runs[run]),
+            vec![s.runs[*run].key.clone()],
+            &s.runs[*run],
+            t,
+            x,
+            cost(&s.runs[*run]),
         )?,
         None => {}
     }
@@ -1132,7 +1145,12 @@ pub fn pool_samples(name: &str, path: &Path) -> Result<Vec<crate::analysis::pool
             )?;
         }
     }
-    Ok(out)
+    let paired = paired_slope_of(name, &s, &series, dry.as_ref(), &out);
+    Ok(PoolCampaign {
+        samples: out,
+        paired,
+        paper_cell: s.paper_cell,
+    })
 }
 
 /// Pool campaigns of one setting (`NAME`, path of each `campaign.json`) and
@@ -1146,15 +1164,16 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let mut paired = Vec::new();
     let mut no_pairs = Vec::new();
     for (n, p) in campaigns {
-        match read_summary(p)?.paper_cell {
+        let c = pool_campaign(n, p)?;
+        match c.paper_cell {
             Some(false) => anyhow::bail!(
                 "--campaign {n}={}: its cell is not the paper's (R_i, R_o, R_s or the contact angle differ from reference/paper.toml); nothing to compare with the paper",
                 p.display()
             ),
             Some(true) => {}
-            None => unrecorded.push(n.as_str()),
+            None => unrecorded.push(n.clone()),
         }
-        let mine = pool_samples(n, p)?;
+        let mine = c.samples;
         let packing = mine.first().map(|m| m.packing.clone()).unwrap_or_default();
         if paired
             .iter()
@@ -1162,7 +1181,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         {
             no_pairs.push(format!("{n}: its packing's pairs entered already"));
         } else {
-            match paired_slope_of(n, p, &mine)? {
+            match c.paired {
                 Ok(q) => paired.push(q),
                 Err(why) => no_pairs.push(why),
             }
@@ -1214,28 +1233,23 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             .map(|(n, p)| format!("{n} (`{}`)", p.display()))
             .collect::<Vec<_>>()
             .join(", "),
-        if unrecorded.is_empty() {
-            String::new()
-        } else {
-            format!(
+        [
+            (
+                &unrecorded,
+                ", ",
                 " The campaign.json of {} is older than the record of its cell: taken as the paper's.",
-                unrecorded.join(", ")
-            )
-        } + &if shared.is_empty() {
-            String::new()
-        } else {
-            format!(
-                " Left out, their runs entered already: {}.",
-                shared.join("; ")
-            )
-        } + &if no_pairs.is_empty() {
-            String::new()
-        } else {
-            format!(
+            ),
+            (&shared, "; ", " Left out, their runs entered already: {}."),
+            (
+                &no_pairs,
+                "; ",
                 " No paired differences (b from their own means instead): {}.",
-                no_pairs.join("; ")
-            )
-        },
+            ),
+        ]
+        .iter()
+        .filter(|(list, _, _)| !list.is_empty())
+        .map(|(list, sep, text)| text.replace("{}", &list.join(sep)))
+        .collect::<String>(),
         pool::markdown(&p)
     );
     let figs = crate::report::pool_figures(&p, target("T0")?.value, target("b")?.value)?;

@@ -1179,7 +1179,7 @@ pub fn pool_figures(
         let reps: Vec<&str> = p
             .samples
             .iter()
-            .filter(|s| s.packing == packing || (s.packing.is_empty() && s.replica == packing))
+            .filter(|s| s.packing_key() == packing)
             .map(|s| s.replica.as_str())
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
@@ -1206,11 +1206,7 @@ pub fn pool_figures(
         let pts: Vec<figures::Point> = p
             .samples
             .iter()
-            .filter(|s| {
-                s.steady
-                    && s.se_nm > 0.0
-                    && (s.packing == i.packing || (s.packing.is_empty() && s.replica == i.packing))
-            })
+            .filter(|s| s.steady && s.se_nm > 0.0 && s.packing_key() == i.packing)
             .map(|s| (x_of(s.volume_nl), s.torque_nm, Some(s.se_nm)))
             .collect();
         series.push(figures::Series::points(label(&i.packing), k + 2, pts));
