@@ -1089,9 +1089,9 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
         .collect();
     let mean = all.iter().map(|r| r.1).sum::<f64>() / all.len() as f64;
     assert!(
-        (mean - dry.torque_nm).abs() <= 1e-12 * mean,
+        (mean - dry.value).abs() <= 1e-12 * mean,
         "{mean} against {}",
-        dry.torque_nm
+        dry.value
     );
     // Every sample is a branch of the one pre-shear: one packing, whose
     // intercept is T0 and whose slope is b.
@@ -1144,7 +1144,10 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
         assert!(svg.starts_with("<svg") && svg.contains(legend), "{f}");
         assert!(text_out.contains(&format!("[{f}]({f})")), "{f} not linked");
     }
-    assert_eq!(p.coefficients[0].estimate, p.packings.intercepts[0].t0_nm);
+    assert_eq!(
+        p.coefficients[0].estimate,
+        p.packings.intercepts[0].intercept
+    );
     assert!((bp.estimate * 1.174_532_925 - b.estimate).abs() < 1e-6 * b.estimate);
     assert!(text_out.contains("| T0 [N m] |"), "{text_out}");
     assert!(
@@ -1156,6 +1159,116 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
             assert!(c.decide_core_h.unwrap() > p.core_h, "{c:?}");
         }
     }
+}
+
+/// The cohesion pooled from the campaigns' reports: with one packing (the
+/// committed base campaign and its report) the model c = c0_i + a V_b^(1/3)
+/// is the report's own eq. 6 fit (a weighted line through the same six
+/// band fits, its SEs scaled by the same Birge ratio), so c0, a and a'
+/// agree with the report's to round-off; mu is the report's mean over the
+/// runs; pool.md has every coefficient in one table and links Fig. 2a. A
+/// campaign without a report says so, and a pool without cohesion leaves
+/// no earlier pool_cohesion.json behind.
+#[test]
+fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
+    let out = tempfile::tempdir().unwrap();
+    let base = crate::root().join("reports/paper-settings/base");
+    let seed2 = crate::root().join("reports/paper-verdict/seed2/campaign.json");
+    let pool = |campaigns: &[String]| {
+        let mut a: Vec<String> = vec!["pool".into()];
+        for c in campaigns {
+            a.push("--campaign".into());
+            a.push(c.clone());
+        }
+        a.push("--out".into());
+        a.push(out.path().display().to_string());
+        run(&a)
+    };
+    let o = pool(&[
+        format!("base={}", base.join("campaign.json").display()),
+        format!("seed2={}", seed2.display()),
+    ]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    let pc: wetcell::analysis::pool::Pool = wetcell::json::from_str(
+        &std::fs::read_to_string(out.path().join("pool_cohesion.json")).unwrap(),
+    )
+    .unwrap();
+    let r: wetcell::report::Report = wetcell::json::from_str(
+        &std::fs::read_to_string(base.join("report/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(pc.quantity.coefficients[1], "a");
+    assert_eq!(pc.samples.len(), r.runs.len());
+    let law = r.laws[0].c_vs_vb.as_ref().unwrap();
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs().max(1e-9);
+    let (c0, a, ap) = (
+        &pc.coefficients[0],
+        &pc.coefficients[1],
+        &pc.coefficients[2],
+    );
+    assert!(
+        close(c0.estimate, law.intercept),
+        "{} {}",
+        c0.estimate,
+        law.intercept
+    );
+    assert!(
+        close(c0.se, law.se_intercept),
+        "{} {}",
+        c0.se,
+        law.se_intercept
+    );
+    assert!(close(a.estimate, law.slope), "{} {}", a.estimate, law.slope);
+    assert!(close(a.se, law.se_slope), "{} {}", a.se, law.se_slope);
+    let law_p = r.laws[0].c_vs_sc.as_ref().unwrap();
+    assert!(
+        close(ap.estimate, law_p.slope),
+        "{} {}",
+        ap.estimate,
+        law_p.slope
+    );
+    let (mu, se_mu, _) = r.laws[0].mu.unwrap();
+    assert!(t.contains(&format!("{mu:.4} +- {se_mu:.4}")), "{t}");
+    assert!(t.contains("seed2: no report"), "{t}");
+    assert!(t.contains("# Every coefficient against the paper"), "{t}");
+    for row in [
+        "| T0 [N m] |",
+        "| b [N] |",
+        "| c0 [Pa] |",
+        "| a [Pa/m] |",
+        "| a_prime [Pa/m] |",
+        "| mu [1] |",
+    ] {
+        assert!(t.contains(row), "{row} missing: {t}");
+    }
+    let svg = std::fs::read_to_string(out.path().join("fig2a_pool.svg")).unwrap();
+    assert!(svg.contains("paper: 1.045 Pa + 11790 Pa/m"), "{svg}");
+    assert!(t.contains("[fig2a_pool.svg](fig2a_pool.svg)"), "{t}");
+    // The same campaign without its report: no cohesion pool, and the
+    // earlier pool_cohesion.json is not left to be read as this one's.
+    let bare = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        base.join("campaign.json"),
+        bare.path().join("campaign.json"),
+    )
+    .unwrap();
+    std::fs::create_dir(bare.path().join("timeseries")).unwrap();
+    for e in std::fs::read_dir(base.join("timeseries")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), bare.path().join("timeseries").join(e.file_name())).unwrap();
+    }
+    let o = pool(&[format!(
+        "bare={}",
+        bare.path().join("campaign.json").display()
+    )]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(
+        t.contains("bare: no report") && t.contains("No cohesion pool"),
+        "{t}"
+    );
+    assert!(!out.path().join("pool_cohesion.json").exists());
 }
 
 /// Regression: a branch that had written only its header when the campaign

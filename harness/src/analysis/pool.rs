@@ -53,7 +53,51 @@ use super::verdict::{self, PublishedComparison};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 
-/// One steady torque of one campaign at one volume.
+/// What a pool pools: the steady torque (eq. 9, T = T0 + b V_b^(1/3))
+/// or the band's cohesion (eq. 6, c = c0 + a V_b^(1/3)). The samples'
+/// values and SEs, the intercepts and the slopes are in its units.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Quantity {
+    /// Its symbol (`T`, `c`).
+    pub symbol: String,
+    /// Its unit (`N m`, `Pa`).
+    pub unit: String,
+    /// The intercept's, the slope's and the S_c slope's names, as in
+    /// `reference/paper.toml` (`T0`, `b`, `b_prime`).
+    pub coefficients: [String; 3],
+    /// The slope's unit (`N`, `Pa/m`).
+    pub slope_unit: String,
+    /// How a sample's mean and SE were taken.
+    pub estimator: String,
+}
+
+impl Quantity {
+    /// The full-cell torque by the plateau rule.
+    pub fn torque() -> Self {
+        Self {
+            symbol: "T".into(),
+            unit: "N m".into(),
+            coefficients: ["T0".into(), "b".into(), "b_prime".into()],
+            slope_unit: "N".into(),
+            estimator: "the full-cell torque over the steady window, +- SE by the plateau rule"
+                .into(),
+        }
+    }
+
+    /// The band fit's cohesion of each run's report.
+    pub fn cohesion() -> Self {
+        Self {
+            symbol: "c".into(),
+            unit: "Pa".into(),
+            coefficients: ["c0".into(), "a".into(), "a_prime".into()],
+            slope_unit: "Pa/m".into(),
+            estimator: "the intercept of tau = mu P + c over the shear band of the fields averaged over the steady window's snapshots (`wetcell report`), +- the larger of the fit residuals' SE and the spread of the fit over time blocks; n_eff: the time blocks".into(),
+        }
+    }
+}
+
+/// One steady value (torque or cohesion, [`Quantity`]) of one campaign at
+/// one volume.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Sample {
     /// The campaign (replica) it belongs to.
@@ -71,10 +115,12 @@ pub struct Sample {
     pub packing: String,
     /// Bridge volume, nl.
     pub volume_nl: f64,
-    /// Mean torque over the steady window, N m.
-    pub torque_nm: f64,
-    /// Its standard error, N m.
-    pub se_nm: f64,
+    /// Its mean over the steady window ([`Quantity::unit`]).
+    #[serde(alias = "torque_nm")]
+    pub value: f64,
+    /// Its standard error.
+    #[serde(alias = "se_nm")]
+    pub se: f64,
     /// Effective number of independent samples.
     pub n_eff: f64,
     /// Start and end of the steady window, s.
@@ -127,9 +173,9 @@ pub struct Pooled {
     /// Volume, nl.
     pub volume_nl: f64,
     /// Inverse-variance weighted mean torque, N m.
-    pub torque_nm: f64,
+    pub value: f64,
     /// Its SE, N m.
-    pub se_nm: f64,
+    pub se: f64,
     /// Samples pooled.
     pub samples: usize,
     /// Total steady window, s.
@@ -158,6 +204,8 @@ pub struct Coefficient {
 /// The pooled campaigns.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Pool {
+    /// What is pooled.
+    pub quantity: Quantity,
     /// Every sample.
     pub samples: Vec<Sample>,
     /// Per volume.
@@ -180,8 +228,8 @@ pub struct Pool {
     pub coefficients: Vec<Coefficient>,
     /// Core hours of the steady samples.
     pub core_h: f64,
-    /// Core hours for b to +-10 % (90 % interval) of the paper's b.
-    pub b_to_10_percent_core_h: f64,
+    /// Core hours for the slope to +-10 % (90 % interval) of the paper's.
+    pub slope_to_10_percent_core_h: f64,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
 }
@@ -198,9 +246,9 @@ pub struct Intercept {
     /// Its volumes, nl.
     pub volumes_nl: Vec<f64>,
     /// T0_i = mean T - b mean x (weighted by 1/SE^2), N m.
-    pub t0_nm: f64,
+    pub intercept: f64,
     /// Its SE (within: its samples' and the slope's), N m.
-    pub se_nm: f64,
+    pub se: f64,
 }
 
 /// T = T0_i + b V_b^(1/3): one intercept per packing, one slope.
@@ -212,12 +260,12 @@ pub struct PackingFit {
     pub intercepts: Vec<Intercept>,
     /// Packings with two or more volumes (the ones that inform b).
     pub informing_b: usize,
-    /// The slope, N.
-    pub b: f64,
-    /// Its SE (scaled when `scaled`), N.
-    pub se_b: f64,
+    /// The slope (b, N; a, Pa/m).
+    pub slope: f64,
+    /// Its SE (scaled when `scaled`).
+    pub se_slope: f64,
     /// Its degrees of freedom.
-    pub dof_b: f64,
+    pub dof_slope: f64,
     /// Residual degrees of freedom, n - k - 1.
     pub dof: usize,
     /// chi^2 of the within residuals over `dof` (NaN when dof = 0).
@@ -226,15 +274,15 @@ pub struct PackingFit {
     pub scaled: bool,
     /// Spread of the packings' intercepts beyond their errors (the
     /// DerSimonian-Laird tau), N m; 0 with one packing.
-    pub tau_nm: f64,
+    pub tau: f64,
     /// Cochran's Q of the intercepts (k - 1 degrees of freedom).
     pub q: f64,
     /// T0: the packings' random-effects mean, N m.
-    pub t0_nm: f64,
+    pub intercept: f64,
     /// Its SE (tau^2 included), N m.
-    pub se_t0_nm: f64,
+    pub se_intercept: f64,
     /// Its degrees of freedom.
-    pub dof_t0: f64,
+    pub dof_intercept: f64,
 }
 
 /// Fit [`PackingFit`] to the samples: `(x_j, T_j, SE_j, nu_j, packing)`.
@@ -244,7 +292,7 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
         .iter()
         .map(|s| (s.volume_nl * 1e-12).cbrt())
         .collect();
-    let w: Vec<f64> = steady.iter().map(|s| s.se_nm.powi(-2)).collect();
+    let w: Vec<f64> = steady.iter().map(|s| s.se.powi(-2)).collect();
     let nu: Vec<f64> = steady.iter().map(|s| (s.n_eff - 1.0).max(1.0)).collect();
     let group: Vec<usize> = steady
         .iter()
@@ -256,7 +304,7 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
         let g = group[j];
         sw[g] += w[j];
         sx[g] += w[j] * x[j];
-        sy[g] += w[j] * steady[j].torque_nm;
+        sy[g] += w[j] * steady[j].value;
     }
     let xm: Vec<f64> = (0..k).map(|g| sx[g] / sw[g]).collect();
     let ym: Vec<f64> = (0..k).map(|g| sy[g] / sw[g]).collect();
@@ -264,16 +312,16 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     let sxx: f64 = (0..steady.len()).map(|j| w[j] * dx[j] * dx[j]).sum();
     if sxx <= 0.0 {
         return Err(format!(
-            "{} packing(s), none with steady samples at two volumes: b needs a dry and a wet run of one packing",
+            "{} packing(s), none with steady samples at two volumes: the slope needs a dry and a wet run of one packing",
             k
         ));
     }
     let b = (0..steady.len())
-        .map(|j| w[j] * dx[j] * (steady[j].torque_nm - ym[group[j]]))
+        .map(|j| w[j] * dx[j] * (steady[j].value - ym[group[j]]))
         .sum::<f64>()
         / sxx;
     let chi2: f64 = (0..steady.len())
-        .map(|j| w[j] * (steady[j].torque_nm - ym[group[j]] - b * dx[j]).powi(2))
+        .map(|j| w[j] * (steady[j].value - ym[group[j]] - b * dx[j]).powi(2))
         .sum();
     let dof = steady.len().saturating_sub(k + 1);
     let chi2_per_dof = if dof > 0 { chi2 / dof as f64 } else { f64::NAN };
@@ -284,7 +332,7 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     // SEs were scaled, the within part is one variance estimate (the
     // residuals') with n - k - 1 dof.
     let within_dof = |c: &[f64]| -> Vec<(f64, f64)> {
-        let v = (0..steady.len()).map(|j| ((c[j] * steady[j].se_nm).powi(2) * s2, nu[j]));
+        let v = (0..steady.len()).map(|j| ((c[j] * steady[j].se).powi(2) * s2, nu[j]));
         if scaled {
             vec![(v.map(|p| p.0).sum(), dof as f64)]
         } else {
@@ -340,8 +388,8 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
                 replicas,
                 samples: at.len(),
                 volumes_nl,
-                t0_nm: t0i[g],
-                se_nm: vi[g].sqrt(),
+                intercept: t0i[g],
+                se: vi[g].sqrt(),
             }
         })
         .collect::<Vec<_>>();
@@ -349,17 +397,17 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
         n: steady.len(),
         informing_b: intercepts.iter().filter(|i| i.volumes_nl.len() > 1).count(),
         intercepts,
-        b,
-        se_b: var_b.sqrt(),
-        dof_b,
+        slope: b,
+        se_slope: var_b.sqrt(),
+        dof_slope: dof_b,
         dof,
         chi2_per_dof,
         scaled,
-        tau_nm: tau2.sqrt(),
+        tau: tau2.sqrt(),
         q: cochran,
-        t0_nm: t0,
-        se_t0_nm: var_t0.sqrt(),
-        dof_t0: satterthwaite(&parts),
+        intercept: t0,
+        se_intercept: var_t0.sqrt(),
+        dof_intercept: satterthwaite(&parts),
     })
 }
 
@@ -374,9 +422,9 @@ pub struct PackingSlope {
     /// same times, [`super::paired`]) or `unpaired` (its own dry and wet
     /// means, each over its own window).
     pub method: String,
-    /// b, N.
-    pub b: f64,
-    /// Its SE, N.
+    /// Its slope (b, N; a, Pa/m).
+    pub slope: f64,
+    /// Its SE.
     pub se: f64,
     /// Its degrees of freedom.
     pub dof: f64,
@@ -390,9 +438,9 @@ pub struct PackingSlope {
 pub struct Slopes {
     /// Per packing with two volumes.
     pub packings: Vec<PackingSlope>,
-    /// Combined b, N.
-    pub b: f64,
-    /// Its SE, N.
+    /// The combined slope.
+    pub slope: f64,
+    /// Its SE.
     pub se: f64,
     /// Its degrees of freedom.
     pub dof: f64,
@@ -429,7 +477,7 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
             }
             // The packing's own line: the within fit of one packing.
             None => match packing_fit(&at) {
-                Ok(f) => ("unpaired", f.b, f.se_b, f.dof_b),
+                Ok(f) => ("unpaired", f.slope, f.se_slope, f.dof_slope),
                 Err(_) => continue,
             },
         };
@@ -437,21 +485,25 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
             packing: name.clone(),
             replicas,
             method: method.into(),
-            b,
+            slope: b,
             se,
             dof,
         });
     }
     if out.is_empty() {
         return Err(
-            "no packing has steady samples at two volumes or paired differences: b needs a dry and a wet run of one packing".into(),
+            "no packing has steady samples at two volumes or paired differences: the slope needs a dry and a wet run of one packing".into(),
         );
     }
     let w: Vec<f64> = out.iter().map(|p| p.se.powi(-2)).collect();
     let sw: f64 = w.iter().sum();
-    let b = out.iter().zip(&w).map(|(p, w)| w * p.b).sum::<f64>() / sw;
+    let b = out.iter().zip(&w).map(|(p, w)| w * p.slope).sum::<f64>() / sw;
     let k = out.len();
-    let chi2: f64 = out.iter().zip(&w).map(|(p, w)| w * (p.b - b).powi(2)).sum();
+    let chi2: f64 = out
+        .iter()
+        .zip(&w)
+        .map(|(p, w)| w * (p.slope - b).powi(2))
+        .sum();
     let chi2_per_dof = if k > 1 {
         chi2 / (k - 1) as f64
     } else {
@@ -472,7 +524,7 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
     };
     Ok(Slopes {
         packings: out,
-        b,
+        slope: b,
         se,
         dof,
         chi2_per_dof,
@@ -492,16 +544,18 @@ pub struct Target {
 /// Pool the samples (only the steady ones enter) and compare T0, b, b' with
 /// the paper's (`t0`, `b`, `b_prime`); `rupture_factor` = 1 + theta/2.
 pub fn pool(
+    quantity: &Quantity,
     samples: &[Sample],
     paired: &[super::paired::PairedSlope],
-    t0: Target,
-    b: Target,
-    b_prime: Target,
+    targets: [Target; 3],
     rupture_factor: f64,
 ) -> Result<Pool, String> {
+    let [t0, b, b_prime] = targets;
+    let [n0, n1, n2] = quantity.coefficients.clone();
+    let (u, su) = (quantity.unit.as_str(), quantity.slope_unit.as_str());
     let steady: Vec<&Sample> = samples
         .iter()
-        .filter(|s| s.steady && s.se_nm > 0.0 && s.torque_nm.is_finite())
+        .filter(|s| s.steady && s.se > 0.0 && s.value.is_finite())
         .collect();
     let mut vols: Vec<f64> = steady.iter().map(|s| s.volume_nl).collect();
     vols.sort_by(f64::total_cmp);
@@ -517,15 +571,11 @@ pub fn pool(
         .iter()
         .map(|&v| {
             let at: Vec<&&Sample> = steady.iter().filter(|s| s.volume_nl == v).collect();
-            let w: f64 = at.iter().map(|s| s.se_nm.powi(-2)).sum();
+            let w: f64 = at.iter().map(|s| s.se.powi(-2)).sum();
             Pooled {
                 volume_nl: v,
-                torque_nm: at
-                    .iter()
-                    .map(|s| s.torque_nm * s.se_nm.powi(-2))
-                    .sum::<f64>()
-                    / w,
-                se_nm: w.sqrt().recip(),
+                value: at.iter().map(|s| s.value * s.se.powi(-2)).sum::<f64>() / w,
+                se: w.sqrt().recip(),
                 samples: at.len(),
                 window_s: at.iter().map(|s| s.window_s[1] - s.window_s[0]).sum(),
             }
@@ -535,13 +585,13 @@ pub fn pool(
         .iter()
         .map(|s| (s.volume_nl * 1e-12).cbrt())
         .collect();
-    let y: Vec<f64> = steady.iter().map(|s| s.torque_nm).collect();
-    let sig: Vec<f64> = steady.iter().map(|s| s.se_nm).collect();
+    let y: Vec<f64> = steady.iter().map(|s| s.value).collect();
+    let sig: Vec<f64> = steady.iter().map(|s| s.se).collect();
     let f = fit::wls_line(&x, &y, &sig, SeScaling::Auto)?;
     let pf = packing_fit(&steady)?;
     let sl = slopes(&steady, paired)?;
     let dof_rule = format!(
-        "b: {} packing slope(s) ({} paired), {}; T0 (intercepts with the within slope: {}) {}",
+        "{n1}: {} packing slope(s) ({} paired), {}; {n0} (intercepts with the within slope: {}) {}",
         sl.packings.len(),
         sl.packings.iter().filter(|p| p.method == "paired").count(),
         if sl.scaled {
@@ -565,10 +615,10 @@ pub fn pool(
                 pf.chi2_per_dof
             )
         },
-        if pf.tau_nm > 0.0 {
+        if pf.tau > 0.0 {
             format!(
-                "with the spread between packings (tau = {:.5} N m, Q = {:.2} on {} dof) counted on k - 1 = {}",
-                pf.tau_nm,
+                "with the spread between packings (tau = {:.5} {u}, Q = {:.2} on {} dof) counted on k - 1 = {}",
+                pf.tau,
                 pf.q,
                 pf.intercepts.len() - 1,
                 pf.intercepts.len() - 1
@@ -585,12 +635,12 @@ pub fn pool(
     let core_h = core_s / 3600.0;
     let mut coefficients = Vec::new();
     for (name, unit, est, se, dof, target) in [
-        ("T0", "N m", pf.t0_nm, pf.se_t0_nm, pf.dof_t0, t0),
-        ("b", "N", sl.b, sl.se, sl.dof, b),
+        (&n0, u, pf.intercept, pf.se_intercept, pf.dof_intercept, t0),
+        (&n1, su, sl.slope, sl.se, sl.dof, b),
         (
-            "b_prime",
-            "N",
-            sl.b / rupture_factor,
+            &n2,
+            su,
+            sl.slope / rupture_factor,
             sl.se / rupture_factor,
             sl.dof,
             b_prime,
@@ -609,6 +659,7 @@ pub fn pool(
     }
     let hb = coefficients[1].comparison.half_width;
     Ok(Pool {
+        quantity: quantity.clone(),
         samples: samples.to_vec(),
         pooled,
         fit: f,
@@ -618,7 +669,7 @@ pub fn pool(
         dof_rule,
         coefficients,
         core_h,
-        b_to_10_percent_core_h: (hb / 0.10).powi(2) * core_h,
+        slope_to_10_percent_core_h: (hb / 0.10).powi(2) * core_h,
         rupture_factor,
     })
 }
@@ -626,8 +677,14 @@ pub fn pool(
 /// The pool as Markdown.
 pub fn markdown(p: &Pool) -> String {
     let mut s = String::new();
-    s.push_str("## Samples (T in N m, +- SE by the plateau rule)\n\n");
-    s.push_str("| replica | runs | V_b [nl] | window [s] | T | SE | n_eff | steady | core h |\n|---|---|---:|---|---:|---:|---:|---|---:|\n");
+    let q = &p.quantity;
+    let (y, u, su) = (&q.symbol, &q.unit, &q.slope_unit);
+    let [n0, n1, n2] = &q.coefficients;
+    let _ = write!(
+        s,
+        "## Samples ({y} in {u}: {})\n\n| replica | runs | V_b [nl] | window [s] | {y} | SE | n_eff | steady | core h |\n|---|---|---:|---|---:|---:|---:|---|---:|\n",
+        q.estimator
+    );
     for x in &p.samples {
         let _ = writeln!(
             s,
@@ -637,30 +694,30 @@ pub fn markdown(p: &Pool) -> String {
             x.volume_nl,
             x.window_s[0],
             x.window_s[1],
-            x.torque_nm,
-            x.se_nm,
+            x.value,
+            x.se,
             x.n_eff,
             if x.steady { "yes" } else { "no (left out)" },
             x.core_s / 3600.0
         );
     }
-    s.push_str("\n## Pooled per volume (inverse-variance weights)\n\n| V_b [nl] | samples | window [s] | T [N m] | SE [N m] |\n|---:|---:|---:|---:|---:|\n");
+    let _ = write!(s, "\n## Pooled per volume (inverse-variance weights)\n\n| V_b [nl] | samples | window [s] | {y} [{u}] | SE [{u}] |\n|---:|---:|---:|---:|---:|\n");
     for x in &p.pooled {
         let _ = writeln!(
             s,
             "| {} | {} | {:.1} | {:.5} | {:.5} |",
-            x.volume_nl, x.samples, x.window_s, x.torque_nm, x.se_nm
+            x.volume_nl, x.samples, x.window_s, x.value, x.se
         );
     }
     let f = &p.fit;
     let pf = &p.packings;
     let _ = write!(
         s,
-        "\n## T = T0_i + b V_b^(1/3): one intercept per packing, one slope\n\n\
-         {} steady samples of {} packing(s), {} of them with two or more volumes (only those inform b). \
+        "\n## {y} = {n0}_i + {n1} V_b^(1/3): one intercept per packing, one slope\n\n\
+         {} steady samples of {} packing(s), {} of them with two or more volumes (only those inform {n1}). \
          Within residuals: chi^2/dof = {:.3} on {} dof, SEs {}. Degrees of freedom: {}. \
-         b' = b / (1 + theta/2) = b / {:.5}.\n\n\
-         | packing | replicas | samples | V_b [nl] | T0_i [N m] | SE [N m] |\n|---|---|---:|---|---:|---:|\n",
+         {n2} = {n1} / (1 + theta/2) = {n1} / {:.5}.\n\n\
+         | packing | replicas | samples | V_b [nl] | {n0}_i [{u}] | SE [{u}] |\n|---|---|---:|---|---:|---:|\n",
         pf.n,
         pf.intercepts.len(),
         pf.informing_b,
@@ -686,20 +743,20 @@ pub fn markdown(p: &Pool) -> String {
                 .map(|v| v.to_string())
                 .collect::<Vec<_>>()
                 .join(", "),
-            i.t0_nm,
-            i.se_nm
+            i.intercept,
+            i.se
         );
     }
     let _ = write!(
         s,
-        "\nT0 = {:.5} +- {:.5} N m (random-effects mean of the intercepts, tau = {:.5} N m), \
-         within slope b = {:.2} +- {:.2} N. Cross-check, one intercept for every sample: T0 = {:.5} +- {:.5} N m, \
-         b = {:.2} +- {:.2} N (chi^2/dof = {:.3}{}).\n\n",
-        pf.t0_nm,
-        pf.se_t0_nm,
-        pf.tau_nm,
-        pf.b,
-        pf.se_b,
+        "\n{n0} = {:.5} +- {:.5} {u} (random-effects mean of the intercepts, tau = {:.5} {u}), \
+         within slope {n1} = {:.2} +- {:.2} {su}. Cross-check, one intercept for every sample: {n0} = {:.5} +- {:.5} {u}, \
+         {n1} = {:.2} +- {:.2} {su} (chi^2/dof = {:.3}{}).\n\n",
+        pf.intercept,
+        pf.se_intercept,
+        pf.tau,
+        pf.slope,
+        pf.se_slope,
         f.a,
         f.se_a,
         f.b,
@@ -753,7 +810,7 @@ pub fn markdown(p: &Pool) -> String {
             );
         }
     }
-    s.push_str("### b per packing, combined\n\n| packing | replicas | method | b [N] | SE [N] | dof |\n|---|---|---|---:|---:|---:|\n");
+    let _ = write!(s, "### {n1} per packing, combined\n\n| packing | replicas | method | {n1} [{su}] | SE [{su}] | dof |\n|---|---|---|---:|---:|---:|\n");
     for q in &p.slope.packings {
         let _ = writeln!(
             s,
@@ -761,15 +818,15 @@ pub fn markdown(p: &Pool) -> String {
             q.packing,
             q.replicas.join(", "),
             q.method,
-            q.b,
+            q.slope,
             q.se,
             q.dof
         );
     }
     let _ = write!(
         s,
-        "\nCombined (inverse-variance weights): b = {:.2} +- {:.2} N on {:.1} dof{}.\n\n",
-        p.slope.b,
+        "\nCombined (inverse-variance weights): {n1} = {:.2} +- {:.2} {su} on {:.1} dof{}.\n\n",
+        p.slope.slope,
         p.slope.se,
         p.slope.dof,
         if p.slope.scaled {
@@ -810,9 +867,9 @@ pub fn markdown(p: &Pool) -> String {
     let _ = write!(
         s,
         "\nThe steady samples took {:.1} core hours (one thread per run). \
-         b to +-10 % (a 90 % interval of +-10 % of the paper's b) would take \
+         {n1} to +-10 % (a 90 % interval of +-10 % of the paper's {n1}) would take \
          about {:.0} core hours of the same runs in all.\n",
-        p.core_h, p.b_to_10_percent_core_h
+        p.core_h, p.slope_to_10_percent_core_h
     );
     s
 }
@@ -828,8 +885,8 @@ mod tests {
             keys: Vec::new(),
             packing: String::new(),
             volume_nl: v,
-            torque_nm: t,
-            se_nm: se,
+            value: t,
+            se: se,
             n_eff,
             window_s: [0.0, 10.0],
             steady: true,
@@ -852,7 +909,14 @@ mod tests {
             .iter()
             .map(|&v| sample(v, 0.12 + 30.0 * (v * 1e-12f64).cbrt(), 1e-7, 50.0))
             .collect();
-        let p = pool(&s, &[], target(0.12), target(30.0), target(30.0 / 1.2), 1.2).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.12), target(30.0), target(30.0 / 1.2)],
+            1.2,
+        )
+        .unwrap();
         assert!((p.fit.a - 0.12).abs() < 1e-9 * 0.12);
         assert!((p.fit.b - 30.0).abs() < 1e-6 * 30.0);
         assert!((p.coefficients[2].estimate - 25.0).abs() < 1e-6 * 25.0);
@@ -868,10 +932,17 @@ mod tests {
             sample(0.0, 4.0, 2.0, 31.0),
             sample(200.0, 2.0, 1.0, 31.0),
         ];
-        let p = pool(&s, &[], target(1.0), target(1.0), target(1.0), 1.2).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(1.0), target(1.0), target(1.0)],
+            1.2,
+        )
+        .unwrap();
         // (1 x 1 + 4 x 1/4) / (1 + 1/4) = 1.6; SE = (1.25)^-1/2.
-        assert!((p.pooled[0].torque_nm - 1.6).abs() < 1e-12);
-        assert!((p.pooled[0].se_nm - 1.25f64.powf(-0.5)).abs() < 1e-12);
+        assert!((p.pooled[0].value - 1.6).abs() < 1e-12);
+        assert!((p.pooled[0].se - 1.25f64.powf(-0.5)).abs() < 1e-12);
         assert_eq!(p.pooled[0].samples, 2);
     }
 
@@ -886,7 +957,14 @@ mod tests {
             sample(0.0, 0.12, 0.004, 21.0),
             sample(200.0, 0.15, 0.004, 21.0),
         ];
-        let p = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.12), target(33.0), target(28.0)],
+            1.17453,
+        )
+        .unwrap();
         assert!(!p.fit.scaled);
         assert!(
             (p.coefficients[1].dof - 40.0).abs() < 1e-9,
@@ -916,20 +994,35 @@ mod tests {
         s[0].packing = "A".into();
         s[1].packing = "A".into();
         s[2].packing = "B".into();
-        let p = pool(&s, &[], target(0.13), target(30.0), target(25.0), 1.2).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.13), target(30.0), target(25.0)],
+            1.2,
+        )
+        .unwrap();
         let pf = &p.packings;
         assert_eq!((pf.intercepts.len(), pf.informing_b), (2, 1));
-        assert!((pf.b - 30.0).abs() < 1e-9 * 30.0, "{}", pf.b);
+        assert!((pf.slope - 30.0).abs() < 1e-9 * 30.0, "{}", pf.slope);
         assert!((p.fit.b - 30.0).abs() > 10.0, "common line {}", p.fit.b);
         assert!(
-            (pf.tau_nm - 0.02 / 2f64.sqrt()).abs() < 1e-3 * 0.01414,
+            (pf.tau - 0.02 / 2f64.sqrt()).abs() < 1e-3 * 0.01414,
             "{}",
-            pf.tau_nm
+            pf.tau
         );
-        assert!((pf.t0_nm - 0.13).abs() < 1e-3 * 0.13, "{}", pf.t0_nm);
-        assert!((pf.dof_t0 - 1.0).abs() < 1e-3, "{}", pf.dof_t0);
-        assert_eq!(p.coefficients[1].estimate, p.slope.b);
-        assert!((p.slope.b - pf.b).abs() < 1e-9 * 30.0);
+        assert!(
+            (pf.intercept - 0.13).abs() < 1e-3 * 0.13,
+            "{}",
+            pf.intercept
+        );
+        assert!(
+            (pf.dof_intercept - 1.0).abs() < 1e-3,
+            "{}",
+            pf.dof_intercept
+        );
+        assert_eq!(p.coefficients[1].estimate, p.slope.slope);
+        assert!((p.slope.slope - pf.slope).abs() < 1e-9 * 30.0);
         assert_eq!(p.slope.packings[0].method, "unpaired");
         // Without a packing with two volumes there is no b.
         let dry_and_wet_apart = vec![s[0].clone(), s[2].clone(), {
@@ -938,11 +1031,10 @@ mod tests {
             w
         }];
         let e = pool(
+            &Quantity::torque(),
             &dry_and_wet_apart,
             &[],
-            target(0.13),
-            target(30.0),
-            target(25.0),
+            [target(0.13), target(30.0), target(25.0)],
             1.2,
         )
         .unwrap_err();
@@ -982,32 +1074,35 @@ mod tests {
             unpaired: vec![],
         };
         let p = pool(
+            &Quantity::torque(),
             &s,
             &[paired],
-            target(0.125),
-            target(30.0),
-            target(25.0),
+            [target(0.125), target(30.0), target(25.0)],
             1.2,
         )
         .unwrap();
         let sl = &p.slope;
         assert_eq!(sl.packings.len(), 2);
         assert_eq!(
-            (sl.packings[0].method.as_str(), sl.packings[0].b),
+            (sl.packings[0].method.as_str(), sl.packings[0].slope),
             ("paired", 25.0)
         );
         assert_eq!(sl.packings[1].method, "unpaired");
         let se_b = 2f64.sqrt() * 1e-3 / x2;
-        assert!((sl.packings[1].b - 35.0).abs() < 1e-9 * 35.0);
+        assert!((sl.packings[1].slope - 35.0).abs() < 1e-9 * 35.0);
         assert!((sl.packings[1].se - se_b).abs() < 1e-9 * se_b);
         let wb = se_b.powi(-2);
         let want = (25.0 + 35.0 * wb) / (1.0 + wb);
-        assert!((sl.b - want).abs() < 1e-9 * want, "{} against {want}", sl.b);
+        assert!(
+            (sl.slope - want).abs() < 1e-9 * want,
+            "{} against {want}",
+            sl.slope
+        );
         let chi2 = (25.0 - want).powi(2) + wb * (35.0 - want).powi(2);
         assert!(sl.scaled && (sl.chi2_per_dof - chi2).abs() < 1e-9 * chi2);
         assert!((sl.se - (chi2 / (1.0 + wb)).sqrt()).abs() < 1e-9);
         assert_eq!(sl.dof, 1.0);
-        assert_eq!(p.coefficients[1].estimate, sl.b);
+        assert_eq!(p.coefficients[1].estimate, sl.slope);
         assert!(pool_markdown_has(
             &p,
             "| A | r | paired | 25.00 | 1.00 | 20.0 |"
@@ -1029,7 +1124,14 @@ mod tests {
             .iter()
             .map(|&(v, e)| sample(v, 0.12 + 30.0 * x(v) + e, 1e-3, 21.0))
             .collect();
-        let p = pool(&s, &[], target(0.12), target(30.0), target(25.0), 1.2).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.12), target(30.0), target(25.0)],
+            1.2,
+        )
+        .unwrap();
         assert!(p.packings.scaled);
         assert_eq!(p.packings.dof, 2);
         assert_eq!(p.coefficients[1].dof, 2.0);
@@ -1043,7 +1145,14 @@ mod tests {
             sample(200.0, 0.15, 0.004, 21.0),
         ];
         s[1].steady = false;
-        let e = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17).unwrap_err();
+        let e = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.12), target(33.0), target(28.0)],
+            1.17,
+        )
+        .unwrap_err();
         assert!(e.contains("two volumes"), "{e}");
     }
 
@@ -1054,13 +1163,20 @@ mod tests {
             sample(0.0, 0.12, 0.01, 21.0),
             sample(200.0, 0.14, 0.01, 21.0),
         ];
-        let p = pool(&s, &[], target(0.12), target(33.0), target(28.0), 1.17453).unwrap();
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &[],
+            [target(0.12), target(33.0), target(28.0)],
+            1.17453,
+        )
+        .unwrap();
         let b = &p.coefficients[1];
         assert_eq!(format!("{:?}", b.comparison.verdict), "Inconclusive");
         // Three samples of one core hour each.
         let g = b.comparison.grow_factor.unwrap();
         assert!((b.decide_core_h.unwrap() - g * 3.0).abs() < 1e-9);
         let hb = b.comparison.half_width;
-        assert!((p.b_to_10_percent_core_h - (hb / 0.1).powi(2) * 3.0).abs() < 1e-9);
+        assert!((p.slope_to_10_percent_core_h - (hb / 0.1).powi(2) * 3.0).abs() < 1e-9);
     }
 }

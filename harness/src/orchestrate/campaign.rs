@@ -1036,6 +1036,96 @@ pub struct PoolCampaign {
     pub paired: std::result::Result<crate::analysis::paired::PairedSlope, String>,
     /// Whether its cell is the paper's (None: recorded before that field).
     pub paper_cell: Option<bool>,
+    /// Its band cohesions, from the report beside its `campaign.json`, or
+    /// why it has none.
+    pub cohesion: std::result::Result<Cohesion, String>,
+}
+
+/// A campaign's band fits as samples of the cohesion pool
+/// ([`crate::analysis::pool::Quantity::cohesion`]), from its report
+/// (`report/summary.json` beside `campaign.json`, which `campaign` writes
+/// once two branches are done).
+pub struct Cohesion {
+    /// One sample per run of the report that is a run of a torque sample:
+    /// c and its SE from the band fit over the run's own steady window, the
+    /// time blocks as n_eff, the torque sample's packing, steadiness and
+    /// core time. The dry one is the 0 nl branch (the pre-shear is not in
+    /// the report).
+    pub samples: Vec<crate::analysis::pool::Sample>,
+    /// The same runs' band fits, for mu.
+    pub bands: Vec<crate::report::BandResult>,
+}
+
+/// See [`Cohesion`]; `torque` are the campaign's torque samples.
+fn cohesion_of(
+    name: &str,
+    path: &Path,
+    torque: &[crate::analysis::pool::Sample],
+) -> std::result::Result<Cohesion, String> {
+    let rp = path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join("report")
+        .join("summary.json");
+    let text = std::fs::read_to_string(&rp)
+        .map_err(|e| format!("{name}: no report ({}: {e})", rp.display()))?;
+    let r: crate::report::Report = crate::json::from_str(&text).map_err(|e| {
+        format!(
+            "{name}: {}: not a report summary of this wetcell: {e}",
+            rp.display()
+        )
+    })?;
+    let (mut samples, mut bands, mut without) = (Vec::new(), Vec::new(), Vec::new());
+    for run in &r.runs {
+        // A store's run directory is runs/<key>/<name>.
+        let key = run
+            .dir
+            .parent()
+            .and_then(|p| p.file_name())
+            .map(|k| k.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let Some(t) = torque.iter().find(|t| t.keys.contains(&key)) else {
+            continue;
+        };
+        let Some(b) = &run.band else {
+            without.push(format!(
+                "{} nl: {}",
+                run.volume_nl,
+                run.band_error.as_deref().unwrap_or("no band fit")
+            ));
+            continue;
+        };
+        samples.push(crate::analysis::pool::Sample {
+            replica: name.to_string(),
+            runs: if t.keys.len() > 1 {
+                "branch 0 nl".into()
+            } else {
+                t.runs.clone()
+            },
+            keys: vec![key],
+            packing: t.packing.clone(),
+            volume_nl: run.volume_nl,
+            value: b.c_pa,
+            se: b.se_c_pa,
+            n_eff: b.time_blocks.max(2) as f64,
+            window_s: [run.torque.window_start_s, run.torque.window_end_s],
+            steady: t.steady && b.se_c_pa > 0.0,
+            core_s: t.core_s,
+        });
+        bands.push(b.clone());
+    }
+    if samples.is_empty() {
+        return Err(format!(
+            "{name}: its report ({}) has no band fit of its runs{}",
+            rp.display(),
+            if without.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", without.join("; "))
+            }
+        ));
+    }
+    Ok(Cohesion { samples, bands })
 }
 
 /// A campaign's steady torques as samples of a pool
@@ -1094,8 +1184,8 @@ pub fn pool_campaign(name: &str, path: &Path) -> Result<PoolCampaign> {
             keys,
             packing: packing.clone(),
             volume_nl: r.volume_nl,
-            torque_nm,
-            se_nm,
+            value: torque_nm,
+            se: se_nm,
             n_eff,
             window_s,
             steady,
@@ -1146,10 +1236,12 @@ pub fn pool_campaign(name: &str, path: &Path) -> Result<PoolCampaign> {
         }
     }
     let paired = paired_slope_of(name, &s, &series, dry.as_ref(), &out);
+    let cohesion = cohesion_of(name, path, &out);
     Ok(PoolCampaign {
         samples: out,
         paired,
         paper_cell: s.paper_cell,
+        cohesion,
     })
 }
 
@@ -1163,8 +1255,26 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let mut shared = Vec::new();
     let mut paired = Vec::new();
     let mut no_pairs = Vec::new();
+    let (mut c_samples, mut bands, mut no_cohesion) = (Vec::new(), Vec::new(), Vec::new());
     for (n, p) in campaigns {
         let c = pool_campaign(n, p)?;
+        match c.cohesion {
+            Ok(co) => {
+                for (x, b) in co.samples.into_iter().zip(co.bands) {
+                    // A run an earlier campaign brought enters once.
+                    if !c_samples
+                        .iter()
+                        .any(|s: &pool::Sample| s.keys.iter().any(|k| x.keys.contains(k)))
+                    {
+                        if x.steady {
+                            bands.push(b);
+                        }
+                        c_samples.push(x);
+                    }
+                }
+            }
+            Err(why) => no_cohesion.push(why),
+        }
         match c.paper_cell {
             Some(false) => anyhow::bail!(
                 "--campaign {n}={}: its cell is not the paper's (R_i, R_o, R_s or the contact angle differ from reference/paper.toml); nothing to compare with the paper",
@@ -1218,11 +1328,10 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         theta.unit
     );
     let p = pool::pool(
+        &pool::Quantity::torque(),
         &samples,
         &paired,
-        target("T0")?,
-        target("b")?,
-        target("b_prime")?,
+        [target("T0")?, target("b")?, target("b_prime")?],
         crate::analysis::fit::rupture_factor(theta.value.to_radians()),
     )
     .map_err(|e| anyhow::anyhow!("pooling {} campaign(s): {e}", campaigns.len()))?;
@@ -1252,7 +1361,85 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         .collect::<String>(),
         pool::markdown(&p)
     );
-    let figs = crate::report::pool_figures(&p, target("T0")?.value, target("b")?.value)?;
+    let mut figs = crate::report::pool_figures(&p, target("T0")?.value, target("b")?.value)?;
+    // The cohesion: the same model over the campaigns' band fits.
+    let rf = p.rupture_factor;
+    let pc = pool::pool(
+        &pool::Quantity::cohesion(),
+        &c_samples,
+        &[],
+        [target("c0")?, target("a")?, target("a_prime")?],
+        rf,
+    );
+    let steady_bands: Vec<&crate::report::BandResult> = bands.iter().collect();
+    let mu = crate::report::mu_over_runs(&steady_bands)
+        .map(|(m, se, dof)| -> Result<_> {
+            let t = target("mu")?;
+            Ok((
+                m,
+                se,
+                dof,
+                crate::analysis::verdict::compare_to_published(
+                    m, se, dof as f64, t.value, t.margin,
+                )
+                .map_err(|e| anyhow::anyhow!("mu: {e}"))?,
+            ))
+        })
+        .transpose()?;
+    let mut md = md;
+    md.push_str(&format!(
+        "\n# The cohesion: c = c0 + a V_b^(1/3) (eq. 6)\n\nThe same model over the band fits of the campaigns' reports (each campaign's `report/summary.json`).{}\n\n",
+        if no_cohesion.is_empty() {
+            String::new()
+        } else {
+            format!(" No band fits from: {}.", no_cohesion.join("; "))
+        }
+    ));
+    match &pc {
+        Ok(pc) => {
+            md.push_str(&pool::markdown(pc));
+            figs.extend(crate::report::pool_figures(
+                pc,
+                target("c0")?.value,
+                target("a")?.value,
+            )?);
+        }
+        Err(e) => md.push_str(&format!("No cohesion pool: {e}.\n")),
+    }
+    if let Some((m, se, dof, v)) = &mu {
+        md.push_str(&format!(
+            "\nmu over the {} steady runs' band fits (the paper's one value for every volume; SE the s.d. of the runs' mu over sqrt(n)): {m:.4} +- {se:.4} on {dof} dof against the paper's {} (ratio {:.3}, 90 % CI [{:.3}, {:.3}], margin {}): {:?}.\n",
+            steady_bands.len(),
+            v.published,
+            v.ratio,
+            v.ci90_low,
+            v.ci90_high,
+            v.margin,
+            v.verdict
+        ));
+    }
+    // Every coefficient in one table.
+    md.push_str("\n# Every coefficient against the paper\n\n| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict |\n|---|---:|---:|---:|---:|---:|---|---:|---|\n");
+    let rows = p
+        .coefficients
+        .iter()
+        .chain(pc.iter().flat_map(|pc| pc.coefficients.iter()))
+        .map(|c| (format!("{} [{}]", c.name, c.unit), &c.comparison))
+        .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)));
+    for (name, v) in rows {
+        md.push_str(&format!(
+            "| {name} | {:.5} | {:.5} | {:.1} | {} | {:.3} | [{:.3}, {:.3}] | {} | {:?} |\n",
+            v.estimate,
+            v.se,
+            v.dof,
+            v.published,
+            v.ratio,
+            v.ci90_low,
+            v.ci90_high,
+            v.margin,
+            v.verdict
+        ));
+    }
     let md = format!(
         "{md}\n## Figures\n\n{}",
         figs.iter()
@@ -1260,6 +1447,16 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             .collect::<String>()
     );
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let cj = out.join("pool_cohesion.json");
+    match &pc {
+        Ok(pc) => {
+            crate::files::output::write_atomic(&cj, serde_json::to_string_pretty(pc)?.as_bytes())?
+        }
+        // An earlier pool's file would read as this one's.
+        Err(_) if cj.exists() => std::fs::remove_file(&cj)
+            .with_context(|| format!("cannot remove the earlier {}", cj.display()))?,
+        Err(_) => {}
+    }
     for (f, svg) in &figs {
         crate::files::output::write_atomic(&out.join(f), svg.as_bytes())?;
     }

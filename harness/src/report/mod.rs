@@ -608,6 +608,27 @@ fn block_errors(
     Some((se(&mus), se(&cs), k))
 }
 
+/// mu over runs' band fits, as the paper's one value for every volume:
+/// (mean, SE, dof) with the SE the s.d. of the runs' mu over sqrt(n) (the
+/// spread between volumes, larger than each fit's SE), or the one run's
+/// own SE; `None` without a run.
+pub fn mu_over_runs(bands: &[&BandResult]) -> Option<(f64, f64, usize)> {
+    match bands {
+        [] => None,
+        [one] => Some((one.mu, one.se_mu, 1)),
+        _ => {
+            use statrs::statistics::Statistics;
+            let mus: Vec<f64> = bands.iter().map(|b| b.mu).collect();
+            let n = mus.len();
+            Some((
+                mus.iter().mean(),
+                mus.iter().std_dev() / (n as f64).sqrt(),
+                n - 1,
+            ))
+        }
+    }
+}
+
 /// The analysed run, and its coarse-grained fields (for the maps).
 pub struct Analysed {
     /// Results.
@@ -920,19 +941,8 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
                 with_band.len()
             )),
         }
-        let mus: Vec<f64> = with_band
-            .iter()
-            .map(|r| r.band.as_ref().unwrap().mu)
-            .collect();
-        lf.mu = match mus.len() {
-            0 => None,
-            1 => Some((mus[0], with_band[0].band.as_ref().unwrap().se_mu, 1)),
-            n => {
-                use statrs::statistics::Statistics;
-                let m = mus.iter().mean();
-                Some((m, mus.iter().std_dev() / (n as f64).sqrt(), n - 1))
-            }
-        };
+        let bands: Vec<&BandResult> = with_band.iter().filter_map(|r| r.band.as_ref()).collect();
+        lf.mu = mu_over_runs(&bands);
         // Eq. 12 over the runs with a band fit.
         let tr: Vec<fit::TorqueRun> = with_band
             .iter()
@@ -1156,11 +1166,13 @@ fn xy(title: &str, x: &str, y: &str, series: Vec<figures::Series>) -> figures::X
     }
 }
 
-/// Fig. 4a of pooled replicas ([`crate::analysis::pool`]): every steady
-/// sample per packing with the pool's line T0 + b V_b^(1/3) and the paper's
-/// (`paper_t0` N m, `paper_b` N), and, where packings have paired
-/// differences, the torque increase over the dry continuation at the same
-/// times against b V_b^(1/3) and the paper's. (file name, SVG) each.
+/// Fig. 4a (torque) or 2a (cohesion) of pooled replicas
+/// ([`crate::analysis::pool`], its quantity): every steady sample per
+/// packing with the pool's line (intercept + slope V_b^(1/3)) and the
+/// paper's (`paper_t0`, `paper_b` in the quantity's units), and, where
+/// packings have paired differences, the torque increase over the dry
+/// continuation at the same times against b V_b^(1/3) and the paper's.
+/// (file name, SVG) each.
 pub fn pool_figures(
     p: &crate::analysis::pool::Pool,
     paper_t0: f64,
@@ -1187,36 +1199,48 @@ pub fn pool_figures(
         format!("{} ({})", reps.join(", "), short(packing))
     };
     let line = |a: f64, b: f64| [(0.0, a), (xmax, a + b * xmax * 1e-3)];
+    let q = &p.quantity;
+    let (y, u, su) = (&q.symbol, &q.unit, &q.slope_unit);
+    let [n0, n1, _] = &q.coefficients;
     let mut series = vec![
         figures::Series::dashed_line(
-            format!("paper: {paper_t0} N m + {paper_b} N V_b^(1/3)"),
+            format!("paper: {paper_t0} {u} + {paper_b} {su} V_b^(1/3)"),
             0,
             &line(paper_t0, paper_b),
         ),
         figures::Series::line(
             format!(
-                "pooled: T0 {:.4} N m, b {:.1} +- {:.1} N",
-                p.coefficients[0].estimate, p.slope.b, p.slope.se
+                "pooled: {n0} {:.4} {u}, {n1} {:.4} +- {:.4} {su}",
+                p.coefficients[0].estimate, p.slope.slope, p.slope.se
             ),
             1,
-            &line(p.coefficients[0].estimate, p.slope.b),
+            &line(p.coefficients[0].estimate, p.slope.slope),
         ),
     ];
     for (k, i) in p.packings.intercepts.iter().enumerate() {
         let pts: Vec<figures::Point> = p
             .samples
             .iter()
-            .filter(|s| s.steady && s.se_nm > 0.0 && s.packing_key() == i.packing)
-            .map(|s| (x_of(s.volume_nl), s.torque_nm, Some(s.se_nm)))
+            .filter(|s| s.steady && s.se > 0.0 && s.packing_key() == i.packing)
+            .map(|s| (x_of(s.volume_nl), s.value, Some(s.se)))
             .collect();
         series.push(figures::Series::points(label(&i.packing), k + 2, pts));
     }
+    // Fig. 2a is the cohesion's, 4a the torque's.
+    let (fig, what) = if y == "c" {
+        ("fig2a", "band cohesion c")
+    } else {
+        ("fig4a", "steady torque T")
+    };
     let mut out = vec![(
-        "fig4a_pool.svg".to_string(),
+        format!("{fig}_pool.svg"),
         figures::xy_figure(&xy(
-            "Fig. 4a, replicas pooled: steady torque T against V_b^(1/3) (+- SE)",
+            &format!(
+                "Fig. {}, replicas pooled: {what} against V_b^(1/3) (+- SE)",
+                &fig[3..]
+            ),
             "V_b^(1/3) (mm)",
-            "T (N m)",
+            &format!("{y} ({u})"),
             series,
         ))?,
     )];
@@ -1224,9 +1248,9 @@ pub fn pool_figures(
         let mut series = vec![
             figures::Series::dashed_line(format!("paper: b = {paper_b} N"), 0, &line(0.0, paper_b)),
             figures::Series::line(
-                format!("pooled: b = {:.1} +- {:.1} N", p.slope.b, p.slope.se),
+                format!("pooled: b = {:.1} +- {:.1} N", p.slope.slope, p.slope.se),
                 1,
-                &line(0.0, p.slope.b),
+                &line(0.0, p.slope.slope),
             ),
         ];
         for (k, q) in p.paired.iter().enumerate() {
