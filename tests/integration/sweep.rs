@@ -1113,7 +1113,7 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     assert_eq!(p.paired.len(), 1);
     let q = &p.paired[0];
     assert_eq!((q.diffs.len(), q.packing.as_str()), (5, pre_key.as_str()));
-    assert_eq!(b.estimate, q.b);
+    assert_eq!(b.estimate, q.slope);
     assert_eq!(p.slope.packings[0].method, "paired");
     let d200 = q.diffs.iter().find(|d| d.volume_nl == 200.0).unwrap();
     let dry_rows: std::collections::HashMap<i64, f64> = {
@@ -1132,8 +1132,8 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     assert_eq!(same.len(), d200.n);
     let dry_mean = same.iter().map(|r| r.1).sum::<f64>() / same.len() as f64;
     let diff_mean = same.iter().map(|r| r.0 - r.1).sum::<f64>() / same.len() as f64;
-    assert!((dry_mean - d200.dry_nm).abs() <= 1e-12 * dry_mean);
-    assert!((diff_mean - d200.diff_nm).abs() <= 1e-12 * dry_mean);
+    assert!((dry_mean - d200.dry).abs() <= 1e-12 * dry_mean);
+    assert!((diff_mean - d200.diff).abs() <= 1e-12 * dry_mean);
     assert!(d200.correlation > 0.3, "{d200:?}");
     // The two figures, linked from pool.md, with the paper's line in each.
     for (f, legend) in [

@@ -34,10 +34,49 @@
 //! covariance matrix that is not positive definite has its off-diagonal
 //! part halved until it is.
 
+//!
+//! The band cohesion is paired the same way ([`Pairing::snapshots`]): its
+//! series is the band fit of each snapshot alone at the window's band
+//! nodes, one a second, where the torque's correlation time is about
+//! 0.2 s, so the SE of a mean difference is s / sqrt(n) (the lag-1
+//! autocorrelation of seed 4's dry series is -0.08 over 15 snapshots).
+//! The field names are unit-free; the unit is the series' (N m for the
+//! torque, Pa for the cohesion).
+
 use super::steady::{block_average, PlateauRule};
 use crate::stats::mean;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+
+/// How a series' differences are turned into a mean and its SE.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pairing {
+    /// Fewest paired time stamps a branch needs.
+    pub min_pairs: usize,
+    /// The SE of a mean difference: block averaging (Lee 2011 rule) for a
+    /// correlated series, or s / sqrt(n) for independent samples.
+    pub blocked: bool,
+}
+
+impl Pairing {
+    /// The torque series (rows every 0.01 s, correlated over about 0.2 s):
+    /// at least 32 stamps, block averaging.
+    pub fn torque() -> Self {
+        Self {
+            min_pairs: 32,
+            blocked: true,
+        }
+    }
+
+    /// Snapshot series (one a second, nearly independent): at least 4
+    /// stamps, s / sqrt(n).
+    pub fn snapshots() -> Self {
+        Self {
+            min_pairs: 4,
+            blocked: false,
+        }
+    }
+}
 
 /// One wet branch as [`paired_slope`] takes it.
 #[derive(Clone, Copy, Debug)]
@@ -50,7 +89,7 @@ pub struct Branch<'a> {
     pub window_s: [f64; 2],
     /// Time stamps, s.
     pub t: &'a [f64],
-    /// Torque, N m.
+    /// The series (torque, N m; cohesion, Pa).
     pub x: &'a [f64],
 }
 
@@ -65,20 +104,25 @@ pub struct PairedDiff {
     pub window_s: [f64; 2],
     /// Time stamps paired.
     pub n: usize,
-    /// Mean wet torque over them, N m.
-    pub wet_nm: f64,
-    /// Mean dry torque over the same times, N m.
-    pub dry_nm: f64,
-    /// Mean difference, N m.
-    pub diff_nm: f64,
-    /// Its SE (block averaging of the difference), N m.
-    pub se_nm: f64,
+    /// Mean wet value over them.
+    #[serde(alias = "wet_nm")]
+    pub wet: f64,
+    /// Mean dry value over the same times.
+    #[serde(alias = "dry_nm")]
+    pub dry: f64,
+    /// Mean difference.
+    #[serde(alias = "diff_nm")]
+    pub diff: f64,
+    /// Its SE ([`Pairing`]).
+    #[serde(alias = "se_nm")]
+    pub se: f64,
     /// Effective independent samples of the difference.
     pub n_eff: f64,
-    /// Correlation of the wet and the dry torque over the window.
+    /// Correlation of the wet and the dry series over the window.
     pub correlation: f64,
-    /// b of this volume alone, D / V_b^(1/3), N.
-    pub b_n: f64,
+    /// The slope of this volume alone, D / V_b^(1/3) (b, N; a, Pa/m).
+    #[serde(alias = "b_n")]
+    pub slope: f64,
 }
 
 /// The paired slope of one packing.
@@ -90,15 +134,17 @@ pub struct PairedSlope {
     pub packing: String,
     /// The differences.
     pub diffs: Vec<PairedDiff>,
-    /// Their covariance matrix, (N m)^2.
+    /// Their covariance matrix (the series' unit squared).
     pub cov: Vec<Vec<f64>>,
     /// How many times the off-diagonal part was halved to make it positive
     /// definite.
     pub shrunk: usize,
-    /// b, N.
-    pub b: f64,
-    /// Its SE (scaled when `scaled`), N.
-    pub se_b: f64,
+    /// The slope (b, N; a, Pa/m).
+    #[serde(alias = "b")]
+    pub slope: f64,
+    /// Its SE (scaled when `scaled`).
+    #[serde(alias = "se_b")]
+    pub se_slope: f64,
     /// Degrees of freedom: k - 1 where scaled, else the smallest n_eff - 1.
     pub dof: f64,
     /// chi^2 / (k - 1) of the line through the origin (NaN for k = 1).
@@ -173,6 +219,7 @@ pub fn paired_slope(
     dry_t: &[f64],
     dry_x: &[f64],
     branches: &[Branch<'_>],
+    rule: Pairing,
 ) -> Result<PairedSlope, String> {
     let dry: HashMap<i64, f64> = dry_t
         .iter()
@@ -193,22 +240,34 @@ pub fn paired_slope(
             .iter()
             .filter_map(|(t, x)| dry.get(&stamp(*t)).map(|d| (stamp(*t), *x, *d)))
             .collect();
-        if inside.is_empty() || pairs.len() < 32 || (pairs.len() as f64) < 0.9 * inside.len() as f64
+        if inside.is_empty()
+            || pairs.len() < rule.min_pairs
+            || (pairs.len() as f64) < 0.9 * inside.len() as f64
         {
             unpaired.push(format!(
-                "{} nl [{}]: {} of its {} steady time stamps have a dry torque (the dry continuation must cover the branch's window)",
+                "{} nl [{}]: {} of its {} steady time stamps have a dry value (the dry continuation must cover the branch's window; at least {} are needed)",
                 b.volume_nl,
                 b.key,
                 pairs.len(),
-                inside.len()
+                inside.len(),
+                rule.min_pairs
             ));
             continue;
         }
         let wet: Vec<f64> = pairs.iter().map(|p| p.1).collect();
         let dr: Vec<f64> = pairs.iter().map(|p| p.2).collect();
         let d: Vec<f64> = pairs.iter().map(|p| p.1 - p.2).collect();
-        let ba = block_average(&d, PlateauRule::Lee2011)?;
         let n = d.len();
+        let (se, n_eff, block) = if rule.blocked {
+            let ba = block_average(&d, PlateauRule::Lee2011)?;
+            (
+                ba.se,
+                n as f64 * (ba.naive_se / ba.se).powi(2),
+                ba.block_size,
+            )
+        } else {
+            ((cov(&d, &d) / n as f64).sqrt(), n as f64, 1)
+        };
         let x = (b.volume_nl * 1e-12).cbrt();
         let diff = mean(&d);
         diffs.push(PairedDiff {
@@ -216,18 +275,18 @@ pub fn paired_slope(
             volume_nl: b.volume_nl,
             window_s: b.window_s,
             n,
-            wet_nm: mean(&wet),
-            dry_nm: mean(&dr),
-            diff_nm: diff,
-            se_nm: ba.se,
-            n_eff: n as f64 * (ba.naive_se / ba.se).powi(2),
+            wet: mean(&wet),
+            dry: mean(&dr),
+            diff,
+            se,
+            n_eff,
             correlation: cov(&wet, &dr) / (cov(&wet, &wet) * cov(&dr, &dr)).sqrt(),
-            b_n: diff / x,
+            slope: diff / x,
         });
         series.push(Series {
             stamps: pairs.iter().map(|p| p.0).collect(),
             d,
-            block: ba.block_size,
+            block,
         });
     }
     if diffs.is_empty() {
@@ -239,7 +298,7 @@ pub fn paired_slope(
     let k = diffs.len();
     let mut c = vec![vec![0.0; k]; k];
     for i in 0..k {
-        c[i][i] = diffs[i].se_nm.powi(2);
+        c[i][i] = diffs[i].se.powi(2);
         for j in 0..i {
             let at: HashMap<i64, f64> = series[j]
                 .stamps
@@ -263,7 +322,7 @@ pub fn paired_slope(
                 } else {
                     let rho = cov(&a, &bb) / (cov(&a, &a) * cov(&bb, &bb)).sqrt();
                     let gi = diffs[i].n as f64 * c[i][i];
-                    let gj = diffs[j].n as f64 * diffs[j].se_nm.powi(2);
+                    let gj = diffs[j].n as f64 * diffs[j].se.powi(2);
                     if rho.is_finite() {
                         rho * (gi * gj).sqrt()
                     } else {
@@ -296,7 +355,7 @@ pub fn paired_slope(
         }
     };
     let x: Vec<f64> = diffs.iter().map(|d| (d.volume_nl * 1e-12).cbrt()).collect();
-    let dv: Vec<f64> = diffs.iter().map(|d| d.diff_nm).collect();
+    let dv: Vec<f64> = diffs.iter().map(|d| d.diff).collect();
     // Weights 1/Var D_i (working independence), the variance from the full
     // covariance matrix (the sandwich).
     let w: Vec<f64> = (0..k).map(|i| c[i][i].recip()).collect();
@@ -331,8 +390,8 @@ pub fn paired_slope(
         diffs,
         cov: c,
         shrunk,
-        b,
-        se_b,
+        slope: b,
+        se_slope: se_b,
         dof,
         chi2_per_dof,
         scaled,
@@ -406,10 +465,15 @@ mod tests {
                 x: w,
             })
             .collect();
-        let p = paired_slope("r", "p", &t, &dry, &branches).unwrap();
+        let p = paired_slope("r", "p", &t, &dry, &branches, Pairing::torque()).unwrap();
         assert_eq!(p.diffs.len(), 3);
         assert!(p.unpaired.is_empty());
-        assert!((p.b - 30.0).abs() < 3.0 * p.se_b, "b {} +- {}", p.b, p.se_b);
+        assert!(
+            (p.slope - 30.0).abs() < 3.0 * p.se_slope,
+            "b {} +- {}",
+            p.slope,
+            p.se_slope
+        );
         let d = &p.diffs[2];
         let apart = {
             let w: Vec<f64> = t
@@ -429,9 +493,9 @@ mod tests {
             a.hypot(b)
         };
         assert!(
-            d.se_nm < 0.6 * apart,
+            d.se < 0.6 * apart,
             "paired {} against apart {}",
-            d.se_nm,
+            d.se,
             apart
         );
         assert!(d.correlation > 0.3, "{}", d.correlation);
@@ -475,8 +539,8 @@ mod tests {
                 x: &wet,
             },
         ];
-        let p = paired_slope("r", "p", &t, &dry, &branches).unwrap();
-        assert!((p.b - 30.0).abs() < 1e-6 * 30.0, "{}", p.b);
+        let p = paired_slope("r", "p", &t, &dry, &branches, Pairing::torque()).unwrap();
+        assert!((p.slope - 30.0).abs() < 1e-6 * 30.0, "{}", p.slope);
         assert_eq!(p.unpaired.len(), 1);
         assert!(
             p.unpaired[0].contains("75 nl [late]: 0 of its"),
@@ -484,7 +548,65 @@ mod tests {
             p.unpaired
         );
         assert!((p.diffs[0].correlation - 1.0).abs() < 1e-6);
-        let none = paired_slope("r", "p", &t, &dry, &branches[1..]).unwrap_err();
+        let none = paired_slope("r", "p", &t, &dry, &branches[1..], Pairing::torque()).unwrap_err();
         assert!(none.contains("no wet branch could be paired"), "{none}");
+    }
+
+    #[test]
+    fn snapshot_series_pair_with_the_plain_standard_error_and_need_four_stamps() {
+        // Cohesion-like series, one value a second: a shared part of s.d.
+        // 5 Pa and own noise of 1 Pa; wet = dry + 2e4 Pa/m x V^(1/3) + own
+        // noise. The SE of the mean difference is s / sqrt(n) of the
+        // differences exactly, far below the two means' apart, and the
+        // slope comes back within 3 SE; a branch with 3 stamps is refused
+        // naming the 4 it needs.
+        let n = 12;
+        let t: Vec<f64> = (0..n).map(|i| 10.0 + i as f64).collect();
+        let shared = ar1(n, 0.0, 5.0, 21);
+        let dry: Vec<f64> = shared
+            .iter()
+            .zip(ar1(n, 0.0, 1.0, 22))
+            .map(|(s, e)| 1.0 + s + e)
+            .collect();
+        let x = (200e-12f64).cbrt();
+        let wet: Vec<f64> = shared
+            .iter()
+            .zip(ar1(n, 0.0, 1.0, 23))
+            .map(|(s, e)| 1.0 + 2e4 * x + s + e)
+            .collect();
+        let branches = [
+            Branch {
+                key: "w",
+                volume_nl: 200.0,
+                window_s: [10.0, 21.0],
+                t: &t,
+                x: &wet,
+            },
+            Branch {
+                key: "short",
+                volume_nl: 75.0,
+                window_s: [19.0, 21.0],
+                t: &t,
+                x: &wet,
+            },
+        ];
+        let p = paired_slope("r", "p", &t, &dry, &branches, Pairing::snapshots()).unwrap();
+        let d: Vec<f64> = wet.iter().zip(&dry).map(|(w, d)| w - d).collect();
+        let se = (cov(&d, &d) / n as f64).sqrt();
+        assert!((p.diffs[0].se - se).abs() < 1e-12 * se);
+        assert_eq!(p.diffs[0].n_eff, n as f64);
+        let apart = ((cov(&wet, &wet) + cov(&dry, &dry)) / n as f64).sqrt();
+        assert!(se < 0.5 * apart, "paired {se} against apart {apart}");
+        assert!(
+            (p.slope - 2e4).abs() < 3.0 * p.se_slope,
+            "{} +- {}",
+            p.slope,
+            p.se_slope
+        );
+        assert!(
+            p.unpaired.len() == 1 && p.unpaired[0].contains("at least 4"),
+            "{:?}",
+            p.unpaired
+        );
     }
 }

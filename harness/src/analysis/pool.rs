@@ -473,7 +473,7 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
                 if replicas.is_empty() {
                     replicas.push(p.replica.clone());
                 }
-                ("paired", p.b, p.se_b, p.dof)
+                ("paired", p.slope, p.se_slope, p.dof)
             }
             // The packing's own line: the within fit of one packing.
             None => match packing_fit(&at) {
@@ -769,7 +769,7 @@ pub fn markdown(p: &Pool) -> String {
         }
     );
     if !p.paired.is_empty() {
-        s.push_str("### b from paired differences: each wet branch minus the dry continuation of its packing at the same times\n\n| packing | V_b [nl] | window [s] | T wet [N m] | T dry, same times [N m] | difference [N m] | SE [N m] | n_eff | corr(wet, dry) | b of this volume [N] |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
+        let _ = write!(s, "### {n1} from paired differences: each wet branch minus the dry continuation of its packing at the same times\n\n| packing | V_b [nl] | window [s] | {y} wet [{u}] | {y} dry, same times [{u}] | difference [{u}] | SE [{u}] | n_eff | corr(wet, dry) | {n1} of this volume [{su}] |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
         for q in &p.paired {
             for d in &q.diffs {
                 let _ = writeln!(
@@ -779,21 +779,21 @@ pub fn markdown(p: &Pool) -> String {
                     d.volume_nl,
                     d.window_s[0],
                     d.window_s[1],
-                    d.wet_nm,
-                    d.dry_nm,
-                    d.diff_nm,
-                    d.se_nm,
+                    d.wet,
+                    d.dry,
+                    d.diff,
+                    d.se,
                     d.n_eff,
                     d.correlation,
-                    d.b_n
+                    d.slope
                 );
             }
             let _ = writeln!(
                 s,
-                "\n{}: b = {:.2} +- {:.2} N (line through the origin weighted by 1/SE^2, its SE from the differences' covariances{}; chi^2/dof = {:.3}{}, {:.1} dof){}\n",
+                "\n{}: {n1} = {:.2} +- {:.2} {su} (line through the origin weighted by 1/SE^2, its SE from the differences' covariances{}; chi^2/dof = {:.3}{}, {:.1} dof){}\n",
                 q.packing,
-                q.b,
-                q.se_b,
+                q.slope,
+                q.se_slope,
                 if q.shrunk > 0 {
                     format!(", off-diagonal part halved {} time(s) to be positive definite", q.shrunk)
                 } else {
@@ -1066,8 +1066,8 @@ mod tests {
             diffs: vec![],
             cov: vec![],
             shrunk: 0,
-            b: 25.0,
-            se_b: 1.0,
+            slope: 25.0,
+            se_slope: 1.0,
             dof: 20.0,
             chi2_per_dof: f64::NAN,
             scaled: false,

@@ -990,7 +990,7 @@ fn paired_slope_of(
     dry: Option<&Dry>,
     samples: &[crate::analysis::pool::Sample],
 ) -> std::result::Result<crate::analysis::paired::PairedSlope, String> {
-    use crate::analysis::paired::{paired_slope, Branch};
+    use crate::analysis::paired::{paired_slope, Branch, Pairing};
     let (t, x) = match dry {
         Some(Dry::Joined { t, x, .. }) | Some(Dry::One { t, x, .. }) => (t, x),
         None => return Err(format!("{name}: no dry trajectory")),
@@ -1025,7 +1025,7 @@ fn paired_slope_of(
             x: &ts.torque_full,
         })
         .collect();
-    paired_slope(name, &packing, t, x, &bs)
+    paired_slope(name, &packing, t, x, &bs, Pairing::torque())
 }
 
 /// A campaign read for the pool ([`pool_campaign`]).
@@ -1054,6 +1054,10 @@ pub struct Cohesion {
     pub samples: Vec<crate::analysis::pool::Sample>,
     /// The same runs' band fits, for mu.
     pub bands: Vec<crate::report::BandResult>,
+    /// The packing's paired slope a: each wet run's snapshot fits minus
+    /// the dry run's at the same snapshot times
+    /// ([`crate::analysis::paired::Pairing::snapshots`]), or why none.
+    pub paired: std::result::Result<crate::analysis::paired::PairedSlope, String>,
 }
 
 /// See [`Cohesion`]; `torque` are the campaign's torque samples.
@@ -1114,6 +1118,7 @@ fn cohesion_of(
         });
         bands.push(b.clone());
     }
+    let paired = cohesion_pairs(name, &samples, &bands);
     if samples.is_empty() {
         return Err(format!(
             "{name}: its report ({}) has no band fit of its runs{}",
@@ -1125,7 +1130,60 @@ fn cohesion_of(
             }
         ));
     }
-    Ok(Cohesion { samples, bands })
+    Ok(Cohesion {
+        samples,
+        bands,
+        paired,
+    })
+}
+
+/// The paired cohesion slope of a campaign's packing from its runs' snapshot
+/// fits: the dry run (0 nl) against each steady wet run at the same times.
+fn cohesion_pairs(
+    name: &str,
+    samples: &[crate::analysis::pool::Sample],
+    bands: &[crate::report::BandResult],
+) -> std::result::Result<crate::analysis::paired::PairedSlope, String> {
+    use crate::analysis::paired::{paired_slope, Branch, Pairing};
+    let series = |b: &crate::report::BandResult| -> (Vec<f64>, Vec<f64>) {
+        b.snapshot_fits.iter().map(|f| (f.t_s, f.c_pa)).unzip()
+    };
+    let Some(k) = samples.iter().position(|s| s.volume_nl == 0.0) else {
+        return Err(format!("{name}: no dry run in its report"));
+    };
+    let (dt, dx) = series(&bands[k]);
+    if dt.is_empty() {
+        return Err(format!(
+            "{name}: its report has no snapshot fits (a report of before they were written)"
+        ));
+    }
+    let wet: Vec<(usize, (Vec<f64>, Vec<f64>))> = samples
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.volume_nl > 0.0 && s.steady)
+        .map(|(i, _)| (i, series(&bands[i])))
+        .collect();
+    let bs: Vec<Branch> = wet
+        .iter()
+        .map(|(i, (t, x))| Branch {
+            key: &samples[*i].keys[0],
+            volume_nl: samples[*i].volume_nl,
+            window_s: samples[*i].window_s,
+            t,
+            x,
+        })
+        .collect();
+    if bs.is_empty() {
+        return Err(format!("{name}: no steady wet run in its report"));
+    }
+    paired_slope(
+        name,
+        &samples[k].packing,
+        &dt,
+        &dx,
+        &bs,
+        Pairing::snapshots(),
+    )
 }
 
 /// A campaign's steady torques as samples of a pool
@@ -1256,10 +1314,29 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let mut paired = Vec::new();
     let mut no_pairs = Vec::new();
     let (mut c_samples, mut bands, mut no_cohesion) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut c_paired, mut c_no_pairs) = (Vec::new(), Vec::new());
     for (n, p) in campaigns {
         let c = pool_campaign(n, p)?;
         match c.cohesion {
             Ok(co) => {
+                let packing = co
+                    .samples
+                    .first()
+                    .map(|m| m.packing.clone())
+                    .unwrap_or_default();
+                match co.paired {
+                    Ok(q)
+                        if !c_paired
+                            .iter()
+                            .any(|p: &crate::analysis::paired::PairedSlope| {
+                                p.packing == packing
+                            }) =>
+                    {
+                        c_paired.push(q)
+                    }
+                    Ok(_) => c_no_pairs.push(format!("{n}: its packing's pairs entered already")),
+                    Err(why) => c_no_pairs.push(why),
+                }
                 for (x, b) in co.samples.into_iter().zip(co.bands) {
                     // A run an earlier campaign brought enters once.
                     if !c_samples
@@ -1367,7 +1444,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let pc = pool::pool(
         &pool::Quantity::cohesion(),
         &c_samples,
-        &[],
+        &c_paired,
         [target("c0")?, target("a")?, target("a_prime")?],
         rf,
     );
@@ -1388,11 +1465,16 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         .transpose()?;
     let mut md = md;
     md.push_str(&format!(
-        "\n# The cohesion: c = c0 + a V_b^(1/3) (eq. 6)\n\nThe same model over the band fits of the campaigns' reports (each campaign's `report/summary.json`).{}\n\n",
+        "\n# The cohesion: c = c0 + a V_b^(1/3) (eq. 6)\n\nThe same model over the band fits of the campaigns' reports (each campaign's `report/summary.json`); a packing's paired differences are its wet runs' snapshot fits (each snapshot's band fit at the run's band nodes) minus its dry run's at the same snapshot times, their SE s / sqrt(n) (snapshots 1 s apart are nearly independent).{}{}\n\n",
         if no_cohesion.is_empty() {
             String::new()
         } else {
             format!(" No band fits from: {}.", no_cohesion.join("; "))
+        },
+        if c_no_pairs.is_empty() {
+            String::new()
+        } else {
+            format!(" No paired differences (a from their own means instead): {}.", c_no_pairs.join("; "))
         }
     ));
     match &pc {

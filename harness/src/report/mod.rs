@@ -273,6 +273,22 @@ pub struct BandResult {
     pub points: usize,
     /// Snapshots averaged.
     pub snapshots: usize,
+    /// The fit of each snapshot of the window alone at the same band nodes
+    /// (its time, mu, c): the cohesion's time series, which the pool pairs
+    /// across the branches of one packing. Empty in reports of before.
+    #[serde(default)]
+    pub snapshot_fits: Vec<SnapshotFit>,
+}
+
+/// The band fit of one snapshot at the window's band nodes.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SnapshotFit {
+    /// Its time, s.
+    pub t_s: f64,
+    /// mu.
+    pub mu: f64,
+    /// c, Pa.
+    pub c_pa: f64,
 }
 
 /// One analysed run.
@@ -594,12 +610,9 @@ fn block_errors(
     }
     let (mut mus, mut cs) = (Vec::new(), Vec::new());
     for b in 0..k {
-        let f = cg::coarse_grain(&snaps[b * n / k..(b + 1) * n / k], g, o).ok()?;
-        let p: Vec<f64> = nodes.iter().map(|&i| f.pressure[i]).collect();
-        let t: Vec<f64> = nodes.iter().map(|&i| f.shear_stress[i]).collect();
-        let l = fit::ols_line(&p, &t).ok()?;
-        mus.push(l.b);
-        cs.push(l.a);
+        let (mu, c) = fit_at_nodes(&snaps[b * n / k..(b + 1) * n / k], g, o, nodes)?;
+        mus.push(mu);
+        cs.push(c);
     }
     let se = |v: &[f64]| {
         use statrs::statistics::Statistics;
@@ -627,6 +640,21 @@ pub fn mu_over_runs(bands: &[&BandResult]) -> Option<(f64, f64, usize)> {
             ))
         }
     }
+}
+
+/// The fit of tau = mu P + c (OLS) to the fields of `snaps` at the band's
+/// `nodes`: (mu, c), or `None` where the fields or the fit fail.
+fn fit_at_nodes(
+    snaps: &[cg::Snapshot],
+    g: &cg::Grid,
+    o: &cg::CgOptions,
+    nodes: &[usize],
+) -> Option<(f64, f64)> {
+    let f = cg::coarse_grain(snaps, g, o).ok()?;
+    let p: Vec<f64> = nodes.iter().map(|&i| f.pressure[i]).collect();
+    let t: Vec<f64> = nodes.iter().map(|&i| f.shear_stress[i]).collect();
+    let l = fit::ols_line(&p, &t).ok()?;
+    Some((l.b, l.a))
 }
 
 /// The analysed run, and its coarse-grained fields (for the maps).
@@ -716,7 +744,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         warning: st.warning.clone(),
     };
     // Snapshots inside the steady window.
-    let mut snaps = Vec::new();
+    let (mut snaps, mut snap_times) = (Vec::new(), Vec::new());
     // Snapshot numbers count from the start of the time axis, so a run
     // branched from another starts at the parent's next number.
     let mut numbers: Vec<usize> = std::fs::read_dir(dir.join("snapshots"))
@@ -736,6 +764,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
         let tk = k as f64 * cell.snapshot_interval_s;
         if tk + 1e-9 >= st.start_time {
             snaps.push(read_snapshot(dir, k, &cell, opts.wall_contacts)?);
+            snap_times.push(tk);
         }
     }
     let (mut band_res, mut band_error, mut fields, mut band_points, mut band_nodes) =
@@ -776,6 +805,14 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
                         let nodes: Vec<usize> =
                             b.points.iter().map(|p| g.index(p.ir, p.iz)).collect();
                         let blocks = block_errors(&snaps, &g, &o, &nodes);
+                        let snapshot_fits = snaps
+                            .iter()
+                            .zip(&snap_times)
+                            .filter_map(|(sn, &t_s)| {
+                                fit_at_nodes(std::slice::from_ref(sn), &g, &o, &nodes)
+                                    .map(|(mu, c_pa)| SnapshotFit { t_s, mu, c_pa })
+                            })
+                            .collect();
                         band_points = b.points.iter().map(|p| (p.r, p.z)).collect();
                         band_nodes = b.points.iter().map(|p| (p.ir, p.iz)).collect();
                         let (se_mu_t, se_c_t, k) = blocks.unwrap_or((f64::NAN, f64::NAN, 0));
@@ -790,6 +827,7 @@ pub fn analyse_run(dir: &Path, opts: &Options) -> Result<Analysed> {
                             p_avg_pa: b.p_avg,
                             points: b.n_points,
                             snapshots: snaps.len(),
+                            snapshot_fits,
                         });
                     }
                     Err(e) => band_error = Some(format!("band fit: {e}")),
@@ -1246,9 +1284,16 @@ pub fn pool_figures(
     )];
     if !p.paired.is_empty() {
         let mut series = vec![
-            figures::Series::dashed_line(format!("paper: b = {paper_b} N"), 0, &line(0.0, paper_b)),
+            figures::Series::dashed_line(
+                format!("paper: {n1} = {paper_b} {su}"),
+                0,
+                &line(0.0, paper_b),
+            ),
             figures::Series::line(
-                format!("pooled: b = {:.1} +- {:.1} N", p.slope.slope, p.slope.se),
+                format!(
+                    "pooled: {n1} = {:.4} +- {:.4} {su}",
+                    p.slope.slope, p.slope.se
+                ),
                 1,
                 &line(0.0, p.slope.slope),
             ),
@@ -1257,26 +1302,29 @@ pub fn pool_figures(
             let pts: Vec<figures::Point> = q
                 .diffs
                 .iter()
-                .map(|d| (x_of(d.volume_nl), d.diff_nm, Some(d.se_nm)))
+                .map(|d| (x_of(d.volume_nl), d.diff, Some(d.se)))
                 .collect();
             series.push(figures::Series::points(
                 format!(
-                    "{} ({}): b = {:.1} +- {:.1} N",
+                    "{} ({}): {n1} = {:.4} +- {:.4} {su}",
                     q.replica,
                     short(&q.packing),
-                    q.b,
-                    q.se_b
+                    q.slope,
+                    q.se_slope
                 ),
                 k + 2,
                 pts,
             ));
         }
         out.push((
-            "fig4a_pool_paired.svg".to_string(),
+            format!("{fig}_pool_paired.svg"),
             figures::xy_figure(&xy(
-                "Torque increase over the dry continuation at the same times (+- SE)",
+                &format!(
+                    "{} increase over the dry continuation at the same times (+- SE)",
+                    if y == "c" { "Cohesion" } else { "Torque" }
+                ),
                 "V_b^(1/3) (mm)",
-                "T - T_dry (N m)",
+                &format!("{y} - {y}_dry ({u})"),
                 series,
             ))?,
         ));
