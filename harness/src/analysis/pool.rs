@@ -886,7 +886,7 @@ mod tests {
             packing: String::new(),
             volume_nl: v,
             value: t,
-            se: se,
+            se,
             n_eff,
             window_s: [0.0, 10.0],
             steady: true,

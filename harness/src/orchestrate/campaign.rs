@@ -1157,15 +1157,20 @@ fn cohesion_pairs(
             "{name}: its report has no snapshot fits (a report of before they were written)"
         ));
     }
-    let wet: Vec<(usize, (Vec<f64>, Vec<f64>))> = samples
+    // (sample index, its snapshot times, its c).
+    type Wet = (usize, Vec<f64>, Vec<f64>);
+    let wet: Vec<Wet> = samples
         .iter()
         .enumerate()
         .filter(|(_, s)| s.volume_nl > 0.0 && s.steady)
-        .map(|(i, _)| (i, series(&bands[i])))
+        .map(|(i, _)| {
+            let (t, x) = series(&bands[i]);
+            (i, t, x)
+        })
         .collect();
     let bs: Vec<Branch> = wet
         .iter()
-        .map(|(i, (t, x))| Branch {
+        .map(|(i, t, x)| Branch {
             key: &samples[*i].keys[0],
             volume_nl: samples[*i].volume_nl,
             window_s: samples[*i].window_s,
