@@ -1,9 +1,10 @@
 #!/bin/bash
-# Writes pool.md and pool.json of this folder (or $OUT): the verdicts of T0,
-# b and b' of the paper profile pooled over every replica of the paper
-# campaign whose campaign.json is committed here (issue 16, item 4). Nothing
-# is run and no store is needed: `pool` reads the committed campaign.json
-# files and the time series beside them.
+# Writes pool.md, pool.json and pool_cohesion.json of this folder (or $OUT):
+# the verdicts of T0, b, b', c0, a, a' and mu of the paper profile pooled
+# over every replica of the paper campaign whose campaign.json is committed
+# here (issue 16, item 4). Nothing is run and no store is needed: `pool`
+# reads the committed campaign.json files, the time series beside them and,
+# for the cohesion, report/summary.json beside them.
 #
 # The replicas (all with the paper profile's defaults):
 #   seed 1      reports/paper-settings/base (session 11: pre-shear, branches
@@ -35,7 +36,18 @@ O=${OUT:-reports/paper-verdict}
 for s in ${STATUS:-}; do
   $WS campaign --profile paper --set run.seed=$s --store /work/stores/seed$s \
     --vb ${VB:-0nl,200nl} --precision 0.02 --pre-precision 0.05 --status --out "$O/seed$s"
+  # The band fits for the cohesion pool: this wetcell's report of the
+  # store's finished branches (the report reads run directories, whatever
+  # physics version wrote them), kept as summary.json and report.md only.
   rm -rf "$O/seed$s/report"
+  dirs=()
+  for d in /work/stores/seed$s/runs/*/branch-*; do
+    [ -f "$d/summary.json" ] && dirs+=("$d")
+  done
+  if [ ${#dirs[@]} -ge 2 ]; then
+    $W report "${dirs[@]}" --out "$O/seed$s/report"
+    find "$O/seed$s/report" -mindepth 1 -maxdepth 1 ! -name summary.json ! -name report.md -exec rm -rf {} +
+  fi
 done
 args=(--campaign "seed 1 (session 11, branches from 9 s)=reports/paper-settings/base/campaign.json")
 [ -f "$O/seed1-200nl-from-10s/campaign.json" ] &&
