@@ -1242,6 +1242,18 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
     ] {
         assert!(t.contains(row), "{row} missing: {t}");
     }
+    // c* with one mu for every run: each run's c moved along its own line
+    // to the mean mu (the report's), c + (mu - mu*) P_avg, redone here.
+    let cs: wetcell::analysis::pool::Pool = wetcell::json::from_str(
+        &std::fs::read_to_string(out.path().join("pool_cohesion_common_mu.json")).unwrap(),
+    )
+    .unwrap();
+    for (smp, run) in cs.samples.iter().zip(&r.runs) {
+        let b = run.band.as_ref().unwrap();
+        let want = b.c_pa + (b.mu - mu) * b.p_avg_pa;
+        assert!(close(smp.value, want), "{} {want}", smp.value);
+    }
+    assert!(t.contains("| a [Pa/m], common mu |"), "{t}");
     let svg = std::fs::read_to_string(out.path().join("fig2a_pool.svg")).unwrap();
     assert!(svg.contains("paper: 1.045 Pa + 11790 Pa/m"), "{svg}");
     assert!(t.contains("[fig2a_pool.svg](fig2a_pool.svg)"), "{t}");
@@ -1269,6 +1281,7 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
         "{t}"
     );
     assert!(!out.path().join("pool_cohesion.json").exists());
+    assert!(!out.path().join("pool_cohesion_common_mu.json").exists());
 }
 
 /// Regression: a branch that had written only its header when the campaign

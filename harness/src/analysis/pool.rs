@@ -69,6 +69,16 @@ pub struct Quantity {
     pub slope_unit: String,
     /// How a sample's mean and SE were taken.
     pub estimator: String,
+    /// The samples carry no SE of their own (equal weights): the fit's SEs
+    /// come from its residuals (ordinary least squares) and the slope from
+    /// the within fit of every packing at once.
+    #[serde(default)]
+    pub se_from_residuals: bool,
+    /// A variance every sample shares (variance, its dof), added to the
+    /// intercept's: for c*, (P_avg SE(mu*))^2, since an error of mu* shifts
+    /// every c* by -P_avg of it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shared_variance: Option<(f64, f64)>,
 }
 
 impl Quantity {
@@ -81,6 +91,8 @@ impl Quantity {
             slope_unit: "N".into(),
             estimator: "the full-cell torque over the steady window, +- SE by the plateau rule"
                 .into(),
+            se_from_residuals: false,
+            shared_variance: None,
         }
     }
 
@@ -92,6 +104,23 @@ impl Quantity {
             coefficients: ["c0".into(), "a".into(), "a_prime".into()],
             slope_unit: "Pa/m".into(),
             estimator: "the intercept of tau = mu P + c over the shear band of the fields averaged over the steady window's snapshots (`wetcell report`), +- the larger of the fit residuals' SE and the spread of the fit over time blocks; n_eff: the time blocks".into(),
+            se_from_residuals: false,
+            shared_variance: None,
+        }
+    }
+
+    /// The band cohesion with one mu for every run: c* = tau_avg - mu* P_avg
+    /// over each run's band nodes, mu* the mean of the steady runs' mu.
+    /// `shared` = ((P_avg SE(mu*))^2, its dof).
+    pub fn cohesion_common_mu(mu: f64, shared: (f64, f64)) -> Self {
+        Self {
+            symbol: "c*".into(),
+            unit: "Pa".into(),
+            coefficients: ["c0".into(), "a".into(), "a_prime".into()],
+            slope_unit: "Pa/m".into(),
+            estimator: format!("c* = c + (mu - mu*) P_avg = tau_avg - mu* P_avg over the run's band nodes (the run's own line through its band's mean point, shifted to the common mu* = {mu:.4}); equal weights, the SEs from the residuals about the line (ordinary least squares)"),
+            se_from_residuals: true,
+            shared_variance: Some(shared),
         }
     }
 }
@@ -286,7 +315,11 @@ pub struct PackingFit {
 }
 
 /// Fit [`PackingFit`] to the samples: `(x_j, T_j, SE_j, nu_j, packing)`.
-fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
+fn packing_fit(
+    steady: &[&Sample],
+    se_from_residuals: bool,
+    shared_variance: Option<(f64, f64)>,
+) -> Result<PackingFit, String> {
     let names = packing_names(steady);
     let x: Vec<f64> = steady
         .iter()
@@ -325,7 +358,7 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
         .sum();
     let dof = steady.len().saturating_sub(k + 1);
     let chi2_per_dof = if dof > 0 { chi2 / dof as f64 } else { f64::NAN };
-    let scaled = dof > 0 && chi2_per_dof > 1.0;
+    let scaled = dof > 0 && (chi2_per_dof > 1.0 || se_from_residuals);
     let s2 = if scaled { chi2_per_dof } else { 1.0 };
     let var_b = s2 / sxx;
     // Satterthwaite over sums c_j T_j with the samples' own dof; where the
@@ -370,6 +403,9 @@ fn packing_fit(steady: &[&Sample]) -> Result<PackingFit, String> {
     let between = tau2 * un.iter().map(|u| u * u).sum::<f64>();
     if between > 0.0 {
         parts.push((between, (k - 1) as f64));
+    }
+    if let Some(v) = shared_variance.filter(|v| v.0 > 0.0) {
+        parts.push(v);
     }
     let var_t0: f64 = parts.iter().map(|p| p.0).sum();
     let intercepts = (0..k)
@@ -476,7 +512,7 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
                 ("paired", p.slope, p.se_slope, p.dof)
             }
             // The packing's own line: the within fit of one packing.
-            None => match packing_fit(&at) {
+            None => match packing_fit(&at, false, None) {
                 Ok(f) => ("unpaired", f.slope, f.se_slope, f.dof_slope),
                 Err(_) => continue,
             },
@@ -588,9 +624,47 @@ pub fn pool(
     let y: Vec<f64> = steady.iter().map(|s| s.value).collect();
     let sig: Vec<f64> = steady.iter().map(|s| s.se).collect();
     let f = fit::wls_line(&x, &y, &sig, SeScaling::Auto)?;
-    let pf = packing_fit(&steady)?;
-    let sl = slopes(&steady, paired)?;
-    let dof_rule = format!(
+    let pf = packing_fit(
+        &steady,
+        quantity.se_from_residuals,
+        quantity.shared_variance,
+    )?;
+    if quantity.se_from_residuals && pf.dof == 0 {
+        return Err(format!(
+            "{} samples of {} packing(s): no residual degree of freedom for the SEs",
+            pf.n,
+            pf.intercepts.len()
+        ));
+    }
+    // Without SEs of their own the packings' slopes have none either: the
+    // slope is the within fit's.
+    let sl = if quantity.se_from_residuals {
+        Slopes {
+            packings: Vec::new(),
+            slope: pf.slope,
+            se: pf.se_slope,
+            dof: pf.dof as f64,
+            chi2_per_dof: pf.chi2_per_dof,
+            scaled: true,
+        }
+    } else {
+        slopes(&steady, paired)?
+    };
+    let dof_rule = if quantity.se_from_residuals {
+        format!(
+            "{n1} and {n0}: ordinary least squares with one intercept per packing, the SEs from the residuals (s = {:.4} {u}) on n - k - 1 = {} dof{}",
+            pf.chi2_per_dof.sqrt(),
+            pf.dof,
+            match quantity.shared_variance {
+                Some((v, d)) => format!(
+                    "; {n0} also carries the shared {:.4} {u} of the common mu's error on {d} dof",
+                    v.sqrt()
+                ),
+                None => String::new(),
+            }
+        )
+    } else {
+        format!(
         "{n1}: {} packing slope(s) ({} paired), {}; {n0} (intercepts with the within slope: {}) {}",
         sl.packings.len(),
         sl.packings.iter().filter(|p| p.method == "paired").count(),
@@ -630,7 +704,8 @@ pub fn pool(
                 pf.intercepts.len()
             )
         }
-    );
+    )
+    };
     let core_s: f64 = steady.iter().map(|s| s.core_s).sum();
     let core_h = core_s / 3600.0;
     let mut coefficients = Vec::new();
@@ -685,28 +760,40 @@ pub fn markdown(p: &Pool) -> String {
         "## Samples ({y} in {u}: {})\n\n| replica | runs | V_b [nl] | window [s] | {y} | SE | n_eff | steady | core h |\n|---|---|---:|---|---:|---:|---:|---|---:|\n",
         q.estimator
     );
+    // Samples without SEs of their own (equal weights) print none.
+    let se_of = |v: f64| {
+        if q.se_from_residuals {
+            "-".to_string()
+        } else {
+            format!("{v:.5}")
+        }
+    };
     for x in &p.samples {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.2}-{:.2} | {:.5} | {:.5} | {:.1} | {} | {:.2} |",
+            "| {} | {} | {} | {:.2}-{:.2} | {:.5} | {} | {:.1} | {} | {:.2} |",
             x.replica,
             x.runs,
             x.volume_nl,
             x.window_s[0],
             x.window_s[1],
             x.value,
-            x.se,
+            se_of(x.se),
             x.n_eff,
             if x.steady { "yes" } else { "no (left out)" },
             x.core_s / 3600.0
         );
     }
-    let _ = write!(s, "\n## Pooled per volume (inverse-variance weights)\n\n| V_b [nl] | samples | window [s] | {y} [{u}] | SE [{u}] |\n|---:|---:|---:|---:|---:|\n");
+    let _ = write!(s, "\n## Pooled per volume ({} weights)\n\n| V_b [nl] | samples | window [s] | {y} [{u}] | SE [{u}] |\n|---:|---:|---:|---:|---:|\n", if q.se_from_residuals { "equal" } else { "inverse-variance" });
     for x in &p.pooled {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.1} | {:.5} | {:.5} |",
-            x.volume_nl, x.samples, x.window_s, x.value, x.se
+            "| {} | {} | {:.1} | {:.5} | {} |",
+            x.volume_nl,
+            x.samples,
+            x.window_s,
+            x.value,
+            se_of(x.se)
         );
     }
     let f = &p.fit;
@@ -723,7 +810,9 @@ pub fn markdown(p: &Pool) -> String {
         pf.informing_b,
         pf.chi2_per_dof,
         pf.dof,
-        if pf.scaled {
+        if q.se_from_residuals {
+            "from the residuals (equal weights: chi^2/dof is their variance)"
+        } else if pf.scaled {
             "scaled by the Birge ratio"
         } else {
             "as stated"
@@ -810,39 +899,47 @@ pub fn markdown(p: &Pool) -> String {
             );
         }
     }
-    let _ = write!(s, "### {n1} per packing, combined\n\n| packing | replicas | method | {n1} [{su}] | SE [{su}] | dof |\n|---|---|---|---:|---:|---:|\n");
-    for q in &p.slope.packings {
-        let _ = writeln!(
+    if q.se_from_residuals {
+        let _ = write!(
             s,
-            "| {} | {} | {} | {:.2} | {:.2} | {:.1} |",
-            q.packing,
-            q.replicas.join(", "),
-            q.method,
-            q.slope,
-            q.se,
-            q.dof
+            "{n1} = {:.2} +- {:.2} {su} on {:.1} dof: the within fit, equal weights, the SE from the residuals.\n\n",
+            p.slope.slope, p.slope.se, p.slope.dof
+        );
+    } else {
+        let _ = write!(s, "### {n1} per packing, combined\n\n| packing | replicas | method | {n1} [{su}] | SE [{su}] | dof |\n|---|---|---|---:|---:|---:|\n");
+        for q in &p.slope.packings {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.2} | {:.2} | {:.1} |",
+                q.packing,
+                q.replicas.join(", "),
+                q.method,
+                q.slope,
+                q.se,
+                q.dof
+            );
+        }
+        let _ = write!(
+            s,
+            "\nCombined (inverse-variance weights): {n1} = {:.2} +- {:.2} {su} on {:.1} dof{}.\n\n",
+            p.slope.slope,
+            p.slope.se,
+            p.slope.dof,
+            if p.slope.scaled {
+                format!(
+                    ", SE scaled by the spread of the packings' slopes (chi^2/dof = {:.3})",
+                    p.slope.chi2_per_dof
+                )
+            } else if p.slope.packings.len() > 1 {
+                format!(
+                    ", the packings' slopes consistent (chi^2/dof = {:.3})",
+                    p.slope.chi2_per_dof
+                )
+            } else {
+                String::new()
+            }
         );
     }
-    let _ = write!(
-        s,
-        "\nCombined (inverse-variance weights): {n1} = {:.2} +- {:.2} {su} on {:.1} dof{}.\n\n",
-        p.slope.slope,
-        p.slope.se,
-        p.slope.dof,
-        if p.slope.scaled {
-            format!(
-                ", SE scaled by the spread of the packings' slopes (chi^2/dof = {:.3})",
-                p.slope.chi2_per_dof
-            )
-        } else if p.slope.packings.len() > 1 {
-            format!(
-                ", the packings' slopes consistent (chi^2/dof = {:.3})",
-                p.slope.chi2_per_dof
-            )
-        } else {
-            String::new()
-        }
-    );
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
     for c in &p.coefficients {
         let v = &c.comparison;
@@ -1178,5 +1275,65 @@ mod tests {
         assert!((b.decide_core_h.unwrap() - g * 3.0).abs() < 1e-9);
         let hb = b.comparison.half_width;
         assert!((p.slope_to_10_percent_core_h - (hb / 0.1).powi(2) * 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn common_mu_cohesion_is_ordinary_least_squares_with_the_shared_mu_error_on_c0() {
+        // One packing, four volumes, c* = 2 + 1.3e4 x + e with known
+        // residuals and no SEs of their own: a and its SE are the textbook
+        // OLS slope and s / sqrt(Sxx) (s^2 = RSS / (n - 2)), c0's variance is
+        // s^2 (1/n + xbar^2 / Sxx) plus the shared (P_avg SE(mu*))^2 = 4 Pa^2;
+        // with no residual dof the pool refuses.
+        let vols = [0.0, 14.0, 75.0, 200.0];
+        let e = [0.5, -1.0, 0.8, -0.3];
+        let x: Vec<f64> = vols.iter().map(|v: &f64| (v * 1e-12).cbrt()).collect();
+        let s: Vec<Sample> = vols
+            .iter()
+            .zip(&x)
+            .zip(e)
+            .map(|((&v, &x), e)| sample(v, 2.0 + 1.3e4 * x + e, 1.0, 8.0))
+            .collect();
+        let q = Quantity::cohesion_common_mu(0.124, (4.0, 5.0));
+        let p = pool(&q, &s, &[], [target(1.0), target(1.2e4), target(1e4)], 1.2).unwrap();
+        let n = x.len() as f64;
+        let xm = x.iter().sum::<f64>() / n;
+        let ys: Vec<f64> = s.iter().map(|s| s.value).collect();
+        let ym = ys.iter().sum::<f64>() / n;
+        let sxx: f64 = x.iter().map(|x| (x - xm).powi(2)).sum();
+        let b = x
+            .iter()
+            .zip(&ys)
+            .map(|(x, y)| (x - xm) * (y - ym))
+            .sum::<f64>()
+            / sxx;
+        let a = ym - b * xm;
+        let rss: f64 = x
+            .iter()
+            .zip(&ys)
+            .map(|(x, y)| (y - a - b * x).powi(2))
+            .sum();
+        let s2 = rss / (n - 2.0);
+        let (c0, sl) = (&p.coefficients[0], &p.coefficients[1]);
+        assert!((sl.estimate - b).abs() < 1e-9 * b, "{} {b}", sl.estimate);
+        assert!((sl.se - (s2 / sxx).sqrt()).abs() < 1e-9 * sl.se);
+        assert!((c0.estimate - a).abs() < 1e-9 * a.abs());
+        let want = (s2 * (1.0 / n + xm * xm / sxx) + 4.0).sqrt();
+        assert!((c0.se - want).abs() < 1e-9 * want, "{} {want}", c0.se);
+        assert!(
+            markdown(&p).contains("| - |"),
+            "samples print no SE of their own"
+        );
+        // Three samples of two packings: n - k - 1 = 0.
+        let mut two = s[..3].to_vec();
+        two[2].packing = "B".into();
+        let e = pool(
+            &q,
+            &two,
+            &[],
+            [target(1.0), target(1.2e4), target(1e4)],
+            1.2,
+        );
+        let e = e.unwrap_err();
+        assert!(e.contains("no residual degree of freedom"), "{e}");
     }
 }

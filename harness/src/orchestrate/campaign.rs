@@ -1348,9 +1348,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
                         .iter()
                         .any(|s: &pool::Sample| s.keys.iter().any(|k| x.keys.contains(k)))
                     {
-                        if x.steady {
-                            bands.push(b);
-                        }
+                        bands.push(b);
                         c_samples.push(x);
                     }
                 }
@@ -1453,7 +1451,12 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         [target("c0")?, target("a")?, target("a_prime")?],
         rf,
     );
-    let steady_bands: Vec<&crate::report::BandResult> = bands.iter().collect();
+    let steady_bands: Vec<&crate::report::BandResult> = bands
+        .iter()
+        .zip(&c_samples)
+        .filter(|(_, s)| s.steady)
+        .map(|(b, _)| b)
+        .collect();
     let mu = crate::report::mu_over_runs(&steady_bands)
         .map(|(m, se, dof)| -> Result<_> {
             let t = target("mu")?;
@@ -1493,6 +1496,56 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         }
         Err(e) => md.push_str(&format!("No cohesion pool: {e}.\n")),
     }
+    // The cohesion with one mu for every run (the paper: mu "approximately
+    // equal to 0.15", and "an offset is observed" as the volume grows): each
+    // run's line through its band's mean point, shifted to the common mu.
+    let pcs = mu.as_ref().map(|(m, se_mu, dof, _)| {
+        let steady: Vec<(&pool::Sample, &crate::report::BandResult)> = c_samples
+            .iter()
+            .zip(&bands)
+            .filter(|(s, _)| s.steady)
+            .collect();
+        let p_avg = steady.iter().map(|(_, b)| b.p_avg_pa).sum::<f64>() / steady.len() as f64;
+        let samples: Vec<pool::Sample> = steady
+            .iter()
+            .map(|(s, b)| pool::Sample {
+                value: b.c_pa + (b.mu - m) * b.p_avg_pa,
+                se: 1.0,
+                ..(*s).clone()
+            })
+            .collect();
+        pool::pool(
+            &pool::Quantity::cohesion_common_mu(
+                *m,
+                ((p_avg * se_mu).powi(2), (*dof).max(1) as f64),
+            ),
+            &samples,
+            &[],
+            [target("c0")?, target("a")?, target("a_prime")?],
+            rf,
+        )
+        .map_err(|e| anyhow::anyhow!(e))
+    });
+    md.push_str("\n# The cohesion with one mu for every run: c* = c0 + a V_b^(1/3)\n\n");
+    let pcs = match pcs {
+        Some(Ok(q)) => {
+            md.push_str(&pool::markdown(&q));
+            figs.extend(crate::report::pool_figures(
+                &q,
+                target("c0")?.value,
+                target("a")?.value,
+            )?);
+            Some(q)
+        }
+        Some(Err(e)) => {
+            md.push_str(&format!("No pool of c*: {e}.\n"));
+            None
+        }
+        None => {
+            md.push_str("No pool of c*: no steady band fit for mu.\n");
+            None
+        }
+    };
     if let Some((m, se, dof, v)) = &mu {
         md.push_str(&format!(
             "\nmu over the {} steady runs' band fits (the paper's one value for every volume; SE the s.d. of the runs' mu over sqrt(n)): {m:.4} +- {se:.4} on {dof} dof against the paper's {} (ratio {:.3}, 90 % CI [{:.3}, {:.3}], margin {}): {:?}.\n",
@@ -1512,6 +1565,11 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         .iter()
         .chain(pc.iter().flat_map(|pc| pc.coefficients.iter()))
         .map(|c| (format!("{} [{}]", c.name, c.unit), &c.comparison))
+        .chain(pcs.iter().flat_map(|q| {
+            q.coefficients
+                .iter()
+                .map(|c| (format!("{} [{}], common mu", c.name, c.unit), &c.comparison))
+        }))
         .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)));
     for (name, v) in rows {
         md.push_str(&format!(
@@ -1534,6 +1592,15 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             .collect::<String>()
     );
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let cs = out.join("pool_cohesion_common_mu.json");
+    match &pcs {
+        Some(q) => {
+            crate::files::output::write_atomic(&cs, serde_json::to_string_pretty(q)?.as_bytes())?
+        }
+        None if cs.exists() => std::fs::remove_file(&cs)
+            .with_context(|| format!("cannot remove the earlier {}", cs.display()))?,
+        None => {}
+    }
     let cj = out.join("pool_cohesion.json");
     match &pc {
         Ok(pc) => {

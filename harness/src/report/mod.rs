@@ -1260,23 +1260,27 @@ pub fn pool_figures(
             .samples
             .iter()
             .filter(|s| s.steady && s.se > 0.0 && s.packing_key() == i.packing)
-            .map(|s| (x_of(s.volume_nl), s.value, Some(s.se)))
+            .map(|s| {
+                let bar = (!p.quantity.se_from_residuals).then_some(s.se);
+                (x_of(s.volume_nl), s.value, bar)
+            })
             .collect();
         series.push(figures::Series::points(label(&i.packing), k + 2, pts));
     }
     // Fig. 2a is the cohesion's, 4a the torque's.
-    let (fig, what) = if y == "c" {
-        ("fig2a", "band cohesion c")
-    } else {
-        ("fig4a", "steady torque T")
+    let (fig, number, what) = match y.as_str() {
+        "c" => ("fig2a", "2a", "band cohesion c"),
+        "c*" => (
+            "fig2a_common_mu",
+            "2a",
+            "band cohesion c* (one mu for every run)",
+        ),
+        _ => ("fig4a", "4a", "steady torque T"),
     };
     let mut out = vec![(
         format!("{fig}_pool.svg"),
         figures::xy_figure(&xy(
-            &format!(
-                "Fig. {}, replicas pooled: {what} against V_b^(1/3) (+- SE)",
-                &fig[3..]
-            ),
+            &format!("Fig. {number}, replicas pooled: {what} against V_b^(1/3) (+- SE)"),
             "V_b^(1/3) (mm)",
             &format!("{y} ({u})"),
             series,
