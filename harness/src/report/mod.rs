@@ -1248,8 +1248,10 @@ pub fn pool_figures(
         ),
         figures::Series::line(
             format!(
-                "pooled: {n0} {:.4} {u}, {n1} {:.4} +- {:.4} {su}",
-                p.coefficients[0].estimate, p.slope.slope, p.slope.se
+                "pooled: {n0} {} {u}, {n1} {} +- {} {su}",
+                sig4(p.coefficients[0].estimate),
+                sig4(p.slope.slope),
+                sig4(p.slope.se)
             ),
             1,
             &line(p.coefficients[0].estimate, p.slope.slope),
@@ -1280,7 +1282,7 @@ pub fn pool_figures(
     let mut out = vec![(
         format!("{fig}_pool.svg"),
         figures::xy_figure(&xy(
-            &format!("Fig. {number}, replicas pooled: {what} against V_b^(1/3) (+- SE)"),
+            &format!("Fig. {number}, pooled: {what} against V_b^(1/3)"),
             "V_b^(1/3) (mm)",
             &format!("{y} ({u})"),
             series,
@@ -1295,8 +1297,9 @@ pub fn pool_figures(
             ),
             figures::Series::line(
                 format!(
-                    "pooled: {n1} = {:.4} +- {:.4} {su}",
-                    p.slope.slope, p.slope.se
+                    "pooled: {n1} = {} +- {} {su}",
+                    sig4(p.slope.slope),
+                    sig4(p.slope.se)
                 ),
                 1,
                 &line(0.0, p.slope.slope),
@@ -1310,11 +1313,11 @@ pub fn pool_figures(
                 .collect();
             series.push(figures::Series::points(
                 format!(
-                    "{} ({}): {n1} = {:.4} +- {:.4} {su}",
+                    "{} ({}): {n1} = {} +- {} {su}",
                     q.replica,
                     short(&q.packing),
-                    q.slope,
-                    q.se_slope
+                    sig4(q.slope),
+                    sig4(q.se_slope)
                 ),
                 k + 2,
                 pts,
@@ -1334,6 +1337,21 @@ pub fn pool_figures(
         ));
     }
     Ok(out)
+}
+
+/// `x` to 4 significant digits, in exponent form from 1e4 on or below 1e-3.
+fn sig4(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && (a >= 1e4 || a < 1e-3) {
+        format!("{x:.3e}")
+    } else {
+        let d = if a == 0.0 {
+            3
+        } else {
+            (3 - a.log10().floor() as i32).max(0) as usize
+        };
+        format!("{x:.d$}")
+    }
 }
 
 /// The paper's figures redrawn with every code's points: (file name, SVG).
@@ -2090,6 +2108,21 @@ mod tests {
         let out = read(WallContacts::LeftOut);
         assert_eq!(out.len(), 1);
         assert_eq!(out[0], pair[2]);
+    }
+
+    #[test]
+    fn legend_numbers_keep_four_significant_digits() {
+        for (x, want) in [
+            (39.0918, "39.09"),
+            (15764.079, "1.576e4"),
+            (0.12001, "0.1200"),
+            (1.8804, "1.880"),
+            (-0.86219, "-0.8622"),
+            (0.0, "0.000"),
+            (4.1e-4, "4.100e-4"),
+        ] {
+            assert_eq!(sig4(x), want, "{x}");
+        }
     }
 
     #[test]
