@@ -1342,7 +1342,7 @@ pub fn pool_figures(
 /// `x` to 4 significant digits, in exponent form from 1e4 on or below 1e-3.
 fn sig4(x: f64) -> String {
     let a = x.abs();
-    if a != 0.0 && (a >= 1e4 || a < 1e-3) {
+    if a != 0.0 && !(1e-3..1e4).contains(&a) {
         format!("{x:.3e}")
     } else {
         let d = if a == 0.0 {
