@@ -1284,6 +1284,75 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
     assert!(!out.path().join("pool_cohesion_common_mu.json").exists());
 }
 
+/// Regression: a report that also holds the pre-shear (a user's
+/// `wetcell report` over every run of a store) had its pre-shear's band fit
+/// labelled "branch 0 nl", the label of the dry continuation, since the dry
+/// torque sample joins both. Each cohesion sample is labelled by its own run.
+#[test]
+fn pool_labels_a_reports_pre_shear_band_fit_as_the_pre_shear() {
+    let base = crate::root().join("reports/paper-settings/base");
+    let copy = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        base.join("campaign.json"),
+        copy.path().join("campaign.json"),
+    )
+    .unwrap();
+    std::fs::create_dir(copy.path().join("timeseries")).unwrap();
+    for e in std::fs::read_dir(base.join("timeseries")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), copy.path().join("timeseries").join(e.file_name())).unwrap();
+    }
+    // The report with its dry run given again as the pre-shear's (its
+    // directory under the pre-shear's key).
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(base.join("campaign.json")).unwrap())
+            .unwrap();
+    let pre_key = c["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["role"] == "pre-shear")
+        .unwrap()["key"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(base.join("report/summary.json")).unwrap())
+            .unwrap();
+    let mut pre = r["runs"][0].clone();
+    assert_eq!(pre["volume_nl"], 0.0);
+    pre["dir"] = format!("/store/runs/{pre_key}/pre-shear-native-vb-0nl-r0").into();
+    r["runs"].as_array_mut().unwrap().push(pre);
+    std::fs::create_dir(copy.path().join("report")).unwrap();
+    std::fs::write(
+        copy.path().join("report/summary.json"),
+        serde_json::to_string(&r).unwrap(),
+    )
+    .unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let o = run(&[
+        "pool".into(),
+        "--campaign".into(),
+        format!("base={}", copy.path().join("campaign.json").display()),
+        "--out".into(),
+        out.path().display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let pc: wetcell::analysis::pool::Pool = wetcell::json::from_str(
+        &std::fs::read_to_string(out.path().join("pool_cohesion.json")).unwrap(),
+    )
+    .unwrap();
+    let dry: Vec<(&str, &str)> = pc
+        .samples
+        .iter()
+        .filter(|s| s.volume_nl == 0.0)
+        .map(|s| (s.runs.as_str(), s.keys[0].as_str()))
+        .collect();
+    assert_eq!(dry.len(), 2, "{dry:?}");
+    assert!(dry.contains(&("pre-shear", pre_key.as_str())), "{dry:?}");
+    assert!(dry.iter().any(|d| d.0 == "branch 0 nl"), "{dry:?}");
+}
+
 /// Regression: a branch that had written only its header when the campaign
 /// was read (seed 2's 200 nl branch, committed so) made the whole pool fail
 /// with the plateau rule's "too few samples". It is listed, not steady, with

@@ -1101,10 +1101,12 @@ fn cohesion_of(
         };
         samples.push(crate::analysis::pool::Sample {
             replica: name.to_string(),
-            runs: if t.keys.len() > 1 {
-                "branch 0 nl".into()
-            } else {
-                t.runs.clone()
+            // The dry torque sample joins the pre-shear and its 0 nl
+            // continuation (keys in that order); a band fit is one run's.
+            runs: match t.keys.iter().position(|k| *k == key) {
+                Some(0) if t.keys.len() > 1 => "pre-shear".into(),
+                Some(_) if t.keys.len() > 1 => "branch 0 nl".into(),
+                _ => t.runs.clone(),
             },
             keys: vec![key],
             packing: t.packing.clone(),
