@@ -1161,6 +1161,19 @@ fn pool_of_a_campaign_joins_the_pre_shear_and_its_dry_continuation() {
     }
 }
 
+/// A copy of the campaign folder `dir` (its campaign.json and time series)
+/// without its report.
+fn campaign_without_report(dir: &std::path::Path) -> tempfile::TempDir {
+    let copy = tempfile::tempdir().unwrap();
+    std::fs::copy(dir.join("campaign.json"), copy.path().join("campaign.json")).unwrap();
+    std::fs::create_dir(copy.path().join("timeseries")).unwrap();
+    for e in std::fs::read_dir(dir.join("timeseries")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), copy.path().join("timeseries").join(e.file_name())).unwrap();
+    }
+    copy
+}
+
 /// The cohesion pooled from the campaigns' reports: with one packing (the
 /// committed base campaign and its report) the model c = c0_i + a V_b^(1/3)
 /// is the report's own eq. 6 fit (a weighted line through the same six
@@ -1259,17 +1272,7 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
     assert!(t.contains("[fig2a_pool.svg](fig2a_pool.svg)"), "{t}");
     // The same campaign without its report: no cohesion pool, and the
     // earlier pool_cohesion.json is not left to be read as this one's.
-    let bare = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        base.join("campaign.json"),
-        bare.path().join("campaign.json"),
-    )
-    .unwrap();
-    std::fs::create_dir(bare.path().join("timeseries")).unwrap();
-    for e in std::fs::read_dir(base.join("timeseries")).unwrap() {
-        let e = e.unwrap();
-        std::fs::copy(e.path(), bare.path().join("timeseries").join(e.file_name())).unwrap();
-    }
+    let bare = campaign_without_report(&base);
     let o = pool(&[format!(
         "bare={}",
         bare.path().join("campaign.json").display()
@@ -1291,17 +1294,7 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
 #[test]
 fn pool_labels_a_reports_pre_shear_band_fit_as_the_pre_shear() {
     let base = crate::root().join("reports/paper-settings/base");
-    let copy = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        base.join("campaign.json"),
-        copy.path().join("campaign.json"),
-    )
-    .unwrap();
-    std::fs::create_dir(copy.path().join("timeseries")).unwrap();
-    for e in std::fs::read_dir(base.join("timeseries")).unwrap() {
-        let e = e.unwrap();
-        std::fs::copy(e.path(), copy.path().join("timeseries").join(e.file_name())).unwrap();
-    }
+    let copy = campaign_without_report(&base);
     // The report with its dry run given again as the pre-shear's (its
     // directory under the pre-shear's key).
     let c: serde_json::Value =

@@ -749,6 +749,15 @@ pub fn pool(
     })
 }
 
+/// A comparison's table cells: estimate, SE, dof, paper, ratio, 90 % CI,
+/// margin, verdict.
+pub fn comparison_cells(v: &PublishedComparison) -> String {
+    format!(
+        "{:.5} | {:.5} | {:.1} | {} | {:.3} | [{:.3}, {:.3}] | {} | {:?}",
+        v.estimate, v.se, v.dof, v.published, v.ratio, v.ci90_low, v.ci90_high, v.margin, v.verdict
+    )
+}
+
 /// The pool as Markdown.
 pub fn markdown(p: &Pool) -> String {
     let mut s = String::new();
@@ -945,18 +954,10 @@ pub fn markdown(p: &Pool) -> String {
         let v = &c.comparison;
         let _ = writeln!(
             s,
-            "| {} [{}] | {:.5} | {:.5} | {:.1} | {} | {:.3} | [{:.3}, {:.3}] | {} | {:?} | {} | {} |",
+            "| {} [{}] | {} | {} | {} |",
             c.name,
             c.unit,
-            c.estimate,
-            c.se,
-            c.dof,
-            v.published,
-            v.ratio,
-            v.ci90_low,
-            v.ci90_high,
-            v.margin,
-            v.verdict,
+            comparison_cells(v),
             v.grow_factor.map_or("-".into(), |g| format!("{g:.2}")),
             c.decide_core_h.map_or("-".into(), |h| format!("{h:.0}")),
         );

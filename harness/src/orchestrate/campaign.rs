@@ -1574,18 +1574,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         }))
         .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)));
     for (name, v) in rows {
-        md.push_str(&format!(
-            "| {name} | {:.5} | {:.5} | {:.1} | {} | {:.3} | [{:.3}, {:.3}] | {} | {:?} |\n",
-            v.estimate,
-            v.se,
-            v.dof,
-            v.published,
-            v.ratio,
-            v.ci90_low,
-            v.ci90_high,
-            v.margin,
-            v.verdict
-        ));
+        md.push_str(&format!("| {name} | {} |\n", pool::comparison_cells(v)));
     }
     let md = format!(
         "{md}\n## Figures\n\n{}",
@@ -1594,25 +1583,10 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             .collect::<String>()
     );
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let cs = out.join("pool_cohesion_common_mu.json");
-    match &pcs {
-        Some(q) => {
-            crate::files::output::write_atomic(&cs, serde_json::to_string_pretty(q)?.as_bytes())?
-        }
-        None if cs.exists() => std::fs::remove_file(&cs)
-            .with_context(|| format!("cannot remove the earlier {}", cs.display()))?,
-        None => {}
-    }
-    let cj = out.join("pool_cohesion.json");
-    match &pc {
-        Ok(pc) => {
-            crate::files::output::write_atomic(&cj, serde_json::to_string_pretty(pc)?.as_bytes())?
-        }
-        // An earlier pool's file would read as this one's.
-        Err(_) if cj.exists() => std::fs::remove_file(&cj)
-            .with_context(|| format!("cannot remove the earlier {}", cj.display()))?,
-        Err(_) => {}
-    }
+    // A pool that has no cohesion leaves no earlier pool's file to be read
+    // as this one's.
+    write_or_remove(&out.join("pool_cohesion.json"), pc.as_ref().ok())?;
+    write_or_remove(&out.join("pool_cohesion_common_mu.json"), pcs.as_ref())?;
     for (f, svg) in &figs {
         crate::files::output::write_atomic(&out.join(f), svg.as_bytes())?;
     }
@@ -1622,6 +1596,18 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         serde_json::to_string_pretty(&p)?.as_bytes(),
     )?;
     Ok(md)
+}
+
+/// `value` as JSON at `path`, or, without one, no file there.
+fn write_or_remove(path: &Path, value: Option<&crate::analysis::pool::Pool>) -> Result<()> {
+    match value {
+        Some(v) => {
+            crate::files::output::write_atomic(path, serde_json::to_string_pretty(v)?.as_bytes())
+        }
+        None if path.exists() => std::fs::remove_file(path)
+            .with_context(|| format!("cannot remove the earlier {}", path.display())),
+        None => Ok(()),
+    }
 }
 
 /// One run of a campaign with its torque time series, for
