@@ -342,6 +342,23 @@ fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("steps: expected at most 1e10"), "{err}");
+    for turn in ["-1", "nan", "inf"] {
+        let o = wetcell(&[
+            "campaign",
+            "--profile",
+            "smoke",
+            "--store",
+            store.to_str().unwrap(),
+            &format!("--turn={turn}"),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "--turn {turn}: {err}");
+        assert!(
+            err.to_lowercase()
+                .contains(&format!("--turn {turn}: expected seconds of shear")),
+            "{err}"
+        );
+    }
     // Nothing prepared.
     let states = store.join("states");
     assert!(

@@ -569,6 +569,94 @@ fn until_steady_stops_when_precise_and_says_why_not_otherwise() {
     assert!(s.stopped.contains("standard error"), "{}", s.stopped);
 }
 
+/// A run in turns (`campaign --turn`: paused at its snapshot grid, resumed
+/// later, as a campaign with fewer cores than runs does) ends with the bits
+/// of the run done at once, at the same check or at its duration off the
+/// grid, and has no summary while it waits.
+#[test]
+fn a_run_in_turns_ends_with_the_bits_of_the_run_done_at_once() {
+    use shearcell::Turn;
+    let (_, path, _) = prepared();
+    let c = tiny();
+    let interval = c.spec.output.snapshot_interval;
+    let every = (interval / c.dt).round() as u64;
+    let goal = |precision: f64, duration_s: f64| ShearOptions {
+        volume_m3: 14e-12,
+        duration_s,
+        threads: 1,
+        snapshots: true,
+        until_steady: Some(wetcell::analysis::plateau::Criteria {
+            precision,
+            min_n_eff: 5.0,
+            trend_z: 100.0,
+        }),
+        ..ShearOptions::default()
+    };
+    // Stopped by its goal at a check; stopped by its duration (3.5
+    // intervals, off the grid).
+    for (opts, stops) in [
+        (goal(0.05, 0.5), "steady and precise"),
+        (goal(1e-6, 3.5 * interval), "not precise"),
+    ] {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let whole = ShearRun::start(path, opts.clone(), a.path())
+            .unwrap()
+            .run(None, &mut |_, _| {})
+            .unwrap();
+        assert!(whole.stopped.contains(stops), "{}", whole.stopped);
+        // Turns shorter than the snapshot interval end on its grid.
+        let mut run = ShearRun::start(path, opts, b.path()).unwrap();
+        let mut pauses = Vec::new();
+        let ended = loop {
+            match run
+                .run_turn(None, Some(0.3 * interval), &mut |_, _| {})
+                .unwrap()
+            {
+                Turn::Ended(s) => break s,
+                Turn::Paused { at_s } => {
+                    assert!(
+                        !b.path().join("summary.json").exists(),
+                        "a paused run has a summary at {at_s} s"
+                    );
+                    let cp =
+                        wetcell::files::checkpoint::read(&b.path().join("checkpoint.bin")).unwrap();
+                    assert_eq!(cp.step % every, 0, "paused off the grid at {at_s} s");
+                    assert!((cp.step as f64 * c.dt - at_s).abs() < 1e-12);
+                    assert!(pauses.last().is_none_or(|&p| at_s > p), "{pauses:?} {at_s}");
+                    pauses.push(at_s);
+                    drop(run);
+                    run = ShearRun::resume(b.path(), None, None).unwrap();
+                }
+            }
+        };
+        // A pause at every grid step before its end.
+        assert_eq!(
+            pauses.len() as u64,
+            (whole.steps - 1) / every,
+            "{pauses:?} in {} s",
+            whole.simulated_s
+        );
+        assert_eq!(ended.steps, whole.steps);
+        assert_eq!(ended.stopped, whole.stopped);
+        assert_eq!(
+            ended.torque_mean_nm.to_bits(),
+            whole.torque_mean_nm.to_bits()
+        );
+        for f in [
+            "checkpoint.bin",
+            "timeseries.csv",
+            "snapshots/contacts_00002.csv",
+        ] {
+            assert!(
+                std::fs::read(a.path().join(f)).unwrap()
+                    == std::fs::read(b.path().join(f)).unwrap(),
+                "{}: {f} differs",
+                whole.stopped
+            );
+        }
+    }
+}
+
 #[test]
 fn wall_time_checkpoints_are_written_between_snapshot_intervals() {
     // Snapshot interval (0.02 s) longer than the part of the run watched:

@@ -1428,6 +1428,82 @@ fn branch_set_args(store: &Path, vb: &str, extra: &[&str]) -> Vec<String> {
     a
 }
 
+/// On fewer cores than branches, the campaign's branches take turns (the
+/// dry continuation and the wet branch grow together; with `--turn 0` the
+/// first ran to its end before the second started), and the turns change
+/// no bit of any run.
+#[test]
+fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_in_order() {
+    let base = tempfile::tempdir().unwrap();
+    let args = |store: &Path, turn: &[&str]| {
+        let mut a = campaign_args_at(store, "0.05", "0.3");
+        let at = a.iter().position(|x| x == "--vb").unwrap();
+        a[at + 1] = "0nl,200nl".into();
+        let at = a.iter().position(|x| x == "--direct").unwrap();
+        a.drain(at..at + 2);
+        a.extend(
+            ["--cores", "1"]
+                .into_iter()
+                .chain(turn.iter().copied())
+                .map(String::from),
+        );
+        a
+    };
+    let (in_order, in_turns) = (base.path().join("order"), base.path().join("turns"));
+    let o = run(&args(&in_order, &["--turn", "0"]));
+    let order_log = text(&o);
+    assert!(o.status.success(), "{order_log}");
+    assert!(!order_log.contains("pause "), "{order_log}");
+    let o = run(&args(&in_turns, &[]));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    let branches: Vec<String> = ls(&in_turns)
+        .into_iter()
+        .map(|x| x.0)
+        .filter(|k| spec_json(&in_turns, k)["role"] == "branch")
+        .collect();
+    assert_eq!(branches.len(), 2, "{branches:?}");
+    // Each branch pauses before the other's end.
+    let line_of = |what: &str, key: &str| {
+        log.lines()
+            .position(|l| l.starts_with(what) && l.contains(&format!("[{key}]")))
+    };
+    for (k, other) in [(&branches[0], &branches[1]), (&branches[1], &branches[0])] {
+        let paused = line_of("pause ", k).unwrap_or_else(|| panic!("{k} never paused:\n{log}"));
+        let done = line_of("done ", other).unwrap_or_else(|| panic!("{other} never ended:\n{log}"));
+        assert!(paused < done, "{k} paused only after {other} ended:\n{log}");
+    }
+    for r in ls(&in_turns) {
+        assert!(r.1.contains("done"), "{r:?}");
+    }
+    let (a, b) = (run_dirs(&in_order), run_dirs(&in_turns));
+    assert_eq!(
+        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for ((key, da), (_, db)) in a.iter().zip(&b) {
+        for f in ["timeseries.csv", "checkpoint.bin", "summary.json"] {
+            if f == "summary.json" {
+                let t = |d: &Path| {
+                    let s: serde_json::Value =
+                        serde_json::from_str(&std::fs::read_to_string(d.join(f)).unwrap()).unwrap();
+                    (
+                        s["steps"].clone(),
+                        s["torque_mean_nm"].clone(),
+                        s["stopped"].clone(),
+                    )
+                };
+                assert_eq!(t(da), t(db), "{key}");
+                continue;
+            }
+            assert!(
+                std::fs::read(da.join(f)).unwrap() == std::fs::read(db.join(f)).unwrap(),
+                "{key}: {f} differs from the campaign that ran its branches in order"
+            );
+        }
+    }
+}
+
 #[test]
 fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
     let base = tempfile::tempdir().unwrap();

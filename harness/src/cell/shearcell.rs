@@ -1651,6 +1651,25 @@ impl ShearRun {
         stop_at_step: Option<u64>,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<ShearSummary> {
+        match self.run_turn(stop_at_step, None, progress)? {
+            Turn::Ended(s) => Ok(*s),
+            Turn::Paused { .. } => unreachable!("a run without a turn runs to its end"),
+        }
+    }
+
+    /// [`ShearRun::run`] for one turn of about `turn_s` seconds of shear
+    /// when given: the run pauses at the first snapshot-interval step at
+    /// least `turn_s` after where it stands, with its time series and
+    /// checkpoint written and its steady-state check done there as on
+    /// every interval, and no summary (it has not ended). Resumed, it goes
+    /// on bit for bit: the grid step is one where an uninterrupted run
+    /// checkpoints and checks too, so turns change no result.
+    pub fn run_turn(
+        &mut self,
+        stop_at_step: Option<u64>,
+        turn_s: Option<f64>,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<Turn> {
         let start = Instant::now();
         let step0 = self.sim.step_count();
         let timings0 = self.sim.timings();
@@ -1660,6 +1679,13 @@ impl ShearRun {
         let total = self.total_steps();
         let first = self.opts.start_step;
         let end = stop_at_step.map(|s| s.min(total)).unwrap_or(total);
+        // The turn's last step: on the snapshot grid, after at least one
+        // step.
+        let pause = turn_s.map(|t| {
+            let s = self.sim.step_count() + ((t / dt).round() as u64).max(1);
+            s.div_ceil(snap_every) * snap_every
+        });
+        let turn_end = pause.map_or(end, |p| p.min(end));
         let cp_wall = std::time::Duration::from_secs_f64(self.opts.checkpoint_wall_s);
         let mut last_cp = Instant::now();
         let mut output_s = 0.0;
@@ -1674,12 +1700,12 @@ impl ShearRun {
                 }
             }
         }
-        while stopped != "steady and precise" && self.sim.step_count() < end {
+        while stopped != "steady and precise" && self.sim.step_count() < turn_end {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
             // Snapshot steps need not lie on the output grid.
             let next_snap = ((s / snap_every) + 1) * snap_every;
-            let next = next_out.min(next_snap).min(end);
+            let next = next_out.min(next_snap).min(turn_end);
             let is_snap = self.opts.snapshots && next.is_multiple_of(snap_every);
             if is_snap {
                 self.sim.run(next - s - 1)?;
@@ -1744,6 +1770,13 @@ impl ShearRun {
             output_s += t_out.elapsed().as_secs_f64();
             progress(self.sim.step_count() - first, total - first);
         }
+        if stopped != "steady and precise" && self.sim.step_count() < end {
+            // The turn is over (its last step is on the grid: the time
+            // series and the checkpoint are written).
+            return Ok(Turn::Paused {
+                at_s: self.sim.time(),
+            });
+        }
         if self.opts.until_steady.is_some() && stopped != "steady and precise" {
             stopped = match &last_check {
                 Some(k) if k.steady => {
@@ -1770,7 +1803,7 @@ impl ShearRun {
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
-        Ok(summary)
+        Ok(Turn::Ended(Box::new(summary)))
     }
 
     fn summary(
@@ -1953,6 +1986,19 @@ fn write_run_file(dir: &Path, opts: &ShearOptions, run_id: &str, st: &State) -> 
         &dir.join("run.json"),
         serde_json::to_string_pretty(&rf)?.as_bytes(),
     )
+}
+
+/// How a run's turn ended ([`ShearRun::run_turn`]).
+#[derive(Debug)]
+pub enum Turn {
+    /// The run ended (its goal, its duration or its stop step): its summary.
+    Ended(Box<ShearSummary>),
+    /// The turn is over before the run: it waits at its checkpoint, at
+    /// `at_s` seconds of simulated time.
+    Paused {
+        /// Simulated time of the checkpoint, s.
+        at_s: f64,
+    },
 }
 
 /// Where [`ShearRun::branch_with`] starts in its parent.

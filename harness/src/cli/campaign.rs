@@ -42,6 +42,13 @@ pub(super) struct CampaignArgs {
     /// Wall seconds between checkpoints (a kill loses at most this).
     #[arg(long, default_value_t = 600.0)]
     checkpoint_every: f64,
+    /// Seconds of shear a run gets at a time while other runs wait for a
+    /// core, so that the dry continuation and the wet branches grow
+    /// together when there are fewer cores than runs; a run pauses at a
+    /// checkpoint on its snapshot grid, which changes no result (default:
+    /// the case's snapshot interval; 0: each run to its end, in order).
+    #[arg(long, value_name = "SECONDS")]
+    turn: Option<f64>,
     /// Seconds between progress lines.
     #[arg(long, default_value_t = 60.0)]
     progress_every: f64,
@@ -93,6 +100,14 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     check_runs(&case, &volumes_m3, Some(a.max_duration))?;
     check_runs(&case, &direct_m3, Some(a.max_duration))?;
     let cores = threads(a.cores);
+    let turn_s = match a.turn {
+        None => Some(case.spec.output.snapshot_interval),
+        Some(0.0) => None,
+        Some(t) if t.is_finite() && t > 0.0 => Some(t),
+        Some(t) => anyhow::bail!(
+            "--turn {t}: expected seconds of shear, a positive number (0: each run to its end)"
+        ),
+    };
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
         volumes_m3,
@@ -108,6 +123,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         threads: a.threads.clamp(1, cores.max(1)),
         snapshots: !a.no_snapshots,
         checkpoint_wall_s: a.checkpoint_every,
+        turn_s,
         set,
         branch_set,
     };

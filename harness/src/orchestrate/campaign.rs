@@ -67,6 +67,9 @@ pub struct CampaignOptions {
     pub snapshots: bool,
     /// Wall-time checkpoint interval, s.
     pub checkpoint_wall_s: f64,
+    /// Seconds of shear a run gets at a time while others wait for a core
+    /// ([`sweep::Order::turn_s`]); None: each runs to its end.
+    pub turn_s: Option<f64>,
     /// Case changes of every run (`--set`): the changed case gets its own
     /// preparation and pre-shear.
     pub set: Vec<Setting>,
@@ -411,6 +414,11 @@ pub fn run_local(
         .map(|(_, s)| if s.parent.is_some() { pre_idx } else { None })
         .collect();
     let line = || progress_line(store, plan, opts.cores);
+    let order = sweep::Order {
+        after: &after,
+        line: Some(&line),
+        turn_s: opts.turn_s,
+    };
     sweep::run_local_with(
         store,
         &todo,
@@ -419,8 +427,7 @@ pub fn run_local(
         opts.threads,
         every,
         log,
-        &after,
-        Some(&line),
+        order,
     )
 }
 
@@ -516,6 +523,7 @@ fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
             RunState::Pending => "pending".into(),
             RunState::Running { .. } => "running".into(),
             RunState::Failed { reason } => format!("failed: {reason}"),
+            RunState::Paused { at_s } => format!("paused at {at_s:.3} s"),
         })
         .unwrap_or_else(|e| format!("unreadable: {e:#}"));
     RunResult {

@@ -10,7 +10,7 @@
 //! STORE/lock                          the sweep holding the store (pid, host, since)
 //! STORE/states/<case>-<hash12>/       one prepared state per case: state.csv, prepare.json
 //! STORE/runs/<key>/spec.json          the run's inputs (RunSpec); key = first 16 hex of their SHA-256
-//! STORE/runs/<key>/status.json        pending | running | done | failed, attempts, reasons
+//! STORE/runs/<key>/status.json        pending | running | paused | done | failed, attempts, reasons
 //! STORE/runs/<key>/<label>/           the run directory (timeseries.csv, summary.json, snapshots/, ...)
 //! STORE/report/, STORE/gate.xml       the report and gate of the last sweep
 //! STORE/slurm/<batch>/                batch scripts, key lists and logs of `--executor slurm`
@@ -23,7 +23,7 @@
 //! them (the determinism tests check this).
 
 use crate::case::Case;
-use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearSummary};
+use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearSummary, Turn};
 use crate::files::state;
 use crate::host::{hostname, pid_alive};
 use crate::run;
@@ -215,6 +215,12 @@ pub enum RunState {
         /// What went wrong.
         reason: String,
     },
+    /// Its turn is over ([`execute_turn`]): it waits at its checkpoint for
+    /// a free core, at `at_s` seconds of simulated time.
+    Paused {
+        /// Simulated time of its checkpoint, s.
+        at_s: f64,
+    },
 }
 
 /// A run's status file.
@@ -257,6 +263,7 @@ impl Status {
             RunState::Running { executor, .. } => format!("running ({executor})"),
             RunState::Done => "done".into(),
             RunState::Failed { reason } => format!("failed: {reason}"),
+            RunState::Paused { at_s } => format!("paused at {at_s:.3} s"),
         }
     }
 }
@@ -801,16 +808,35 @@ pub fn execute(
     executor: &str,
     progress: &mut (dyn FnMut(u64, u64) + Send),
 ) -> Result<ShearSummary> {
+    match execute_turn(store, key, threads, executor, None, progress)? {
+        Turn::Ended(s) => Ok(*s),
+        Turn::Paused { .. } => unreachable!("a run without a turn runs to its end"),
+    }
+}
+
+/// [`execute`] for one turn of about `turn_s` seconds of shear where given:
+/// a native run then pauses at a checkpoint on its snapshot grid and reads
+/// [`RunState::Paused`] until its next turn, which is not a new attempt.
+pub fn execute_turn(
+    store: &Store,
+    key: &str,
+    threads: usize,
+    executor: &str,
+    turn_s: Option<f64>,
+    progress: &mut (dyn FnMut(u64, u64) + Send),
+) -> Result<Turn> {
     let spec = store.spec(key)?;
     let mut status = store.status(key)?;
     if status.state == RunState::Done {
         let s = read_summary(&store.run_dir(&spec))?;
-        return Ok(s);
+        return Ok(Turn::Ended(Box::new(s)));
     }
     if let RunState::Failed { reason } = &status.state {
         status.past_failures.push(reason.clone());
     }
-    status.attempts += 1;
+    if !matches!(status.state, RunState::Paused { .. }) {
+        status.attempts += 1;
+    }
     status.state = RunState::Running {
         pid: std::process::id(),
         host: hostname(),
@@ -818,7 +844,7 @@ pub fn execute(
     };
     store.set_status(key, &status)?;
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        execute_inner(store, &spec, threads, progress)
+        execute_inner(store, &spec, threads, turn_s, progress)
     }))
     .unwrap_or_else(|p| {
         let msg = p
@@ -829,11 +855,18 @@ pub fn execute(
         Err(anyhow::anyhow!("panicked: {msg}"))
     });
     match result {
-        Ok(s) => {
+        Ok(Turn::Ended(s)) => {
             status.state = RunState::Done;
             status.progress = Some((s.steps, s.steps));
             store.set_status(key, &status)?;
-            Ok(s)
+            Ok(Turn::Ended(s))
+        }
+        Ok(Turn::Paused { at_s }) => {
+            // The progress as the run last wrote it.
+            status.progress = store.status(key).ok().and_then(|s| s.progress);
+            status.state = RunState::Paused { at_s };
+            store.set_status(key, &status)?;
+            Ok(Turn::Paused { at_s })
         }
         Err(e) => {
             status.state = RunState::Failed {
@@ -861,8 +894,9 @@ fn execute_inner(
     store: &Store,
     spec: &RunSpec,
     threads: usize,
+    turn_s: Option<f64>,
     progress: &mut (dyn FnMut(u64, u64) + Send),
-) -> Result<ShearSummary> {
+) -> Result<Turn> {
     let dir = store.run_dir(spec);
     let code = crate::codes::CodeName::parse(&spec.code, "run spec code")?;
     let laws = crate::codes::Laws::parse(&spec.laws, "run spec laws")?;
@@ -934,7 +968,7 @@ fn execute_inner(
         opts,
         keep_work: false,
     };
-    run::Runner::open(&spec, &dir)?.run(progress)
+    run::Runner::open(&spec, &dir)?.run_turn(turn_s, progress)
 }
 
 impl Store {
@@ -974,6 +1008,17 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_paused_status_round_trips_and_shows_where_it_waits() {
+        let mut st = Status::pending();
+        st.state = RunState::Paused { at_s: 12.5 };
+        let json = serde_json::to_string(&st).unwrap();
+        assert!(json.contains(r#""state":"paused""#), "{json}");
+        let back: Status = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.state, st.state);
+        assert_eq!(back.shown(), "paused at 12.500 s");
+    }
 
     #[test]
     fn utc_of_known_dates() {

@@ -16,6 +16,7 @@
 use crate::case::profiles;
 use crate::case::Case;
 use crate::cell::shearcell;
+use crate::cell::shearcell::Turn;
 use crate::codes::CodeName;
 use crate::files::state;
 use crate::orchestrate::store::{self, RunSpec, RunState, Store};
@@ -284,6 +285,24 @@ pub fn todo_of(
 enum Msg {
     Progress(usize, u64),
     Finished(usize, Result<f64, String>),
+    Paused(usize, f64),
+}
+
+/// The order of [`run_local_with`]: what waits for what, the progress line,
+/// and the turns.
+#[derive(Clone, Copy)]
+pub struct Order<'a> {
+    /// Run `k` starts only after run `after[k]` (an index into the runs)
+    /// has finished well, and fails at once when that one failed.
+    pub after: &'a [Option<usize>],
+    /// Makes the progress line, when given.
+    pub line: Option<&'a dyn Fn() -> String>,
+    /// Seconds of shear a native run gets at a time while other runs wait
+    /// for a core: it then pauses at a checkpoint on its snapshot grid
+    /// ([`store::execute_turn`]) and waits behind them, so that runs meant
+    /// to be compared (a campaign's dry continuation and its wet branches)
+    /// grow together on fewer cores than runs. None: each runs to its end.
+    pub turn_s: Option<f64>,
 }
 
 /// Run the given runs with local workers within `cores`; returns the
@@ -300,22 +319,15 @@ pub fn run_local(
     log: &(dyn Fn(String) + Sync),
 ) -> Result<Vec<Failure>> {
     let after = vec![None; runs.len()];
-    run_local_with(
-        store,
-        runs,
-        case,
-        cores,
-        native_threads,
-        every,
-        log,
-        &after,
-        None,
-    )
+    let order = Order {
+        after: &after,
+        line: None,
+        turn_s: None,
+    };
+    run_local_with(store, runs, case, cores, native_threads, every, log, order)
 }
 
-/// [`run_local`] with dependencies: run `k` starts only after run
-/// `after[k]` (an index into `runs`) has finished well, and fails at once
-/// when that one failed. `line`, when given, makes the progress line.
+/// [`run_local`] in an [`Order`]: dependencies, a progress line, turns.
 #[allow(clippy::too_many_arguments)]
 pub fn run_local_with(
     store: &Store,
@@ -325,9 +337,13 @@ pub fn run_local_with(
     native_threads: usize,
     every: Duration,
     log: &(dyn Fn(String) + Sync),
-    after: &[Option<usize>],
-    line: Option<&dyn Fn() -> String>,
+    order: Order,
 ) -> Result<Vec<Failure>> {
+    let Order {
+        after,
+        line,
+        turn_s,
+    } = order;
     // 0 waiting or running, 1 done, 2 failed.
     let mut outcome = vec![0u8; runs.len()];
     let steps: Vec<u64> = runs
@@ -346,6 +362,8 @@ pub fn run_local_with(
     }
     let start_steps: u64 = done_steps.iter().sum();
     let mut queue: VecDeque<usize> = (0..runs.len()).collect();
+    // Turns each run has had (a paused run resumes).
+    let mut turns = vec![0u32; runs.len()];
     let mut free = cores.max(1);
     let mut running = 0usize;
     let mut failures = Vec::new();
@@ -389,12 +407,29 @@ pub fn run_local_with(
                 running += 1;
                 let tx = tx.clone();
                 let (key, spec) = (&runs[k].0, &runs[k].1);
-                log(format!("start {} [{key}] ({c} cores)", spec.describe()));
+                // A turn while others could start in its place.
+                let waiting = queue
+                    .iter()
+                    .filter(|&&j| after[j].is_none_or(|p| outcome[p] == 1))
+                    .count();
+                // A prerequisite runs to its end: those behind it wait for
+                // all of it.
+                let needed = after.contains(&Some(k));
+                let turn = turn_s.filter(|_| waiting > 0 && !needed);
+                log(format!(
+                    "{} {} [{key}] ({c} cores{})",
+                    if turns[k] > 0 { "resume" } else { "start" },
+                    spec.describe(),
+                    match turn {
+                        Some(t) => format!(", a turn of {t} s of shear: {waiting} waiting"),
+                        None => String::new(),
+                    }
+                ));
                 let threads = if spec.code == "native" { c } else { 1 };
                 scope.spawn(move || {
                     let mut last = Instant::now();
                     let mut last_status = Instant::now();
-                    let r = store::execute(store, key, threads, "local", &mut |d, t| {
+                    let r = store::execute_turn(store, key, threads, "local", turn, &mut |d, t| {
                         if last.elapsed() > Duration::from_millis(500) {
                             last = Instant::now();
                             let _ = tx.send(Msg::Progress(k, d));
@@ -407,10 +442,11 @@ pub fn run_local_with(
                             }
                         }
                     });
-                    let _ = tx.send(Msg::Finished(
-                        k,
-                        r.map(|s| s.wall_s).map_err(|e| format!("{e:#}")),
-                    ));
+                    let _ = tx.send(match r {
+                        Ok(Turn::Paused { at_s }) => Msg::Paused(k, at_s),
+                        Ok(Turn::Ended(s)) => Msg::Finished(k, Ok(s.wall_s)),
+                        Err(e) => Msg::Finished(k, Err(format!("{e:#}"))),
+                    });
                 });
             }
             if running == 0 && queue.is_empty() {
@@ -418,6 +454,17 @@ pub fn run_local_with(
             }
             match rx.recv_timeout(Duration::from_millis(200)) {
                 Ok(Msg::Progress(k, d)) => done_steps[k] = d.min(steps[k]),
+                Ok(Msg::Paused(k, at_s)) => {
+                    turns[k] += 1;
+                    running -= 1;
+                    free += run_cores(&runs[k].1, native_threads).min(cores.max(1));
+                    queue.push_back(k);
+                    log(format!(
+                        "pause {} [{}] at {at_s:.3} s: its turn is over, it waits behind the others",
+                        runs[k].1.describe(),
+                        runs[k].0
+                    ));
+                }
                 Ok(Msg::Finished(k, r)) => {
                     running -= 1;
                     finished += 1;

@@ -18,7 +18,7 @@
 //! command ran it.
 
 use crate::case::Case;
-use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearRun, ShearSummary};
+use crate::cell::shearcell::{self, BranchPoint, ShearOptions, ShearRun, ShearSummary, Turn};
 use crate::codes::{CodeName, Laws};
 use crate::files::state::{self, State};
 use anyhow::{Context, Result};
@@ -197,6 +197,20 @@ impl Runner {
         match self {
             Runner::Native(mut r) => r.run(None, progress),
             Runner::Job(j) => j.run(progress),
+        }
+    }
+
+    /// Run one turn of about `turn_s` seconds of shear where given
+    /// ([`ShearRun::run_turn`]: a native run pauses at its checkpoint); a
+    /// job has no checkpoint and runs to its end.
+    pub fn run_turn(
+        self,
+        turn_s: Option<f64>,
+        progress: &mut (dyn FnMut(u64, u64) + Send),
+    ) -> Result<Turn> {
+        match self {
+            Runner::Native(mut r) => r.run_turn(None, turn_s, progress),
+            Runner::Job(j) => j.run(progress).map(|s| Turn::Ended(Box::new(s))),
         }
     }
 }
