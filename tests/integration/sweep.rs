@@ -1429,32 +1429,31 @@ fn branch_set_args(store: &Path, vb: &str, extra: &[&str]) -> Vec<String> {
 }
 
 /// On fewer cores than branches, the campaign's branches take turns (the
-/// dry continuation and the wet branch grow together; with `--turn 0` the
-/// first ran to its end before the second started), and the turns change
-/// no bit of any run.
+/// dry continuation and the wet branch grow together; before, the first ran
+/// to its end before the second started), and the turns change no bit of
+/// any run. On as many cores as branches none pauses (regression: the first
+/// of two branches on two cores paused, the second still in the queue).
 #[test]
-fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_in_order() {
+fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() {
     let base = tempfile::tempdir().unwrap();
-    let args = |store: &Path, turn: &[&str]| {
+    let args = |store: &Path, cores: &str| {
         let mut a = campaign_args_at(store, "0.05", "0.3");
         let at = a.iter().position(|x| x == "--vb").unwrap();
         a[at + 1] = "0nl,200nl".into();
         let at = a.iter().position(|x| x == "--direct").unwrap();
         a.drain(at..at + 2);
-        a.extend(
-            ["--cores", "1"]
-                .into_iter()
-                .chain(turn.iter().copied())
-                .map(String::from),
-        );
+        a.extend(["--cores", cores].into_iter().map(String::from));
         a
     };
-    let (in_order, in_turns) = (base.path().join("order"), base.path().join("turns"));
-    let o = run(&args(&in_order, &["--turn", "0"]));
-    let order_log = text(&o);
-    assert!(o.status.success(), "{order_log}");
-    assert!(!order_log.contains("pause "), "{order_log}");
-    let o = run(&args(&in_turns, &[]));
+    let (at_once, in_turns) = (base.path().join("at-once"), base.path().join("turns"));
+    let o = run(&args(&at_once, "2"));
+    let at_once_log = text(&o);
+    assert!(o.status.success(), "{at_once_log}");
+    assert!(
+        !at_once_log.contains("pause ") && !at_once_log.contains("a turn of"),
+        "{at_once_log}"
+    );
+    let o = run(&args(&in_turns, "1"));
     let log = text(&o);
     assert!(o.status.success(), "{log}");
     let branches: Vec<String> = ls(&in_turns)
@@ -1476,7 +1475,7 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_in_order()
     for r in ls(&in_turns) {
         assert!(r.1.contains("done"), "{r:?}");
     }
-    let (a, b) = (run_dirs(&in_order), run_dirs(&in_turns));
+    let (a, b) = (run_dirs(&at_once), run_dirs(&in_turns));
     assert_eq!(
         a.iter().map(|x| &x.0).collect::<Vec<_>>(),
         b.iter().map(|x| &x.0).collect::<Vec<_>>()
@@ -1498,7 +1497,7 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_in_order()
             }
             assert!(
                 std::fs::read(da.join(f)).unwrap() == std::fs::read(db.join(f)).unwrap(),
-                "{key}: {f} differs from the campaign that ran its branches in order"
+                "{key}: {f} differs from the campaign that ran its branches at once"
             );
         }
     }

@@ -407,11 +407,12 @@ pub fn run_local_with(
                 running += 1;
                 let tx = tx.clone();
                 let (key, spec) = (&runs[k].0, &runs[k].1);
-                // A turn while others could start in its place.
+                // A turn while others that could start find no free core.
                 let waiting = queue
                     .iter()
                     .filter(|&&j| after[j].is_none_or(|p| outcome[p] == 1))
-                    .count();
+                    .count()
+                    .saturating_sub(free);
                 // A prerequisite runs to its end: those behind it wait for
                 // all of it.
                 let needed = after.contains(&Some(k));
