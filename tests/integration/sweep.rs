@@ -1475,6 +1475,26 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
     for r in ls(&in_turns) {
         assert!(r.1.contains("done"), "{r:?}");
     }
+    // Each run's cost is the CPU time of its thread: positive, and at most
+    // its wall time (one thread each).
+    let c: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(in_turns.join("campaign/campaign.json")).unwrap(),
+    )
+    .unwrap();
+    for r in c["runs"].as_array().unwrap() {
+        let (cpu, wall) = (
+            r["cpu_per_sim_s"].as_f64().unwrap_or(f64::NAN),
+            r["wall_per_sim_s"].as_f64().unwrap(),
+        );
+        assert!(cpu > 0.0 && cpu <= wall * (1.0 + 1e-9), "{r}");
+    }
+    assert!(
+        c["cost_basis"]
+            .as_str()
+            .unwrap()
+            .contains("CPU s per simulated s"),
+        "{c}"
+    );
     let (a, b) = (run_dirs(&at_once), run_dirs(&in_turns));
     assert_eq!(
         a.iter().map(|x| &x.0).collect::<Vec<_>>(),

@@ -325,6 +325,18 @@ impl Simulation {
         self.timings
     }
 
+    /// CPU time used so far by the simulation's worker threads, s: the sum
+    /// of each pool thread's `CLOCK_THREAD_CPUTIME_ID`. The steps run on
+    /// these threads, so this is the run's cost in core seconds whatever
+    /// else shares the cores (wall time is not: a run beside others at a
+    /// lower priority waits). None where a thread's clock cannot be read.
+    pub fn cpu_seconds(&self) -> Option<f64> {
+        self.pool
+            .broadcast(|_| thread_cpu_seconds())
+            .into_iter()
+            .sum()
+    }
+
     /// The current neighbour list (with contact history).
     pub fn neighbour_list(&self) -> &NeighbourList {
         &self.list
@@ -549,6 +561,17 @@ impl Simulation {
     }
 }
 
+/// The calling thread's CPU time, s (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`).
+fn thread_cpu_seconds() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the call.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then_some(ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -627,6 +650,23 @@ mod tests {
             bounds: None,
         };
         Simulation::new(cfg, Particles::from_inits(&inits)).unwrap()
+    }
+
+    /// The workers' CPU time counts the steps (it grows) and nothing more
+    /// than one busy thread can use (at most the wall time of the steps,
+    /// plus a clock tick).
+    #[test]
+    fn cpu_seconds_count_the_work_of_the_pool_threads() {
+        let mut sim = wet_cup();
+        let c0 = sim.cpu_seconds().expect("a thread clock on Linux");
+        let t0 = std::time::Instant::now();
+        for _ in 0..400 {
+            sim.step().unwrap();
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let c1 = sim.cpu_seconds().unwrap();
+        assert!(c1 > c0, "{c0} -> {c1}");
+        assert!(c1 - c0 <= wall + 0.01, "{} s of CPU in {wall} s", c1 - c0);
     }
 
     fn bits(sim: &Simulation) -> Vec<u64> {

@@ -156,7 +156,8 @@ pub struct Sample {
     pub window_s: [f64; 2],
     /// Whether the plateau rule calls it steady.
     pub steady: bool,
-    /// Core seconds the runs took (wall s of one thread each).
+    /// Core seconds the runs took (CPU s of their threads where measured,
+    /// else wall s of one thread each).
     pub core_s: f64,
 }
 
@@ -964,7 +965,9 @@ pub fn markdown(p: &Pool) -> String {
     }
     let _ = write!(
         s,
-        "\nThe steady samples took {:.1} core hours (one thread per run). \
+        "\nThe steady samples took {:.1} core hours (one thread per run; CPU time of each run's \
+         threads where its campaign measured it, else its wall time, which counts the waits \
+         for cores shared with other work too). \
          {n1} to +-10 % (a 90 % interval of +-10 % of the paper's {n1}) would take \
          about {:.0} core hours of the same runs in all.\n",
         p.core_h, p.slope_to_10_percent_core_h

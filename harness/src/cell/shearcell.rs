@@ -718,6 +718,12 @@ pub struct SteadyRecord {
     pub simulated_s: f64,
     /// Wall seconds per simulated second so far in this invocation.
     pub wall_per_sim_s: f64,
+    /// CPU seconds of the run's threads per simulated second so far in
+    /// this invocation ([`wetcell_engine::Simulation::cpu_seconds`]): its
+    /// cost in core seconds, which other work on the cores does not
+    /// inflate as it does the wall time. Absent in records of before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_per_sim_s: Option<f64>,
     /// Threads of this invocation.
     pub threads: usize,
     /// The check.
@@ -1671,6 +1677,7 @@ impl ShearRun {
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<Turn> {
         let start = Instant::now();
+        let cpu0 = self.sim.cpu_seconds();
         let step0 = self.sim.step_count();
         let timings0 = self.sim.timings();
         let dt = self.case.dt;
@@ -1745,6 +1752,9 @@ impl ShearRun {
                         start_s: first as f64 * dt,
                         simulated_s: self.sim.time(),
                         wall_per_sim_s: start.elapsed().as_secs_f64() / sim_s.max(1e-12),
+                        cpu_per_sim_s: cpu0
+                            .zip(self.sim.cpu_seconds())
+                            .map(|(a, b)| (b - a) / sim_s.max(1e-12)),
                         threads: self.opts.threads,
                         check: k.clone(),
                     };

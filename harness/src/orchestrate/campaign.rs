@@ -448,11 +448,25 @@ pub struct RunResult {
     pub start_s: f64,
     /// Wall seconds per simulated second (1 thread).
     pub wall_per_sim_s: f64,
+    /// CPU seconds of its threads per simulated second (its cost in core
+    /// seconds, not inflated by other work on the cores); absent for runs
+    /// recorded before it was measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_per_sim_s: Option<f64>,
     /// The latest plateau check.
     pub check: Option<plateau::Check>,
     /// Contact-law settings switched on at its start (`--branch-set`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub settings: Vec<String>,
+}
+
+impl RunResult {
+    /// Core seconds per simulated second: the CPU time of its threads
+    /// where measured, else (runs of before) the wall time, which counts
+    /// the waits for a core shared with other work too.
+    pub fn core_per_sim_s(&self) -> f64 {
+        self.cpu_per_sim_s.unwrap_or(self.wall_per_sim_s)
+    }
 }
 
 /// The branch shortcut against a direct run of the same volume.
@@ -534,6 +548,7 @@ fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
         simulated_s: rec.as_ref().map(|r| r.simulated_s).unwrap_or(0.0),
         start_s: rec.as_ref().map(|r| r.start_s).unwrap_or(0.0),
         wall_per_sim_s: rec.as_ref().map(|r| r.wall_per_sim_s).unwrap_or(f64::NAN),
+        cpu_per_sim_s: rec.as_ref().and_then(|r| r.cpu_per_sim_s),
         // The check redone on the time series as it stands now (the run's
         // own `steady.json` is as of its last snapshot interval).
         check: shearcell::read_timeseries(&dir.join("timeseries.csv"))
@@ -628,13 +643,27 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
             )
         })
         .unwrap_or((DEFAULT_CV, DEFAULT_TAU_S, DEFAULT_TRANSIENT_S));
+    // Core seconds per simulated second: the CPU time where the runs
+    // measured it (the cost on cores of their own), else the wall time.
+    let cpu_known = runs.iter().any(|r| r.cpu_per_sim_s.is_some());
     let mut w: Vec<f64> = runs
         .iter()
-        .map(|r| r.wall_per_sim_s)
+        .map(|r| {
+            if cpu_known {
+                r.cpu_per_sim_s.unwrap_or(f64::NAN)
+            } else {
+                r.wall_per_sim_s
+            }
+        })
         .filter(|w| w.is_finite())
         .collect();
     w.sort_by(f64::total_cmp);
     let wps = w.get(w.len() / 2).copied().unwrap_or(f64::NAN);
+    let per = if cpu_known {
+        "CPU s per simulated s (median of the runs that measured it, 1 thread each: hours on cores of their own)"
+    } else {
+        "wall s per simulated s (median of the runs, 1 thread each, with whatever else ran on the cores)"
+    };
     let mut cost = Vec::new();
     for p in [0.01, 0.02, 0.03] {
         let need = |r: &RunResult| -> f64 {
@@ -674,7 +703,7 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
         shortcut,
         cost,
         cost_basis: format!(
-            "needed window max(min_n_eff, (s/(P mean))^2) tau_int plus the measured transient, per run from its own latest check (runs without one: the pre-shear's, else s/mean {DEFAULT_CV}, tau {DEFAULT_TAU_S} s, transient {DEFAULT_TRANSIENT_S} s); {wps:.0} wall s per simulated s (median of the runs, 1 thread each, {cores} runs at once here); Slurm: one core per run, all branches at once after the pre-shear"
+            "needed window max(min_n_eff, (s/(P mean))^2) tau_int plus the measured transient, per run from its own latest check (runs without one: the pre-shear's, else s/mean {DEFAULT_CV}, tau {DEFAULT_TAU_S} s, transient {DEFAULT_TRANSIENT_S} s); {wps:.0} {per}, {cores} runs at once here; Slurm: one core per run, all branches at once after the pre-shear"
         ),
         paper_cell: shearcell::CellInfo::of(&plan.case)
             .ok()
@@ -703,17 +732,17 @@ pub fn markdown(s: &Summary, command: &str) -> String {
         s.criteria.trend_z,
         crate::units::percent(s.criteria.precision)
     );
-    let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | SE from k window means (k) | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s |");
+    let _ = writeln!(o, "| run | V_b [nl] | state | start [s] | simulated [s] | window [s] | torque [N m] | SE [N m] | SE/mean | SE from k window means (k) | n_eff | tau_int [s] | s.d./mean | trend z | steady | precise | wall s per simulated s | CPU s per simulated s |");
     let _ = writeln!(
         o,
-        "|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---:|"
+        "|---|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---:|---:|"
     );
     for r in &s.runs {
         match &r.check {
             Some(c) => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}`{} | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {} | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} |",
+                    "| {} `{}`{} | {} | {} | {:.2} | {:.2} | {:.2}-{:.2} | {:.5} | {:.5} | {:.2} % | {} | {:.1} | {:.3} | {:.2} | {:.2} | {} | {} | {:.0} | {} |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
                     settings_note(&r.settings),
@@ -737,13 +766,14 @@ pub fn markdown(s: &Summary, command: &str) -> String {
                     c.trend_z,
                     if c.steady { "yes" } else { "no" },
                     if c.precise { "yes" } else { "no" },
-                    r.wall_per_sim_s
+                    r.wall_per_sim_s,
+                    r.cpu_per_sim_s.map_or("-".into(), |x| format!("{x:.0}"))
                 );
             }
             None => {
                 let _ = writeln!(
                     o,
-                    "| {} `{}`{} | {} | {} | | | | | | | | | | | | | | |",
+                    "| {} `{}`{} | {} | {} | | | | | | | | | | | | | | | |",
                     r.role,
                     &r.key[..8.min(r.key.len())],
                     settings_note(&r.settings),
@@ -1212,7 +1242,7 @@ fn cohesion_pairs(
 pub fn pool_campaign(name: &str, path: &Path) -> Result<PoolCampaign> {
     use crate::analysis::pool::Sample;
     let (s, series) = read_with_series(path)?;
-    let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.wall_per_sim_s;
+    let cost = |r: &RunResult| (r.simulated_s - r.start_s).max(0.0) * r.core_per_sim_s();
     // The packing: the pre-shear every branch of the campaign starts from.
     let packing = s
         .runs
