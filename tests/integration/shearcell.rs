@@ -657,6 +657,66 @@ fn a_run_in_turns_ends_with_the_bits_of_the_run_done_at_once() {
     }
 }
 
+/// Regression: a run resumed from a checkpoint between two snapshot
+/// intervals (a wall-time checkpoint, where a kill left it) checked its
+/// goal there and stopped, where the run uninterrupted goes on to the next
+/// interval's check (seed 5's 200 nl branch, resumed from its checkpoint at
+/// 11.87 s, stopped at once: 2.3 % against 3 % asked).
+#[test]
+fn a_run_resumed_between_checks_stops_where_the_uninterrupted_run_does() {
+    let (_, path, _) = prepared();
+    let c = tiny();
+    let every = (c.spec.output.snapshot_interval / c.dt).round() as u64;
+    let crit = wetcell::analysis::plateau::Criteria {
+        precision: 0.05,
+        min_n_eff: 5.0,
+        trend_z: 100.0,
+    };
+    let opts = ShearOptions {
+        volume_m3: 14e-12,
+        duration_s: 0.5,
+        threads: 1,
+        snapshots: false,
+        until_steady: Some(crit),
+        ..ShearOptions::default()
+    };
+    let a = tempfile::tempdir().unwrap();
+    let whole = ShearRun::start(path, opts.clone(), a.path())
+        .unwrap()
+        .run(None, &mut |_, _| {})
+        .unwrap();
+    assert_eq!(whole.stopped, "steady and precise");
+    // An output step off the grid, before the stop, where the goal is met.
+    let ts = shearcell::read_timeseries(&a.path().join("timeseries.csv")).unwrap();
+    let step = (0..ts.t.len())
+        .map(|i| (i, (ts.t[i] / c.dt).round() as u64))
+        .filter(|&(_, s)| s % every != 0 && s < whole.steps)
+        .find(|&(i, _)| {
+            wetcell::analysis::plateau::check(&ts.t[..=i], &ts.torque_full[..=i], &crit)
+                .is_ok_and(|k| k.precise)
+        })
+        .map(|(_, s)| s)
+        .expect("a step between checks where the goal is met (else this test shows nothing)");
+    let b = tempfile::tempdir().unwrap();
+    ShearRun::start(path, opts, b.path())
+        .unwrap()
+        .run(Some(step), &mut |_, _| {})
+        .unwrap();
+    let resumed = ShearRun::resume(b.path(), None, None)
+        .unwrap()
+        .run(None, &mut |_, _| {})
+        .unwrap();
+    assert_eq!(
+        resumed.steps, whole.steps,
+        "resumed at step {step}, stopped at {} (uninterrupted: {})",
+        resumed.steps, whole.steps
+    );
+    assert_eq!(
+        std::fs::read_to_string(a.path().join("timeseries.csv")).unwrap(),
+        std::fs::read_to_string(b.path().join("timeseries.csv")).unwrap()
+    );
+}
+
 #[test]
 fn wall_time_checkpoints_are_written_between_snapshot_intervals() {
     // Snapshot interval (0.02 s) longer than the part of the run watched:

@@ -1698,8 +1698,15 @@ impl ShearRun {
         let mut output_s = 0.0;
         let mut stopped = "duration reached".to_string();
         let mut last_check: Option<Check> = None;
-        if let Some(c) = self.opts.until_steady {
-            // A resumed run may be steady already.
+        // A resumed run may be steady already: checked where it stands only
+        // on the snapshot grid, where the run uninterrupted checks too (a
+        // checkpoint between two intervals is where a kill left it, and
+        // stopping there would make the result depend on when that was).
+        if let Some(c) = self
+            .opts
+            .until_steady
+            .filter(|_| self.sim.step_count().is_multiple_of(snap_every))
+        {
             if let Some(k) = self.check(&c) {
                 if k.precise {
                     stopped = "steady and precise".into();
