@@ -330,34 +330,28 @@ fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
         assert!(err.contains(&format!("field `{field}`")), "{args:?}: {err}");
         assert!(!out.exists(), "{args:?}: work started");
     }
-    let o = wetcell(&[
-        "campaign",
-        "--profile",
-        "smoke",
-        "--store",
-        store.to_str().unwrap(),
-        "--max-duration",
-        "1e300",
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("steps: expected at most 1e10"), "{err}");
-    for turn in ["-1", "nan", "inf"] {
+    // A campaign's flags, each with the message it is refused with
+    // (compared in lower case: NaN prints so).
+    for (flag, expected) in [
+        (
+            "--max-duration=1e300",
+            "steps: expected at most 1e10".to_string(),
+        ),
+        ("--turn=-1", "--turn -1: expected seconds of shear".into()),
+        ("--turn=nan", "--turn nan: expected seconds of shear".into()),
+        ("--turn=inf", "--turn inf: expected seconds of shear".into()),
+    ] {
         let o = wetcell(&[
             "campaign",
             "--profile",
             "smoke",
             "--store",
             store.to_str().unwrap(),
-            &format!("--turn={turn}"),
+            flag,
         ]);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "--turn {turn}: {err}");
-        assert!(
-            err.to_lowercase()
-                .contains(&format!("--turn {turn}: expected seconds of shear")),
-            "{err}"
-        );
+        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
+        assert!(err.to_lowercase().contains(&expected), "{flag}: {err}");
     }
     // Nothing prepared.
     let states = store.join("states");

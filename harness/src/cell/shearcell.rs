@@ -1657,10 +1657,7 @@ impl ShearRun {
         stop_at_step: Option<u64>,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<ShearSummary> {
-        match self.run_turn(stop_at_step, None, progress)? {
-            Turn::Ended(s) => Ok(*s),
-            Turn::Paused { .. } => unreachable!("a run without a turn runs to its end"),
-        }
+        Ok(self.run_turn(stop_at_step, None, progress)?.ended())
     }
 
     /// [`ShearRun::run`] for one turn of about `turn_s` seconds of shear
@@ -2016,6 +2013,16 @@ pub enum Turn {
         /// Simulated time of the checkpoint, s.
         at_s: f64,
     },
+}
+
+impl Turn {
+    /// The summary of a run given no turn, which runs to its end.
+    pub fn ended(self) -> ShearSummary {
+        match self {
+            Turn::Ended(s) => *s,
+            Turn::Paused { .. } => unreachable!("a run without a turn runs to its end"),
+        }
+    }
 }
 
 /// Where [`ShearRun::branch_with`] starts in its parent.

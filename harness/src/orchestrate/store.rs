@@ -808,10 +808,7 @@ pub fn execute(
     executor: &str,
     progress: &mut (dyn FnMut(u64, u64) + Send),
 ) -> Result<ShearSummary> {
-    match execute_turn(store, key, threads, executor, None, progress)? {
-        Turn::Ended(s) => Ok(*s),
-        Turn::Paused { .. } => unreachable!("a run without a turn runs to its end"),
-    }
+    Ok(execute_turn(store, key, threads, executor, None, progress)?.ended())
 }
 
 /// [`execute`] for one turn of about `turn_s` seconds of shear where given:

@@ -194,10 +194,7 @@ impl Runner {
     /// this run as they are done. Returns the run's summary (also in
     /// `dir/summary.json`).
     pub fn run(self, progress: &mut (dyn FnMut(u64, u64) + Send)) -> Result<ShearSummary> {
-        match self {
-            Runner::Native(mut r) => r.run(None, progress),
-            Runner::Job(j) => j.run(progress),
-        }
+        Ok(self.run_turn(None, progress)?.ended())
     }
 
     /// Run one turn of about `turn_s` seconds of shear where given
