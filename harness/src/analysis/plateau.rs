@@ -221,6 +221,52 @@ fn nan() -> f64 {
     f64::NAN
 }
 
+impl Check {
+    /// The window length this check has (units of t).
+    pub fn window(&self) -> f64 {
+        (self.window_end - self.window_start).max(0.0)
+    }
+
+    /// Roughly how much longer (units of t) the run must go on to meet `c`
+    /// (the run's criteria now, which may be stricter than those the check
+    /// was made with): the longest of
+    /// - the window the correlation time and the fluctuation call for,
+    ///   max(min_n_eff, (s / (P |mean|))^2) tau_int, less the window there
+    ///   is;
+    /// - the growth that brings the SE used to the precision, window
+    ///   ((SE / (P |mean|))^2 - 1), with SE ~ window^(-1/2);
+    /// - the growth that brings the effective samples (from the SE used) to
+    ///   min_n_eff, window (min_n_eff / n_eff - 1).
+    ///
+    /// The first alone says 0 while the largest of the SEs is still above
+    /// the precision, and a campaign then showed "0.0 s of shear left" for
+    /// a run that went on for minutes. 0 only where the precision and the
+    /// effective samples are met (a trend can still keep the run going);
+    /// NaN fields (older records) leave their part out.
+    pub fn shear_left(&self, c: &Criteria) -> f64 {
+        let have = self.window();
+        let cv = self.std_dev / self.mean.abs();
+        let by_tau = c.min_n_eff.max((cv / c.precision).powi(2)) * self.tau_int - have;
+        let by_se = if self.rel_se > c.precision {
+            have * ((self.rel_se / c.precision).powi(2) - 1.0)
+        } else {
+            0.0
+        };
+        let by_n_eff = if self.n_eff < c.min_n_eff {
+            have * (c.min_n_eff / self.n_eff - 1.0)
+        } else {
+            0.0
+        };
+        // f64::max leaves a NaN operand out.
+        let left = by_tau.max(by_se).max(by_n_eff).max(0.0);
+        if left.is_finite() {
+            left
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// The SE of the mean of `w` from the spread of `k` equal parts' means.
 pub fn window_spread_se(w: &[f64], k: usize) -> f64 {
     if k < 2 || w.len() < k {
@@ -568,5 +614,88 @@ mod tests {
             ..Criteria::default()
         };
         assert!(check(&t, &x, &c).unwrap_err().contains("min_n_eff"));
+    }
+
+    /// Seed 6's 200 nl branch (session 19): its window (11.6 s) was longer
+    /// than the one its correlation time called for (9.8 s), but the SE
+    /// used (the window means', 3.17 %) was above the 3 % asked, so the run
+    /// went on while the campaign said "0.0 s of shear left".
+    #[test]
+    fn a_run_short_of_its_precision_is_not_reported_at_its_window() {
+        let k: Check = serde_json::from_str(
+            r#"{"steady": true, "precise": false, "reasons": [],
+                "window_start": 11.404726385687935, "window_end": 22.999364954836057,
+                "n_samples": 1161, "mean": 0.1420005518156533, "std_dev": 0.03221546454479,
+                "se": 0.004504167253781587, "se_block": 0.004148729771942516,
+                "se_tau": 0.00392220134194048, "rel_se": 0.03171936444042096,
+                "n_eff": 51.15637693864307, "tau_int": 0.1720134542761295,
+                "tau_converged": true, "trend_slope": 0.0000151947, "trend_z": 0.0113,
+                "mser_at_limit": false, "block_plateau": true,
+                "needed_window": 9.837135195052111,
+                "se_windows": 0.004504167253781587, "n_windows": 8}"#,
+        )
+        .unwrap();
+        let c = Criteria {
+            precision: 0.03,
+            ..Criteria::default()
+        };
+        assert!(k.needed_window < k.window(), "the case: {k:?}");
+        // SE ~ window^(-1/2): window ((rel_se / P)^2 - 1), to rounding.
+        let want = k.window() * ((k.rel_se / 0.03).powi(2) - 1.0);
+        let left = k.shear_left(&c);
+        assert!(left > 1.0, "{left}");
+        assert!((left / want - 1.0).abs() < 1e-12, "{left} against {want}");
+        // A stricter precision than the check's asks for more.
+        let c2 = Criteria {
+            precision: 0.02,
+            ..c
+        };
+        assert!(k.shear_left(&c2) > 10.0 * left, "{}", k.shear_left(&c2));
+        // Met: nothing left. A record without the SE fields: the
+        // correlation-time part alone.
+        let c4 = Criteria {
+            precision: 0.04,
+            ..c
+        };
+        assert_eq!(k.shear_left(&c4), 0.0);
+        let old = Check {
+            rel_se: f64::NAN,
+            n_eff: f64::NAN,
+            ..k.clone()
+        };
+        let by_tau = (k.std_dev / k.mean / 0.02).powi(2).max(30.0) * k.tau_int - k.window();
+        assert!((old.shear_left(&c2) / by_tau - 1.0).abs() < 1e-12);
+        assert_eq!(old.shear_left(&c), 0.0);
+    }
+
+    /// On AR(1) series whose needed length is known (10,000 samples at
+    /// phi = 0.95 and P = 0.2 %, the test above), a third of it falls short
+    /// and its estimate of what is left brings it to the needed length
+    /// within a factor 2 (the SE of a short series scatters by about 25 %,
+    /// squared in the estimate); a series three times as long has little
+    /// or nothing left.
+    #[test]
+    fn shear_left_on_ar1_points_at_the_needed_length() {
+        let crit = Criteria {
+            precision: 0.002,
+            ..Criteria::default()
+        };
+        let need = 10_000usize;
+        for seed in 0..10 {
+            let x = ar1(3 * need, 0.95, 100.0, 1000 + seed);
+            let short = check(&times(need / 3, 0.01), &x[..need / 3], &crit).unwrap();
+            let total = short.window() + short.shear_left(&crit);
+            let want = need as f64 * 0.01;
+            assert!(
+                (total / want).ln().abs() < 2f64.ln(),
+                "seed {seed}: {total} s against {want} s"
+            );
+            let long = check(&times(3 * need, 0.01), &x, &crit).unwrap();
+            assert!(
+                long.shear_left(&crit) < 0.5 * long.window(),
+                "seed {seed}: {}",
+                long.shear_left(&crit)
+            );
+        }
     }
 }

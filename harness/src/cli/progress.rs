@@ -89,7 +89,7 @@ pub(super) fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> 
     let dt = run.case.dt;
     let mut log = LogTicker::new();
     let start = std::time::Instant::now();
-    let until = run.opts.until_steady.is_some();
+    let until = run.opts.until_steady;
     if let Some(p) = &run.opts.parent {
         println!(
             "{label}: branched from {} at t = {:.3} s (step {}, {} nl) with V_b = {} nl",
@@ -107,21 +107,20 @@ pub(super) fn shear_run(mut run: ShearRun, label: &str) -> Result<ShearSummary> 
         log.line(|| {
             let el = start.elapsed().as_secs_f64();
             let rate = (done - done0) as f64 / el.max(1e-9);
-            let steady = if until {
-                wetcell::orchestrate::campaign::latest_check(&dir)
+            let steady = match &until {
+                Some(c) => wetcell::orchestrate::campaign::latest_check(&dir)
                     .map(|r| {
                         format!(
-                            ", torque {:.4e} +- {:.1} % (needs about {:.1} s of window, has {:.1} s){}",
+                            ", torque {:.4e} +- {:.1} % over a window of {:.1} s (about {:.1} s more needed){}",
                             r.check.mean,
                             100.0 * r.check.rel_se,
-                            r.check.needed_window,
-                            r.check.window_end - r.check.window_start,
+                            r.check.window(),
+                            r.check.shear_left(c),
                             if r.check.steady { ", steady" } else { ", not steady yet" }
                         )
                     })
-                    .unwrap_or_default()
-            } else {
-                String::new()
+                    .unwrap_or_default(),
+                None => String::new(),
             };
             format!(
                 "[{el:.0} s] {label}: t = {:.3} s, step {done}/{total} of this run, {rate:.0} steps/s, at most {:.0} s left{steady}",

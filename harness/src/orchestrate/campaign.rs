@@ -334,9 +334,7 @@ fn remaining(store: &Store, key: &str, spec: &RunSpec, fallback: (f64, f64)) -> 
     }
     match latest_check(&dir) {
         Some(r) => {
-            let need = r.check.needed_window.max(0.0);
-            let have = r.check.window_end - r.check.window_start;
-            let left = (need - have).max(0.0).min(spec.duration_s - r.simulated_s);
+            let left = r.check.shear_left(c).min(spec.duration_s - r.simulated_s);
             (left.max(0.0), Some(r.wall_per_sim_s))
         }
         None => {
@@ -383,7 +381,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         pre + rest
     });
     format!(
-        "campaign `{}`: {done}/{} runs done or at their needed window, {:.1} s of shear left (estimated from each run's measured correlation time and fluctuation), ETA {}",
+        "campaign `{}`: {done}/{} runs done or at their precision, {:.1} s of shear left (estimated from each run's measured correlation time, fluctuation and standard error), ETA {}",
         plan.case.spec.name,
         all.len(),
         left.iter().sum::<f64>(),
