@@ -100,10 +100,19 @@ pub struct PairedDiff {
     pub key: String,
     /// Bridge volume, nl.
     pub volume_nl: f64,
-    /// The window paired (the branch's steady window), s.
+    /// The window paired, s: the first and the last time stamp of the
+    /// branch's steady window that the dry continuation has too.
     pub window_s: [f64; 2],
+    /// The branch's steady window, s (records before session 19: the
+    /// paired window, which was at least 90 % of it).
+    #[serde(default = "no_window")]
+    pub branch_window_s: [f64; 2],
     /// Time stamps paired.
     pub n: usize,
+    /// The branch's steady time stamps (`n` of them paired; 0 in records
+    /// before session 19).
+    #[serde(default)]
+    pub of: usize,
     /// Mean wet value over them.
     #[serde(alias = "wet_nm")]
     pub wet: f64,
@@ -153,6 +162,10 @@ pub struct PairedSlope {
     pub scaled: bool,
     /// Branches that could not be paired, with the reason.
     pub unpaired: Vec<String>,
+}
+
+fn no_window() -> [f64; 2] {
+    [f64::NAN, f64::NAN]
 }
 
 fn stamp(t: f64) -> i64 {
@@ -236,16 +249,21 @@ pub fn paired_slope(
                 .filter(|(t, _)| **t >= b.window_s[0] && **t <= b.window_s[1])
                 .map(|(t, x)| (*t, *x))
                 .collect();
-        let pairs: Vec<(i64, f64, f64)> = inside
+        // Paired over the times both have: a branch that ran on past the
+        // dry continuation's end (or started before its steady part) keeps
+        // its pairing over the common times; its later part enters the
+        // unpaired fits only. (Until session 19 a branch needed 90 % of its
+        // window covered, so seed 6's 200 nl branch, run on to 27 s past a
+        // dry continuation that had met its precision at 20 s, fell back
+        // from 47.1 +- 4.4 N paired over 11.4-20 s to 43.3 +- 8.2 N
+        // unpaired.)
+        let pairs: Vec<(i64, f64, f64, f64)> = inside
             .iter()
-            .filter_map(|(t, x)| dry.get(&stamp(*t)).map(|d| (stamp(*t), *x, *d)))
+            .filter_map(|(t, x)| dry.get(&stamp(*t)).map(|d| (stamp(*t), *t, *x, *d)))
             .collect();
-        if inside.is_empty()
-            || pairs.len() < rule.min_pairs
-            || (pairs.len() as f64) < 0.9 * inside.len() as f64
-        {
+        if pairs.len() < rule.min_pairs {
             unpaired.push(format!(
-                "{} nl [{}]: {} of its {} steady time stamps have a dry value (the dry continuation must cover the branch's window; at least {} are needed)",
+                "{} nl [{}]: {} of its {} steady time stamps have a dry value, at least {} are needed (the dry continuation must overlap the branch's steady window)",
                 b.volume_nl,
                 b.key,
                 pairs.len(),
@@ -254,9 +272,9 @@ pub fn paired_slope(
             ));
             continue;
         }
-        let wet: Vec<f64> = pairs.iter().map(|p| p.1).collect();
-        let dr: Vec<f64> = pairs.iter().map(|p| p.2).collect();
-        let d: Vec<f64> = pairs.iter().map(|p| p.1 - p.2).collect();
+        let wet: Vec<f64> = pairs.iter().map(|p| p.2).collect();
+        let dr: Vec<f64> = pairs.iter().map(|p| p.3).collect();
+        let d: Vec<f64> = pairs.iter().map(|p| p.2 - p.3).collect();
         let n = d.len();
         let (se, n_eff, block) = if rule.blocked {
             let ba = block_average(&d, PlateauRule::Lee2011)?;
@@ -273,8 +291,10 @@ pub fn paired_slope(
         diffs.push(PairedDiff {
             key: b.key.to_string(),
             volume_nl: b.volume_nl,
-            window_s: b.window_s,
+            window_s: [pairs[0].1, pairs[n - 1].1],
+            branch_window_s: b.window_s,
             n,
+            of: inside.len(),
             wet: mean(&wet),
             dry: mean(&dr),
             diff,
@@ -550,6 +570,54 @@ mod tests {
         assert!((p.diffs[0].correlation - 1.0).abs() < 1e-6);
         let none = paired_slope("r", "p", &t, &dry, &branches[1..], Pairing::torque()).unwrap_err();
         assert!(none.contains("no wet branch could be paired"), "{none}");
+    }
+
+    /// Seed 6 (session 19): its 200 nl branch ran on to 27 s, past the
+    /// dry continuation's end at 20 s, and lost its pairing (90 % of the
+    /// window had to be covered). Over the common times the exact
+    /// differences give b = 30 N to 1e-6 although the branch's later part
+    /// is far off (it is left out, not averaged in); an overlap of fewer
+    /// than 32 stamps is still refused.
+    #[test]
+    fn a_wet_branch_longer_than_its_dry_continuation_stays_paired() {
+        let n = 1000;
+        let t: Vec<f64> = (0..n).map(|i| 9.0 + 0.01 * i as f64).collect();
+        let dry: Vec<f64> = ar1(n, 0.9, 0.003, 5).iter().map(|v| 0.12 + v).collect();
+        let x = (200e-12f64).cbrt();
+        let ripple = ar1(2 * n, 0.0, 1e-9, 6);
+        let long_t: Vec<f64> = (0..2 * n).map(|i| 9.0 + 0.01 * i as f64).collect();
+        let wet: Vec<f64> = (0..2 * n)
+            .map(|i| if i < n { dry[i] + 30.0 * x } else { 1.0 } + ripple[i])
+            .collect();
+        let branches = [
+            Branch {
+                key: "long",
+                volume_nl: 200.0,
+                window_s: [8.995, 28.995],
+                t: &long_t,
+                x: &wet,
+            },
+            Branch {
+                key: "late",
+                volume_nl: 75.0,
+                window_s: [18.795, 28.995],
+                t: &long_t,
+                x: &wet,
+            },
+        ];
+        let p = paired_slope("r", "p", &t, &dry, &branches, Pairing::torque()).unwrap();
+        let d = &p.diffs[0];
+        assert!((p.slope - 30.0).abs() < 1e-6 * 30.0, "{}", p.slope);
+        assert_eq!((d.n, d.of), (n, 2 * n));
+        assert!((d.window_s[0] - 9.0).abs() < 1e-9 && (d.window_s[1] - 18.99).abs() < 1e-9);
+        assert_eq!(d.branch_window_s, [8.995, 28.995]);
+        assert_eq!(p.unpaired.len(), 1);
+        assert!(
+            p.unpaired[0].contains("75 nl [late]: 20 of its 1020")
+                && p.unpaired[0].contains("at least 32"),
+            "{:?}",
+            p.unpaired
+        );
     }
 
     #[test]

@@ -868,16 +868,21 @@ pub fn markdown(p: &Pool) -> String {
         }
     );
     if !p.paired.is_empty() {
-        let _ = write!(s, "### {n1} from paired differences: each wet branch minus the dry continuation of its packing at the same times\n\n| packing | V_b [nl] | window [s] | {y} wet [{u}] | {y} dry, same times [{u}] | difference [{u}] | SE [{u}] | n_eff | corr(wet, dry) | {n1} of this volume [{su}] |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
+        let _ = write!(s, "### {n1} from paired differences: each wet branch minus the dry continuation of its packing at the same times (the window: the branch's steady times that the dry continuation has too)\n\n| packing | V_b [nl] | window [s] | stamps paired | {y} wet [{u}] | {y} dry, same times [{u}] | difference [{u}] | SE [{u}] | n_eff | corr(wet, dry) | {n1} of this volume [{su}] |\n|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
         for q in &p.paired {
             for d in &q.diffs {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2}-{:.2} | {:.5} | {:.5} | {:+.5} | {:.5} | {:.1} | {:.2} | {:.1} |",
+                    "| {} | {} | {:.2}-{:.2} | {} | {:.5} | {:.5} | {:+.5} | {:.5} | {:.1} | {:.2} | {:.1} |",
                     q.packing,
                     d.volume_nl,
                     d.window_s[0],
                     d.window_s[1],
+                    if d.of > 0 {
+                        format!("{} of {}", d.n, d.of)
+                    } else {
+                        d.n.to_string()
+                    },
                     d.wet,
                     d.dry,
                     d.diff,
