@@ -532,6 +532,7 @@ fn until_steady_stops_when_precise_and_says_why_not_otherwise() {
             precision: 0.5,
             min_n_eff: 5.0,
             trend_z: 100.0,
+            ..Default::default()
         }),
         ..ShearOptions::default()
     };
@@ -589,6 +590,7 @@ fn a_run_in_turns_ends_with_the_bits_of_the_run_done_at_once() {
             precision,
             min_n_eff: 5.0,
             trend_z: 100.0,
+            ..Default::default()
         }),
         ..ShearOptions::default()
     };
@@ -671,6 +673,7 @@ fn a_run_resumed_between_checks_stops_where_the_uninterrupted_run_does() {
         precision: 0.05,
         min_n_eff: 5.0,
         trend_z: 100.0,
+        ..Default::default()
     };
     let opts = ShearOptions {
         volume_m3: 14e-12,

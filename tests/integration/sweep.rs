@@ -1523,6 +1523,113 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
     }
 }
 
+/// Seed 6 (session 19): its 200 nl branch ran on to 27 s while the dry
+/// continuation had stopped at its precision at 20 s, so the paired
+/// differences covered only part of the wet window. The dry continuation
+/// now runs at least to the end of its finished wet branches: reopened by
+/// the same command once a wet branch ends after it (the dry continuation
+/// first alone, then the pair), and at once where the wet branch had
+/// ended before the command (it was asked for more precision alone).
+#[test]
+fn campaign_runs_the_dry_continuation_to_the_end_of_its_wet_branches() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    let args = |vb: &str, precision: &str| {
+        let mut a = campaign_args_at(&store, precision, "0.3");
+        let at = a.iter().position(|x| x == "--vb").unwrap();
+        a[at + 1] = vb.to_string();
+        let at = a.iter().position(|x| x == "--direct").unwrap();
+        a.drain(at..at + 2);
+        a
+    };
+    // (dry key, dry end, wet end): the branches' last time stamps.
+    let ends = || {
+        let (mut dry, mut wet) = ((String::new(), f64::NAN), f64::NAN);
+        for (k, d) in run_dirs(&store) {
+            let spec = spec_json(&store, &k);
+            if spec["role"] != "branch" {
+                continue;
+            }
+            let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+            let last: f64 = csv
+                .lines()
+                .last()
+                .unwrap()
+                .split(',')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            if spec["volume_nl"] == 0.0 {
+                dry = (k, last);
+            } else {
+                wet = last;
+            }
+        }
+        (dry.0, dry.1, wet)
+    };
+    let follows = "the dry continuation goes on to the end of its wet branches";
+    let o = run(&args("0nl", "0.3"));
+    assert!(o.status.success(), "{}", text(&o));
+    let (_, dry0, _) = ends();
+    // The pair: the wet branch ends after the dry continuation, which the
+    // same command then continues.
+    let o = run(&args("0nl,200nl", "0.3"));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    let (dry_key, dry1, wet1) = ends();
+    assert!(
+        wet1 > dry0 + 0.01,
+        "the case: the wet branch ends at {wet1} s, the dry continuation at {dry0} s"
+    );
+    assert!(log.contains(follows), "{log}");
+    assert!(
+        dry1 >= wet1 - 1e-9,
+        "the dry continuation ends at {dry1} s, its wet branch at {wet1} s"
+    );
+    // The wet branch alone, more precise: it goes on past the dry.
+    let o = run(&args("200nl", "0.02"));
+    assert!(o.status.success(), "{}", text(&o));
+    let (_, dry2, wet2) = ends();
+    assert_eq!(dry2, dry1);
+    assert!(
+        wet2 > dry2 + 0.01,
+        "the case: the wet branch ends at {wet2} s, the dry continuation at {dry2} s"
+    );
+    // The pair again: the dry continuation is reopened at once, bound to
+    // the wet end.
+    let o = run(&args("0nl,200nl", "0.3"));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains(&format!(
+            "start branch native (profile laws) 0 nl r0 [{dry_key}]"
+        )),
+        "{log}"
+    );
+    let (_, dry3, wet3) = ends();
+    assert_eq!(wet3, wet2);
+    assert!(
+        dry3 >= wet3 - 1e-9,
+        "the dry continuation ends at {dry3} s, its wet branch at {wet3} s"
+    );
+    assert_eq!(
+        spec_json(&store, &dry_key)["until_steady"]["at_least"],
+        wet3
+    );
+    for r in ls(&store) {
+        assert!(r.1.contains("done"), "{r:?}");
+    }
+    // Once more: nothing left, nothing reopened.
+    let o = run(&args("0nl,200nl", "0.3"));
+    let log = text(&o);
+    assert!(
+        o.status.success() && !log.contains("start ") && !log.contains(follows),
+        "{log}"
+    );
+    assert_eq!(ends().1, dry3);
+}
+
 #[test]
 fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
     let base = tempfile::tempdir().unwrap();

@@ -117,6 +117,17 @@ pub struct Criteria {
     pub min_n_eff: f64,
     /// Largest admissible |slope| / SE(slope) over the window.
     pub trend_z: f64,
+    /// The time (units of t, s of the run's clock) the series must reach
+    /// before it counts as precise: a campaign's dry continuation runs at
+    /// least to the end of its wet branches, so that the paired
+    /// differences cover their windows (0: no such bound; not written
+    /// then, so that older goals read and compare the same).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub at_least: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for Criteria {
@@ -125,6 +136,7 @@ impl Default for Criteria {
             precision: 0.02,
             min_n_eff: 30.0,
             trend_z: 2.0,
+            at_least: 0.0,
         }
     }
 }
@@ -143,6 +155,12 @@ impl Criteria {
         }
         if !(self.trend_z.is_finite() && self.trend_z > 0.0) {
             return Err(format!("trend_z {} must be positive", self.trend_z));
+        }
+        if !(self.at_least.is_finite() && self.at_least >= 0.0) {
+            return Err(format!(
+                "at_least {} must be a time of at least 0 s",
+                self.at_least
+            ));
         }
         Ok(())
     }
@@ -236,12 +254,14 @@ impl Check {
     /// - the growth that brings the SE used to the precision, window
     ///   ((SE / (P |mean|))^2 - 1), with SE ~ window^(-1/2);
     /// - the growth that brings the effective samples (from the SE used) to
-    ///   min_n_eff, window (min_n_eff / n_eff - 1).
+    ///   min_n_eff, window (min_n_eff / n_eff - 1);
+    /// - the time to `at_least`.
     ///
     /// The first alone says 0 while the largest of the SEs is still above
     /// the precision, and a campaign then showed "0.0 s of shear left" for
-    /// a run that went on for minutes. 0 only where the precision and the
-    /// effective samples are met (a trend can still keep the run going);
+    /// a run that went on for minutes. 0 only where the precision, the
+    /// effective samples and the time are met (a trend can still keep the
+    /// run going);
     /// NaN fields (older records) leave their part out.
     pub fn shear_left(&self, c: &Criteria) -> f64 {
         let have = self.window();
@@ -257,8 +277,9 @@ impl Check {
         } else {
             0.0
         };
+        let by_time = c.at_least - self.window_end;
         // f64::max leaves a NaN operand out.
-        let left = by_tau.max(by_se).max(by_n_eff).max(0.0);
+        let left = by_tau.max(by_se).max(by_n_eff).max(by_time).max(0.0);
         if left.is_finite() {
             left
         } else {
@@ -397,6 +418,15 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
             100.0 * c.precision
         ));
     }
+    let end = t.last().copied().unwrap_or(f64::NEG_INFINITY);
+    // A float's rounding of the same step's time does not keep a run going.
+    let reached = end >= c.at_least - 1e-9 * c.at_least.max(1.0);
+    if !reached {
+        reasons.push(format!(
+            "runs at least to t = {:.3} (the end of the runs it pairs with), at {end:.3}",
+            c.at_least
+        ));
+    }
     let tau_t = tau.tau_samples * dt;
     let cv = if mean != 0.0 {
         s.std_dev / mean.abs()
@@ -409,7 +439,7 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
     let needed_window = (c.min_n_eff.max((cv / c.precision).powi(2))) * tau_t;
     Ok(Check {
         steady,
-        precise: steady && rel_se <= c.precision,
+        precise: steady && rel_se <= c.precision && reached,
         reasons,
         window_start: s.start_time,
         window_end: s.end_time,
@@ -697,5 +727,63 @@ mod tests {
                 long.shear_left(&crit)
             );
         }
+    }
+
+    /// A series bound to a time (the dry continuation to its wet
+    /// branches' end) is not precise before it, whatever its SE, says why
+    /// and counts the time in what is left; reached (to rounding), the
+    /// check is the one without the bound. The bound is not written when
+    /// 0, so older goals read and compare the same.
+    #[test]
+    fn a_series_bound_to_a_time_is_not_precise_before_it() {
+        let (t, x) = (times(3000, 0.01), ar1(3000, 0.5, 100.0, 7));
+        let c = Criteria {
+            precision: 0.01,
+            min_n_eff: 5.0,
+            ..Criteria::default()
+        };
+        let free = check(&t, &x, &c).unwrap();
+        assert!(free.precise, "{free:?}");
+        let bound = check(
+            &t,
+            &x,
+            &Criteria {
+                at_least: 40.0,
+                ..c
+            },
+        )
+        .unwrap();
+        assert!(bound.steady && !bound.precise, "{bound:?}");
+        assert!(
+            bound
+                .reasons
+                .iter()
+                .any(|r| r.contains("at least to t = 40.000")),
+            "{:?}",
+            bound.reasons
+        );
+        let left = bound.shear_left(&Criteria {
+            at_least: 40.0,
+            ..c
+        });
+        assert!((left - (40.0 - t[2999])).abs() < 1e-9, "{left}");
+        // The bound at the series' last time, as another run's series
+        // writes it (the same steps): met.
+        let end: f64 = format!("{}", t[2999]).parse().unwrap();
+        let at_end = check(&t, &x, &Criteria { at_least: end, ..c }).unwrap();
+        assert_eq!(at_end, free);
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(!json.contains("at_least"), "{json}");
+        let old: Criteria =
+            serde_json::from_str(r#"{"precision": 0.02, "min_n_eff": 30.0, "trend_z": 2.0}"#)
+                .unwrap();
+        assert_eq!(old, Criteria::default());
+        assert!(Criteria {
+            at_least: -1.0,
+            ..c
+        }
+        .validate()
+        .unwrap_err()
+        .contains("at_least"));
     }
 }

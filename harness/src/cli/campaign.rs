@@ -182,6 +182,22 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
                 &say,
             )?;
         }
+        // A wet branch that ended after the dry continuation reopens it
+        // (it runs at least to their ends, `campaign::plan`): once, since
+        // the wet branches are done by then.
+        if failures.is_empty() {
+            plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
+            if campaign::pending(&store, &plan) {
+                say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
+                failures = campaign::run_local(
+                    &store,
+                    &plan,
+                    &opts,
+                    std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
+                    &say,
+                )?;
+            }
+        }
     }
     let summary = campaign::summary(&store, &plan, cores);
     campaign::write(&out, &store, &plan, &summary, &command)?;

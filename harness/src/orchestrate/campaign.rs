@@ -157,6 +157,24 @@ fn spec_of(
     }
 }
 
+/// Whether a run of the plan is not done.
+pub fn pending(store: &Store, plan: &Plan) -> bool {
+    plan.all()
+        .iter()
+        .any(|(k, _)| !matches!(store.status(k).map(|s| s.state), Ok(RunState::Done)))
+}
+
+/// The last time stamp (s) of a finished run's torque series: None while
+/// it is not done or has no series.
+fn finished_end(store: &Store, spec: &RunSpec) -> Option<f64> {
+    let st = store.status(&spec.key()).ok()?;
+    if st.state != RunState::Done {
+        return None;
+    }
+    let ts = shearcell::read_timeseries(&store.run_dir(spec).join("timeseries.csv")).ok()?;
+    ts.t.last().copied()
+}
+
 /// Add a run to the store (`write`), or, only looking, take its stored
 /// spec (with the goal it was last given) where the store has it.
 fn enter(store: &Store, spec: RunSpec, write: bool) -> Result<(String, RunSpec)> {
@@ -285,10 +303,27 @@ pub fn plan(
         let last = vols.pop().expect("len > 2");
         vols.insert(usize::from(vols[0] == 0.0), last);
     }
+    let mut specs = Vec::new();
     for &v in &vols {
         shearcell::laws_with_volume(&case, v)?;
         let mut s = spec_of(opts, &case, &sha, v, Some(&pre_key), "branch");
         s.parent_step = pre_end;
+        specs.push(s);
+    }
+    // The dry continuation runs at least to the end of every finished wet
+    // branch, so that their paired differences cover the wet windows
+    // (seed 6's 200 nl branch ran on to 27 s, the dry stopped at 20 s).
+    let follow = specs
+        .iter()
+        .filter(|s| s.volume_nl > 0.0)
+        .filter_map(|s| finished_end(store, s))
+        .fold(0.0, f64::max);
+    for mut s in specs {
+        if s.volume_nl == 0.0 && follow > 0.0 {
+            if let Some(c) = s.until_steady.as_mut() {
+                c.at_least = follow;
+            }
+        }
         branches.push(enter(store, s, write && pre_end.is_some())?);
     }
     let mut direct = Vec::new();
