@@ -159,14 +159,10 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     ));
     say(campaign::progress_line(&store, &plan, cores));
     let mut failures = Vec::new();
+    let every = std::time::Duration::from_secs_f64(a.progress_every.max(0.1));
+    let run_rest = |plan: &campaign::Plan| campaign::run_local(&store, plan, &opts, every, &say);
     if !a.status {
-        failures = campaign::run_local(
-            &store,
-            &plan,
-            &opts,
-            std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
-            &say,
-        )?;
+        failures = run_rest(&plan)?;
         if plan.branches_wait && failures.is_empty() {
             // The pre-shear is done: the branches start from its end.
             plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
@@ -174,13 +170,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
                 "the pre-shear is done: {} branches from its end",
                 plan.branches.len()
             ));
-            failures = campaign::run_local(
-                &store,
-                &plan,
-                &opts,
-                std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
-                &say,
-            )?;
+            failures = run_rest(&plan)?;
         }
         // A wet branch that ended after the dry continuation reopens it
         // (it runs at least to their ends, `campaign::plan`): once, since
@@ -189,13 +179,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
             if campaign::pending(&store, &plan) {
                 say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
-                failures = campaign::run_local(
-                    &store,
-                    &plan,
-                    &opts,
-                    std::time::Duration::from_secs_f64(a.progress_every.max(0.1)),
-                    &say,
-                )?;
+                failures = run_rest(&plan)?;
             }
         }
     }
