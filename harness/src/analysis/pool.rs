@@ -256,6 +256,11 @@ pub struct Pool {
     pub dof_rule: String,
     /// T0, b, b'.
     pub coefficients: Vec<Coefficient>,
+    /// The slope as the packings' random-effects mean ([`RandomEffects`])
+    /// compared with the paper too: how much the verdict depends on the
+    /// packings' weights (the verdicts' own b is `coefficients[1]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope_random_effects: Option<Coefficient>,
     /// Core hours of the steady samples.
     pub core_h: f64,
     /// Core hours for the slope to +-10 % (90 % interval) of the paper's.
@@ -485,6 +490,80 @@ pub struct Slopes {
     pub chi2_per_dof: f64,
     /// Whether the SE was scaled.
     pub scaled: bool,
+    /// Cochran's Q of the packings' slopes about the combined one (k - 1
+    /// dof; chi^2 above).
+    #[serde(default)]
+    pub q: f64,
+    /// The packings' random-effects mean, with two or more packings: the
+    /// verdicts' sensitivity to how the packings are weighted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomEffects>,
+}
+
+/// A random-effects mean of k independent estimates y_i +- s_i whose spread
+/// exceeds their errors: each is the population's mean plus a packing's own
+/// offset of variance tau^2 (R. DerSimonian and N. Laird, Controlled
+/// Clinical Trials 7, 177-188 (1986): tau^2 = max(0, (Q - (k - 1)) /
+/// (sum w - sum w^2 / sum w)), w_i = s_i^-2, Q = sum w_i (y_i - y_w)^2).
+/// The mean weights by u_i = 1 / (s_i^2 + tau^2), so that with tau > 0 the
+/// packings count more equally than by 1/s_i^2. Its SE is the larger of
+/// the DerSimonian-Laird one, (sum u)^(-1/2), and the Hartung-Knapp one,
+/// (sum u_i (y_i - y_u)^2 / ((k - 1) sum u))^(1/2), on k - 1 dof: the
+/// modified Hartung-Knapp-Sidik-Jonkman rule recommended for few studies
+/// (C. Roever, G. Knapp and T. Friede, BMC Medical Research Methodology
+/// 15, 99 (2015)).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RandomEffects {
+    /// The spread between packings beyond their errors, tau.
+    pub tau: f64,
+    /// The random-effects mean.
+    pub slope: f64,
+    /// Its SE.
+    pub se: f64,
+    /// Its degrees of freedom, k - 1.
+    pub dof: f64,
+    /// Which SE was the larger: `DerSimonian-Laird` or `Hartung-Knapp`.
+    pub se_rule: String,
+}
+
+/// [`RandomEffects`] of `(y_i, s_i)`; `None` for fewer than two.
+pub fn random_effects(est: &[(f64, f64)]) -> Option<RandomEffects> {
+    let k = est.len();
+    if k < 2 {
+        return None;
+    }
+    let w: Vec<f64> = est.iter().map(|e| e.1.powi(-2)).collect();
+    let sw: f64 = w.iter().sum();
+    let yw = est.iter().zip(&w).map(|(e, w)| w * e.0).sum::<f64>() / sw;
+    let q: f64 = est
+        .iter()
+        .zip(&w)
+        .map(|(e, w)| w * (e.0 - yw).powi(2))
+        .sum();
+    let c = sw - w.iter().map(|w| w * w).sum::<f64>() / sw;
+    let tau2 = ((q - (k - 1) as f64) / c).max(0.0);
+    let u: Vec<f64> = est.iter().map(|e| (e.1 * e.1 + tau2).recip()).collect();
+    let su: f64 = u.iter().sum();
+    let y = est.iter().zip(&u).map(|(e, u)| u * e.0).sum::<f64>() / su;
+    let var_dl = su.recip();
+    let var_hk = est
+        .iter()
+        .zip(&u)
+        .map(|(e, u)| u * (e.0 - y).powi(2))
+        .sum::<f64>()
+        / ((k - 1) as f64 * su);
+    Some(RandomEffects {
+        tau: tau2.sqrt(),
+        slope: y,
+        se: var_dl.max(var_hk).sqrt(),
+        dof: (k - 1) as f64,
+        se_rule: if var_hk > var_dl {
+            "Hartung-Knapp"
+        } else {
+            "DerSimonian-Laird"
+        }
+        .into(),
+    })
 }
 
 /// The packings' slopes: the paired one where a packing has it, else its
@@ -559,6 +638,7 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
             .collect();
         satterthwaite(&parts)
     };
+    let random = random_effects(&out.iter().map(|p| (p.slope, p.se)).collect::<Vec<_>>());
     Ok(Slopes {
         packings: out,
         slope: b,
@@ -566,6 +646,8 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
         dof,
         chi2_per_dof,
         scaled,
+        q: chi2,
+        random,
     })
 }
 
@@ -647,6 +729,8 @@ pub fn pool(
             dof: pf.dof as f64,
             chi2_per_dof: pf.chi2_per_dof,
             scaled: true,
+            q: f64::NAN,
+            random: None,
         }
     } else {
         slopes(&steady, paired)?
@@ -733,8 +817,24 @@ pub fn pool(
             comparison: c,
         });
     }
+    let slope_random_effects = match &sl.random {
+        Some(r) => {
+            let c = verdict::compare_to_published(r.slope, r.se, r.dof, b.value, b.margin)?;
+            Some(Coefficient {
+                name: format!("{n1}, random effects"),
+                unit: su.to_string(),
+                estimate: r.slope,
+                se: r.se,
+                dof: r.dof,
+                decide_core_h: c.grow_factor.map(|g| g * core_h),
+                comparison: c,
+            })
+        }
+        None => None,
+    };
     let hb = coefficients[1].comparison.half_width;
     Ok(Pool {
+        slope_random_effects,
         quantity: quantity.clone(),
         samples: samples.to_vec(),
         pooled,
@@ -954,9 +1054,26 @@ pub fn markdown(p: &Pool) -> String {
                 String::new()
             }
         );
+        if let Some(r) = &p.slope.random {
+            let _ = write!(
+                s,
+                "Random-effects mean (DerSimonian-Laird, Q = {:.2} on {} dof, tau = {:.2} {su}; \
+                 the larger of its SE and the Hartung-Knapp one, here the {}): \
+                 {n1} = {:.2} +- {:.2} {su} on {:.0} dof. The verdicts take the inverse-variance \
+                 mean above; the row `{n1}, random effects` below shows the verdict with the \
+                 packings weighted more equally.\n\n",
+                p.slope.q,
+                p.slope.packings.len() - 1,
+                r.tau,
+                r.se_rule,
+                r.slope,
+                r.se,
+                r.dof
+            );
+        }
     }
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
-    for c in &p.coefficients {
+    for c in p.coefficients.iter().chain(&p.slope_random_effects) {
         let v = &c.comparison;
         let _ = writeln!(
             s,
@@ -1079,6 +1196,48 @@ mod tests {
         );
         let x = (200e-12f64).cbrt();
         assert!((p.coefficients[1].se - 0.004 * 1.5f64.sqrt() / x).abs() < 1e-9);
+    }
+
+    #[test]
+    fn random_effects_of_equal_errors_is_the_plain_mean_with_the_sample_se() {
+        // Equal SEs s = 2: every weight is equal, so the mean is the plain
+        // mean 39. Q = sum (y - 39)^2 / s^2 = 212 / 4 = 53, c = sum w -
+        // sum w^2 / sum w = 0.75, tau^2 = (53 - 3) / 0.75 = 66.67, and s^2 +
+        // tau^2 = 212 / 3: both SEs are the sample SE of the mean,
+        // sqrt(212 / 3 / 4) = 4.203, on k - 1 = 3 dof. Exact up to rounding.
+        let r = random_effects(&[(30.0, 2.0), (40.0, 2.0), (50.0, 2.0), (36.0, 2.0)]).unwrap();
+        assert!((r.slope - 39.0).abs() < 1e-12, "{}", r.slope);
+        assert!((r.se - (212.0f64 / 12.0).sqrt()).abs() < 1e-12, "{}", r.se);
+        assert!((r.tau - (50.0f64 / 0.75).sqrt()).abs() < 1e-12, "{}", r.tau);
+        assert_eq!(r.dof, 3.0);
+        assert!(random_effects(&[(30.0, 2.0)]).is_none());
+    }
+
+    #[test]
+    fn random_effects_without_excess_spread_is_the_inverse_variance_mean() {
+        // 10 +- 1 and 11 +- 2: weights 1 and 0.25, mean 10.2, Q = 0.04 +
+        // 0.16 = 0.2 < k - 1 = 1, so tau = 0 and the mean is the
+        // inverse-variance one, SE (sum w)^(-1/2) = sqrt(0.8) (the
+        // Hartung-Knapp one, sqrt(0.2 / 1.25) = 0.4, is smaller).
+        let r = random_effects(&[(10.0, 1.0), (11.0, 2.0)]).unwrap();
+        assert_eq!(r.tau, 0.0);
+        assert!((r.slope - 10.2).abs() < 1e-12, "{}", r.slope);
+        assert!((r.se - 0.8f64.sqrt()).abs() < 1e-12, "{}", r.se);
+        assert_eq!(r.se_rule, "DerSimonian-Laird");
+    }
+
+    #[test]
+    fn random_effects_weight_a_precise_outlier_less() {
+        // One packing at 40 +- 1 against three at 18-22 +- 5: by 1/SE^2 the
+        // precise one dominates (37.86); with tau^2 = 180 from their spread
+        // (Q = 43.2 on 3 dof) the weights are near equal and the mean
+        // (25.48) comes close to the plain mean 25. Its SE, the
+        // DerSimonian-Laird sqrt(49.68) = 7.05, is wider than the
+        // inverse-variance one (0.98) by the spread it now counts.
+        let r = random_effects(&[(40.0, 1.0), (20.0, 5.0), (22.0, 5.0), (18.0, 5.0)]).unwrap();
+        assert!((r.slope - 25.4806).abs() < 1e-3, "{}", r.slope);
+        assert!((r.se - 49.6763f64.sqrt()).abs() < 1e-3, "{}", r.se);
+        assert!((r.tau - 180.282f64.sqrt()).abs() < 1e-3, "{}", r.tau);
     }
 
     #[test]
@@ -1209,6 +1368,14 @@ mod tests {
         assert!((sl.se - (chi2 / (1.0 + wb)).sqrt()).abs() < 1e-9);
         assert_eq!(sl.dof, 1.0);
         assert_eq!(p.coefficients[1].estimate, sl.slope);
+        // The random-effects row: the same two slopes, weighted by
+        // 1/(SE^2 + tau^2), compared with the paper's b on k - 1 = 1 dof.
+        let re = random_effects(&[(25.0, 1.0), (35.0, se_b)]).unwrap();
+        let row = p.slope_random_effects.as_ref().unwrap();
+        assert_eq!((row.name.as_str(), row.dof), ("b, random effects", 1.0));
+        assert!((row.estimate - re.slope).abs() < 1e-9 * re.slope);
+        assert!(re.tau > 0.0 && re.slope > want, "{re:?}");
+        assert!(pool_markdown_has(&p, "| b, random effects [N] |"));
         assert!(pool_markdown_has(
             &p,
             "| A | r | paired | 25.00 | 1.00 | 20.0 |"
