@@ -229,6 +229,12 @@ pub struct Coefficient {
     pub comparison: PublishedComparison,
     /// Core hours to decide it (inconclusive), at today's cost.
     pub decide_core_h: Option<f64>,
+    /// For a random-effects slope: the packings it takes to decide if the
+    /// estimate stays ([`RandomEffects::packings_to_decide`]); then
+    /// `decide_core_h` is the new packings' cost at the mean core hours
+    /// of a packing here.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packings_to_decide: Option<usize>,
 }
 
 /// The pooled campaigns.
@@ -524,6 +530,30 @@ pub struct RandomEffects {
     pub dof: f64,
     /// Which SE was the larger: `DerSimonian-Laird` or `Hartung-Knapp`.
     pub se_rule: String,
+    /// A packing's variance about the population's mean, tau^2 included:
+    /// k / sum u (the harmonic mean of s_i^2 + tau^2).
+    pub variance_per_packing: f64,
+}
+
+impl RandomEffects {
+    /// The packings it takes to decide against `target` if the estimate
+    /// and a packing's variance stay: the smallest k' >= k whose SE,
+    /// sqrt(variance_per_packing / k') on k' - 1 dof, gives "agrees" or
+    /// "differs" ([`verdict::compare_to_published`]). `None`: not within
+    /// 10000 packings (an estimate on the margin).
+    pub fn packings_to_decide(&self, target: Target) -> Option<usize> {
+        let k = self.dof as usize + 1;
+        (k..=10_000).find(|&n| {
+            verdict::compare_to_published(
+                self.slope,
+                (self.variance_per_packing / n as f64).sqrt(),
+                (n - 1) as f64,
+                target.value,
+                target.margin,
+            )
+            .is_ok_and(|c| c.verdict != verdict::Verdict::Inconclusive)
+        })
+    }
 }
 
 /// [`RandomEffects`] of `(y_i, s_i)`; `None` for fewer than two.
@@ -563,6 +593,7 @@ pub fn random_effects(est: &[(f64, f64)]) -> Option<RandomEffects> {
             "DerSimonian-Laird"
         }
         .into(),
+        variance_per_packing: k as f64 / su,
     })
 }
 
@@ -815,19 +846,34 @@ pub fn pool(
             dof,
             decide_core_h: c.grow_factor.map(|g| g * core_h),
             comparison: c,
+            packings_to_decide: None,
         });
     }
+    // The core hours of a packing that informs the slope, on average.
+    let per_packing_h = steady
+        .iter()
+        .filter(|s| sl.packings.iter().any(|p| p.packing == s.packing_key()))
+        .map(|s| s.core_s)
+        .sum::<f64>()
+        / 3600.0
+        / sl.packings.len().max(1) as f64;
     let slope_random_effects = match &sl.random {
         Some(r) => {
             let c = verdict::compare_to_published(r.slope, r.se, r.dof, b.value, b.margin)?;
+            let k = sl.packings.len();
+            let more = c
+                .grow_factor
+                .and_then(|_| r.packings_to_decide(b))
+                .map(|n| n.max(k + 1));
             Some(Coefficient {
                 name: format!("{n1}, random effects"),
                 unit: su.to_string(),
                 estimate: r.slope,
                 se: r.se,
                 dof: r.dof,
-                decide_core_h: c.grow_factor.map(|g| g * core_h),
+                decide_core_h: more.map(|n| (n - k) as f64 * per_packing_h),
                 comparison: c,
+                packings_to_decide: more,
             })
         }
         None => None,
@@ -1061,14 +1107,27 @@ pub fn markdown(p: &Pool) -> String {
                  the larger of its SE and the Hartung-Knapp one, here the {}): \
                  {n1} = {:.2} +- {:.2} {su} on {:.0} dof. The verdicts take the inverse-variance \
                  mean above; the row `{n1}, random effects` below shows the verdict with the \
-                 packings weighted more equally.\n\n",
+                 packings weighted more equally{}.\n\n",
                 p.slope.q,
                 p.slope.packings.len() - 1,
                 r.tau,
                 r.se_rule,
                 r.slope,
                 r.se,
-                r.dof
+                r.dof,
+                match p.slope_random_effects.as_ref().and_then(|c| c.packings_to_decide.zip(c.decide_core_h)) {
+                    Some((n, h)) => format!(
+                        "; if its estimate and a packing's scatter about it ({:.2} {su}, tau in it) stay, \
+                         it decides with {n} packings, {} more: its `core h to decide` is theirs, \
+                         {h:.0} core hours at the {:.1} a packing took here on average \
+                         (more packings, not longer runs: the spread between packings is what \
+                         longer runs of the same packings cannot shrink)",
+                        r.variance_per_packing.sqrt(),
+                        n - p.slope.packings.len(),
+                        h / (n - p.slope.packings.len()) as f64
+                    ),
+                    None => String::new(),
+                }
             );
         }
     }
@@ -1238,6 +1297,39 @@ mod tests {
         assert!((r.slope - 25.4806).abs() < 1e-3, "{}", r.slope);
         assert!((r.se - 49.6763f64.sqrt()).abs() < 1e-3, "{}", r.se);
         assert!((r.tau - 180.282f64.sqrt()).abs() < 1e-3, "{}", r.tau);
+    }
+
+    #[test]
+    fn packings_to_decide_is_the_first_count_whose_interval_fits_the_margin() {
+        // Estimate 1.1 x the paper's, a packing's variance 0.09 (SD 0.3),
+        // margin 0.25: "agrees" needs 0.1 + t90(n - 1) 0.3 / sqrt(n) <= 0.25,
+        // sqrt(n) / t90(n - 1) >= 2: n = 12 gives 3.464 / 1.796 = 1.93, n = 13
+        // gives 3.606 / 1.782 = 2.02 (t quantiles from any table).
+        let mut r = RandomEffects {
+            tau: 0.2,
+            slope: 1.1,
+            se: 0.15,
+            dof: 3.0,
+            se_rule: "DerSimonian-Laird".into(),
+            variance_per_packing: 0.09,
+        };
+        let t = Target {
+            value: 1.0,
+            margin: 0.25,
+        };
+        assert_eq!(r.packings_to_decide(t), Some(13));
+        // Already more packings than that: their own count.
+        r.dof = 19.0;
+        assert_eq!(r.packings_to_decide(t), Some(20));
+        // "Differs" decides too: 1.6 x, 0.6 - t90 0.3 / sqrt(n) > 0.25 at
+        // n = 4 (t90(3) = 2.353: 0.6 - 0.353 = 0.247, no), n = 5 (t90(4) =
+        // 2.132: 0.6 - 0.286 = 0.314).
+        r.dof = 1.0;
+        r.slope = 1.6;
+        assert_eq!(r.packings_to_decide(t), Some(5));
+        // On the margin no count decides.
+        r.slope = 1.25;
+        assert_eq!(r.packings_to_decide(t), None);
     }
 
     #[test]
