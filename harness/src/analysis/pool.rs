@@ -271,6 +271,10 @@ pub struct Pool {
     pub core_h: f64,
     /// Core hours for the slope to +-10 % (90 % interval) of the paper's.
     pub slope_to_10_percent_core_h: f64,
+    /// The same for the random-effects slope in packings: (packings in
+    /// all, core hours of the new ones at the mean of a packing here).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope_random_effects_to_10_percent: Option<(usize, f64)>,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
 }
@@ -552,6 +556,18 @@ impl RandomEffects {
                 target.margin,
             )
             .is_ok_and(|c| c.verdict != verdict::Verdict::Inconclusive)
+        })
+    }
+
+    /// The packings it takes for a 90 % interval of +-10 % of `target`'s
+    /// value, a packing's variance held: the smallest k' >= k with
+    /// t90(k' - 1) sqrt(variance_per_packing / k') <= 0.1 |target|.
+    pub fn packings_to_10_percent(&self, target: Target) -> Option<usize> {
+        let k = self.dof as usize + 1;
+        (k.max(2)..=10_000).find(|&n| {
+            fit::student_t_quantile(0.95, (n - 1) as f64).is_ok_and(|t| {
+                t * (self.variance_per_packing / n as f64).sqrt() <= 0.1 * target.value.abs()
+            })
         })
     }
 }
@@ -879,6 +895,11 @@ pub fn pool(
         None => None,
     };
     let hb = coefficients[1].comparison.half_width;
+    let slope_random_effects_to_10_percent = sl.random.as_ref().and_then(|r| {
+        let k = sl.packings.len();
+        r.packings_to_10_percent(b)
+            .map(|n| (n, n.saturating_sub(k) as f64 * per_packing_h))
+    });
     Ok(Pool {
         slope_random_effects,
         quantity: quantity.clone(),
@@ -892,6 +913,7 @@ pub fn pool(
         coefficients,
         core_h,
         slope_to_10_percent_core_h: (hb / 0.10).powi(2) * core_h,
+        slope_random_effects_to_10_percent,
         rupture_factor,
     })
 }
@@ -1150,8 +1172,17 @@ pub fn markdown(p: &Pool) -> String {
          threads where its campaign measured it, else its wall time, which counts the waits \
          for cores shared with other work too). \
          {n1} to +-10 % (a 90 % interval of +-10 % of the paper's {n1}) would take \
-         about {:.0} core hours of the same runs in all.\n",
-        p.core_h, p.slope_to_10_percent_core_h
+         about {:.0} core hours of the same runs in all{}.\n",
+        p.core_h,
+        p.slope_to_10_percent_core_h,
+        match p.slope_random_effects_to_10_percent {
+            Some((n, h)) => format!(
+                "; the random-effects {n1}, with a packing's scatter as it is, {n} packings \
+                 ({} more, about {h:.0} core hours)",
+                n.saturating_sub(p.slope.packings.len())
+            ),
+            None => String::new(),
+        }
     );
     s
 }
@@ -1330,6 +1361,12 @@ mod tests {
         // On the margin no count decides.
         r.slope = 1.25;
         assert_eq!(r.packings_to_decide(t), None);
+        // +-10 %: t90(n - 1) 0.3 / sqrt(n) <= 0.1, sqrt(n) / t90(n - 1) >= 3:
+        // n = 27 gives 5.196 / 1.706 = 3.046, n = 26 gives 5.099 / 1.708 =
+        // 2.985, whatever the estimate.
+        assert_eq!(r.packings_to_10_percent(t), Some(27));
+        r.dof = 40.0;
+        assert_eq!(r.packings_to_10_percent(t), Some(41));
     }
 
     #[test]
