@@ -1183,6 +1183,53 @@ fn campaign_without_report(dir: &std::path::Path) -> tempfile::TempDir {
 /// campaign without a report says so, and a pool without cohesion leaves
 /// no earlier pool_cohesion.json behind.
 #[test]
+fn pool_of_two_packings_lists_the_random_effects_slopes_with_every_coefficient() {
+    // Seeds 4 and 6 as committed: two packings, each with its paired slope
+    // (b) and its report (a). The random-effects rows are the packings'
+    // slopes combined by `random_effects` and stand in the table of every
+    // coefficient beside the inverse-variance ones.
+    let out = tempfile::tempdir().unwrap();
+    let dir = crate::root().join("reports/paper-verdict");
+    let mut a: Vec<String> = vec!["pool".into()];
+    for s in ["seed4", "seed6"] {
+        a.push("--campaign".into());
+        a.push(format!(
+            "{s}={}",
+            dir.join(s).join("campaign.json").display()
+        ));
+    }
+    a.extend(["--out".into(), out.path().display().to_string()]);
+    let o = run(&a);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    let md = std::fs::read_to_string(out.path().join("pool.md")).unwrap();
+    let every = &md[md
+        .find("# Every coefficient")
+        .expect("the table of every coefficient")..];
+    for (file, row) in [("pool.json", "b"), ("pool_cohesion.json", "a")] {
+        let p: wetcell::analysis::pool::Pool =
+            wetcell::json::from_str(&std::fs::read_to_string(out.path().join(file)).unwrap())
+                .unwrap();
+        assert_eq!(p.slope.packings.len(), 2, "{file}");
+        let want = wetcell::analysis::pool::random_effects(
+            &p.slope
+                .packings
+                .iter()
+                .map(|q| (q.slope, q.se))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let re = p.slope_random_effects.as_ref().expect(file);
+        assert_eq!((re.estimate, re.se, re.dof), (want.slope, want.se, 1.0));
+        let line = format!(
+            "| {row}, random effects [{}] | {:.5} |",
+            re.unit, re.estimate
+        );
+        assert!(every.contains(&line), "{line} not in\n{every}");
+    }
+}
+
+#[test]
 fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
     let out = tempfile::tempdir().unwrap();
     let base = crate::root().join("reports/paper-settings/base");

@@ -1636,7 +1636,11 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let rows = p
         .coefficients
         .iter()
-        .chain(pc.iter().flat_map(|pc| pc.coefficients.iter()))
+        .chain(&p.slope_random_effects)
+        .chain(
+            pc.iter()
+                .flat_map(|pc| pc.coefficients.iter().chain(&pc.slope_random_effects)),
+        )
         .map(|c| (format!("{} [{}]", c.name, c.unit), &c.comparison))
         .chain(pcs.iter().flat_map(|q| {
             q.coefficients
