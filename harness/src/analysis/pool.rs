@@ -29,7 +29,9 @@
 //!   times, which cancels the packing's slow rearrangements that both
 //!   follow from the branch point), else the line through its own dry and
 //!   wet means. The packings' slopes are independent and combine by
-//!   inverse-variance weights.
+//!   inverse-variance weights. Their random-effects mean ([`RandomEffects`])
+//!   is compared with the paper beside it (`b, random effects`), with the
+//!   packings it would take to decide.
 //! - The line with one intercept for every sample ([`fit::wls_line`],
 //!   `Auto`) is kept beside them as a cross-check (the pool's `fit`).
 //!   b' = b / (1 + theta/2) (eq. 4: S_c = (1 + theta/2) V_b^(1/3)).
