@@ -1677,6 +1677,87 @@ fn campaign_runs_the_dry_continuation_to_the_end_of_its_wet_branches() {
     assert_eq!(ends().1, dry3);
 }
 
+/// Seed 8 (session 20): its 200 nl branch was precise at 10 s, its dry
+/// continuation, noisier, needed some 30 s more for its own precision, and
+/// the pairs covered only the wet window. The wet branches now run at
+/// least to the end of their finished dry continuation too.
+#[test]
+fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    let args = |vb: &str, precision: &str| {
+        let mut a = campaign_args_at(&store, precision, "0.3");
+        let at = a.iter().position(|x| x == "--vb").unwrap();
+        a[at + 1] = vb.to_string();
+        let at = a.iter().position(|x| x == "--direct").unwrap();
+        a.drain(at..at + 2);
+        a
+    };
+    // The branches' last time stamps: (wet key, dry end, wet end).
+    let ends = || {
+        let (mut dry, mut wet) = (f64::NAN, (String::new(), f64::NAN));
+        for (k, d) in run_dirs(&store) {
+            let spec = spec_json(&store, &k);
+            if spec["role"] != "branch" {
+                continue;
+            }
+            let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+            let last: f64 = csv
+                .lines()
+                .last()
+                .unwrap()
+                .split(',')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            if spec["volume_nl"] == 0.0 {
+                dry = last;
+            } else {
+                wet = (k, last);
+            }
+        }
+        (wet.0, dry, wet.1)
+    };
+    // The wet branch alone at a loose precision, the dry one alone at a
+    // tight one: the dry continuation ends later.
+    for (vb, p) in [("200nl", "0.3"), ("0nl", "0.02")] {
+        let o = run(&args(vb, p));
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let (wet_key, dry0, wet0) = ends();
+    assert!(
+        dry0 > wet0 + 0.01,
+        "the case: the dry continuation ends at {dry0} s, the wet branch at {wet0} s"
+    );
+    // The pair: the wet branch is reopened at once and goes on to the dry
+    // end; the dry one keeps its end.
+    let o = run(&args("0nl,200nl", "0.3"));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains(&format!(
+            "start branch native (profile laws) 200 nl r0 [{wet_key}]"
+        )),
+        "{log}"
+    );
+    let (_, dry1, wet1) = ends();
+    assert_eq!(dry1, dry0);
+    assert!(
+        wet1 >= dry1 - 1e-9,
+        "the wet branch ends at {wet1} s, its dry continuation at {dry1} s"
+    );
+    assert_eq!(
+        spec_json(&store, &wet_key)["until_steady"]["at_least"],
+        dry1
+    );
+    // Once more: the ends meet, nothing reopened.
+    let o = run(&args("0nl,200nl", "0.3"));
+    let log = text(&o);
+    assert!(o.status.success() && !log.contains("start "), "{log}");
+    assert_eq!(ends().2, wet1);
+}
+
 #[test]
 fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
     let base = tempfile::tempdir().unwrap();

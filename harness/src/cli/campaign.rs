@@ -172,15 +172,27 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             ));
             failures = run_rest(&plan)?;
         }
-        // A wet branch that ended after the dry continuation reopens it
-        // (it runs at least to their ends, `campaign::plan`): once, since
-        // the wet branches are done by then.
-        if failures.is_empty() {
-            plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
-            if campaign::pending(&store, &plan) {
-                say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
-                failures = run_rest(&plan)?;
+        // A wet branch that ended after the dry continuation reopens it,
+        // and a dry continuation that ended after its wet branches reopens
+        // them (each runs at least to the others' ends, `campaign::plan`).
+        // They stop on one snapshot grid, so two rounds meet; a few more
+        // are allowed.
+        for _ in 0..4 {
+            if !failures.is_empty() {
+                break;
             }
+            plan = campaign::plan(&store, &opts, true, &mut |s| say(s))?;
+            let reopened = campaign::pending_branches(&store, &plan);
+            if reopened.is_empty() {
+                break;
+            }
+            if reopened.iter().any(|(_, s)| s.volume_nl == 0.0) {
+                say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
+            }
+            if reopened.iter().any(|(_, s)| s.volume_nl > 0.0) {
+                say("the wet branches go on to the end of their dry continuation (its shear pairs with theirs)".into());
+            }
+            failures = run_rest(&plan)?;
         }
     }
     let summary = campaign::summary(&store, &plan, cores);

@@ -157,11 +157,14 @@ fn spec_of(
     }
 }
 
-/// Whether a run of the plan is not done.
-pub fn pending(store: &Store, plan: &Plan) -> bool {
-    plan.all()
+/// The plan's branches that are not done (after a plan that reopened
+/// some: [`plan`] binds the dry continuation and the wet branches to each
+/// other's ends).
+pub fn pending_branches<'a>(store: &Store, plan: &'a Plan) -> Vec<&'a (String, RunSpec)> {
+    plan.branches
         .iter()
-        .any(|(k, _)| !matches!(store.status(k).map(|s| s.state), Ok(RunState::Done)))
+        .filter(|(k, _)| !matches!(store.status(k).map(|s| s.state), Ok(RunState::Done)))
+        .collect()
 }
 
 /// The last time stamp (s) of a finished run's torque series: None while
@@ -312,14 +315,30 @@ pub fn plan(
     }
     // The dry continuation runs at least to the end of every finished wet
     // branch, so that their paired differences cover the wet windows
-    // (seed 6's 200 nl branch ran on to 27 s, the dry stopped at 20 s).
-    let follow = specs
-        .iter()
-        .filter(|s| s.volume_nl > 0.0)
-        .filter_map(|s| finished_end(store, s))
-        .fold(0.0, f64::max);
+    // (seed 6's 200 nl branch ran on to 27 s, the dry stopped at 20 s);
+    // and the wet branches run at least to the end of the finished dry
+    // continuation, so that the dry shear it took for its own precision
+    // pairs too (seed 8's 200 nl branch was precise at 10 s, its noisier
+    // dry continuation needed some 30 s more). Both stop on the same
+    // snapshot grid (one branch point), so the ends meet.
+    let end_of = |wet: bool| {
+        specs
+            .iter()
+            .filter(|s| (s.volume_nl > 0.0) == wet)
+            .filter_map(|s| finished_end(store, s))
+            .fold(0.0, f64::max)
+    };
+    let (wet_end, dry_end) = (end_of(true), end_of(false));
+    let paired = specs.iter().any(|s| s.volume_nl == 0.0);
     for mut s in specs {
-        if s.volume_nl == 0.0 && follow > 0.0 {
+        let follow = if s.volume_nl == 0.0 {
+            wet_end
+        } else if paired {
+            dry_end
+        } else {
+            0.0
+        };
+        if follow > 0.0 {
             if let Some(c) = s.until_steady.as_mut() {
                 c.at_least = follow;
             }
