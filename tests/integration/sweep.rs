@@ -1570,6 +1570,44 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
     }
 }
 
+/// The arguments of a campaign of the tiny cell at `vb` without direct runs.
+fn pair_args(store: &Path, vb: &str, precision: &str) -> Vec<String> {
+    let mut a = campaign_args_at(store, precision, "0.3");
+    let at = a.iter().position(|x| x == "--vb").unwrap();
+    a[at + 1] = vb.to_string();
+    let at = a.iter().position(|x| x == "--direct").unwrap();
+    a.drain(at..at + 2);
+    a
+}
+
+/// The branches' keys and last time stamps: ((dry key, dry end), (wet
+/// key, wet end)), NaN for a branch not in the store.
+fn branch_ends(store: &Path) -> ((String, f64), (String, f64)) {
+    let (mut dry, mut wet) = ((String::new(), f64::NAN), (String::new(), f64::NAN));
+    for (k, d) in run_dirs(store) {
+        let spec = spec_json(store, &k);
+        if spec["role"] != "branch" {
+            continue;
+        }
+        let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+        let last: f64 = csv
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        if spec["volume_nl"] == 0.0 {
+            dry = (k, last);
+        } else {
+            wet = (k, last);
+        }
+    }
+    (dry, wet)
+}
+
 /// Seed 6 (session 19): its 200 nl branch ran on to 27 s while the dry
 /// continuation had stopped at its precision at 20 s, so the paired
 /// differences covered only part of the wet window. The dry continuation
@@ -1581,39 +1619,11 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
 fn campaign_runs_the_dry_continuation_to_the_end_of_its_wet_branches() {
     let base = tempfile::tempdir().unwrap();
     let store = base.path().join("store");
-    let args = |vb: &str, precision: &str| {
-        let mut a = campaign_args_at(&store, precision, "0.3");
-        let at = a.iter().position(|x| x == "--vb").unwrap();
-        a[at + 1] = vb.to_string();
-        let at = a.iter().position(|x| x == "--direct").unwrap();
-        a.drain(at..at + 2);
-        a
-    };
+    let args = |vb: &str, precision: &str| pair_args(&store, vb, precision);
     // (dry key, dry end, wet end): the branches' last time stamps.
     let ends = || {
-        let (mut dry, mut wet) = ((String::new(), f64::NAN), f64::NAN);
-        for (k, d) in run_dirs(&store) {
-            let spec = spec_json(&store, &k);
-            if spec["role"] != "branch" {
-                continue;
-            }
-            let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
-            let last: f64 = csv
-                .lines()
-                .last()
-                .unwrap()
-                .split(',')
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap();
-            if spec["volume_nl"] == 0.0 {
-                dry = (k, last);
-            } else {
-                wet = last;
-            }
-        }
-        (dry.0, dry.1, wet)
+        let ((k, dry), (_, wet)) = branch_ends(&store);
+        (k, dry, wet)
     };
     let follows = "the dry continuation goes on to the end of its wet branches";
     let o = run(&args("0nl", "0.3"));
@@ -1685,39 +1695,11 @@ fn campaign_runs_the_dry_continuation_to_the_end_of_its_wet_branches() {
 fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
     let base = tempfile::tempdir().unwrap();
     let store = base.path().join("store");
-    let args = |vb: &str, precision: &str| {
-        let mut a = campaign_args_at(&store, precision, "0.3");
-        let at = a.iter().position(|x| x == "--vb").unwrap();
-        a[at + 1] = vb.to_string();
-        let at = a.iter().position(|x| x == "--direct").unwrap();
-        a.drain(at..at + 2);
-        a
-    };
+    let args = |vb: &str, precision: &str| pair_args(&store, vb, precision);
     // The branches' last time stamps: (wet key, dry end, wet end).
     let ends = || {
-        let (mut dry, mut wet) = (f64::NAN, (String::new(), f64::NAN));
-        for (k, d) in run_dirs(&store) {
-            let spec = spec_json(&store, &k);
-            if spec["role"] != "branch" {
-                continue;
-            }
-            let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
-            let last: f64 = csv
-                .lines()
-                .last()
-                .unwrap()
-                .split(',')
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap();
-            if spec["volume_nl"] == 0.0 {
-                dry = last;
-            } else {
-                wet = (k, last);
-            }
-        }
-        (wet.0, dry, wet.1)
+        let ((_, dry), (k, wet)) = branch_ends(&store);
+        (k, dry, wet)
     };
     // The wet branch alone at a loose precision, the dry one alone at a
     // tight one: the dry continuation ends later.
