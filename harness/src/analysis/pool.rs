@@ -502,10 +502,6 @@ pub struct Slopes {
     pub chi2_per_dof: f64,
     /// Whether the SE was scaled.
     pub scaled: bool,
-    /// Cochran's Q of the packings' slopes about the combined one (k - 1
-    /// dof; chi^2 above).
-    #[serde(default)]
-    pub q: f64,
     /// The packings' random-effects mean, with two or more packings: the
     /// verdicts' sensitivity to how the packings are weighted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -526,6 +522,9 @@ pub struct Slopes {
 /// 15, 99 (2015)).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RandomEffects {
+    /// Cochran's Q of the estimates about their inverse-variance mean
+    /// (k - 1 dof).
+    pub q: f64,
     /// The spread between packings beyond their errors, tau.
     pub tau: f64,
     /// The random-effects mean.
@@ -548,16 +547,9 @@ impl RandomEffects {
     /// "differs" ([`verdict::compare_to_published`]). `None`: not within
     /// 10000 packings (an estimate on the margin).
     pub fn packings_to_decide(&self, target: Target) -> Option<usize> {
-        let k = self.dof as usize + 1;
-        (k..=10_000).find(|&n| {
-            verdict::compare_to_published(
-                self.slope,
-                (self.variance_per_packing / n as f64).sqrt(),
-                (n - 1) as f64,
-                target.value,
-                target.margin,
-            )
-            .is_ok_and(|c| c.verdict != verdict::Verdict::Inconclusive)
+        self.first_count(|se, dof| {
+            verdict::compare_to_published(self.slope, se, dof, target.value, target.margin)
+                .is_ok_and(|c| c.verdict != verdict::Verdict::Inconclusive)
         })
     }
 
@@ -565,11 +557,20 @@ impl RandomEffects {
     /// value, a packing's variance held: the smallest k' >= k with
     /// t90(k' - 1) sqrt(variance_per_packing / k') <= 0.1 |target|.
     pub fn packings_to_10_percent(&self, target: Target) -> Option<usize> {
+        self.first_count(|se, dof| {
+            fit::student_t_quantile(0.95, dof).is_ok_and(|t| t * se <= 0.1 * target.value.abs())
+        })
+    }
+
+    /// The smallest count n from today's k to 10000 for which `enough(SE,
+    /// dof)` holds, SE = sqrt(variance_per_packing / n) on n - 1 dof.
+    fn first_count(&self, enough: impl Fn(f64, f64) -> bool) -> Option<usize> {
         let k = self.dof as usize + 1;
-        (k.max(2)..=10_000).find(|&n| {
-            fit::student_t_quantile(0.95, (n - 1) as f64).is_ok_and(|t| {
-                t * (self.variance_per_packing / n as f64).sqrt() <= 0.1 * target.value.abs()
-            })
+        (k..=10_000).find(|&n| {
+            enough(
+                (self.variance_per_packing / n as f64).sqrt(),
+                (n - 1) as f64,
+            )
         })
     }
 }
@@ -601,6 +602,7 @@ pub fn random_effects(est: &[(f64, f64)]) -> Option<RandomEffects> {
         .sum::<f64>()
         / ((k - 1) as f64 * su);
     Some(RandomEffects {
+        q,
         tau: tau2.sqrt(),
         slope: y,
         se: var_dl.max(var_hk).sqrt(),
@@ -695,7 +697,6 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
         dof,
         chi2_per_dof,
         scaled,
-        q: chi2,
         random,
     })
 }
@@ -778,7 +779,6 @@ pub fn pool(
             dof: pf.dof as f64,
             chi2_per_dof: pf.chi2_per_dof,
             scaled: true,
-            q: f64::NAN,
             random: None,
         }
     } else {
@@ -1132,7 +1132,7 @@ pub fn markdown(p: &Pool) -> String {
                  {n1} = {:.2} +- {:.2} {su} on {:.0} dof. The verdicts take the inverse-variance \
                  mean above; the row `{n1}, random effects` below shows the verdict with the \
                  packings weighted more equally{}.\n\n",
-                p.slope.q,
+                r.q,
                 p.slope.packings.len() - 1,
                 r.tau,
                 r.se_rule,
@@ -1339,6 +1339,7 @@ mod tests {
         // sqrt(n) / t90(n - 1) >= 2: n = 12 gives 3.464 / 1.796 = 1.93, n = 13
         // gives 3.606 / 1.782 = 2.02 (t quantiles from any table).
         let mut r = RandomEffects {
+            q: 4.0,
             tau: 0.2,
             slope: 1.1,
             se: 0.15,
