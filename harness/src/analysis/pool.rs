@@ -396,17 +396,11 @@ fn packing_fit(
     // weighted deviations of a packing sum to zero).
     let t0i: Vec<f64> = (0..k).map(|g| ym[g] - b * xm[g]).collect();
     let vi: Vec<f64> = (0..k).map(|g| s2 / sw[g] + xm[g] * xm[g] * var_b).collect();
-    // DerSimonian-Laird: Q = sum q_i (T0_i - mean_q)^2, q_i = 1/v_i;
-    // tau^2 = max(0, (Q - (k - 1)) / (sum q - sum q^2 / sum q)).
-    let q: Vec<f64> = vi.iter().map(|v| v.recip()).collect();
-    let sq: f64 = q.iter().sum();
-    let mq = (0..k).map(|g| q[g] * t0i[g]).sum::<f64>() / sq;
-    let cochran: f64 = (0..k).map(|g| q[g] * (t0i[g] - mq).powi(2)).sum();
-    let tau2 = if k > 1 {
-        ((cochran - (k - 1) as f64) / (sq - q.iter().map(|q| q * q).sum::<f64>() / sq)).max(0.0)
-    } else {
-        0.0
-    };
+    // DerSimonian-Laird: Cochran's Q of the intercepts and their spread
+    // tau^2 ([`random_effects`]); none with one packing.
+    let (cochran, tau2) =
+        random_effects(&(0..k).map(|g| (t0i[g], vi[g].sqrt())).collect::<Vec<_>>())
+            .map_or((0.0, 0.0), |r| (r.q, r.tau * r.tau));
     let u: Vec<f64> = vi.iter().map(|v| (v + tau2).recip()).collect();
     let su: f64 = u.iter().sum();
     let un: Vec<f64> = u.iter().map(|u| u / su).collect();
