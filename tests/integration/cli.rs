@@ -332,26 +332,41 @@ fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
     }
     // A campaign's flags, each with the message it is refused with
     // (compared in lower case: NaN prints so).
-    for (flag, expected) in [
+    let pair_vb = "--vb needs 0 nl and a wet volume";
+    for (flags, expected) in [
         (
-            "--max-duration=1e300",
-            "steps: expected at most 1e10".to_string(),
+            &["--max-duration=1e300"][..],
+            "steps: expected at most 1e10",
         ),
-        ("--turn=-1", "--turn -1: expected seconds of shear".into()),
-        ("--turn=nan", "--turn nan: expected seconds of shear".into()),
-        ("--turn=inf", "--turn inf: expected seconds of shear".into()),
+        (&["--turn=-1"], "--turn -1: expected seconds of shear"),
+        (&["--turn=nan"], "--turn nan: expected seconds of shear"),
+        (&["--turn=inf"], "--turn inf: expected seconds of shear"),
+        (
+            &["--pair-precision=1.5"],
+            "--pair-precision 1.5: expected a fraction in (0, 1)",
+        ),
+        (
+            &["--pair-precision=0"],
+            "--pair-precision 0: expected a fraction in (0, 1)",
+        ),
+        (
+            &["--pair-precision=nan"],
+            "--pair-precision nan: expected a fraction in (0, 1)",
+        ),
+        (&["--pair-precision=0.2", "--vb=200nl"], pair_vb),
+        (&["--pair-precision=0.2", "--vb=0nl"], pair_vb),
+        (
+            &["--pair-precision=0.2", "--turn=0"],
+            "--pair-precision 0.2 with --turn 0",
+        ),
     ] {
-        let o = wetcell(&[
-            "campaign",
-            "--profile",
-            "smoke",
-            "--store",
-            store.to_str().unwrap(),
-            flag,
-        ]);
+        let mut a = vec!["campaign", "--profile", "smoke", "--store"];
+        a.push(store.to_str().unwrap());
+        a.extend(flags);
+        let o = wetcell(&a);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
-        assert!(err.to_lowercase().contains(&expected), "{flag}: {err}");
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.to_lowercase().contains(expected), "{flags:?}: {err}");
     }
     // Nothing prepared.
     let states = store.join("states");

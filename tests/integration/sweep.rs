@@ -1740,6 +1740,83 @@ fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
     assert_eq!(ends().2, wet1);
 }
 
+/// Seeds 8 and 9 (session 20): the 200 nl branch was precise at 10 s,
+/// while the dry continuation went on alone towards its own 3 % for some
+/// 30 s of shear that the paired differences, which use common times only,
+/// could not use. With `--pair-precision` the two grow together in turns
+/// and stop together, where they stand, once the paired difference is
+/// precise, whatever each run's own precision; asked again, nothing runs;
+/// a tighter rule reopens both, and they end together again, later.
+#[test]
+fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    let args = |pair: &str| {
+        let mut a = pair_args(&store, "0nl,200nl", "0.02");
+        a.extend(["--pair-precision", pair, "--cores", "1"].map(String::from));
+        a
+    };
+    // The relative SE of the difference where the rule was met, from its
+    // log line: "paired rule met (P % asked): 200 nl D +- S N m (R %, ...".
+    let met = |log: &str| -> f64 {
+        let line = log
+            .lines()
+            .find(|l| l.starts_with("paired rule met"))
+            .unwrap_or_else(|| panic!("the rule was not met: {log}"));
+        let r = line.split(" N m (").nth(1).unwrap();
+        r.split(" %").next().unwrap().parse().unwrap()
+    };
+    let o = run(&args("0.5"));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    let rel = met(&log);
+    assert!(rel <= 50.0, "{log}");
+    let ((dry_key, dry), (wet_key, wet)) = branch_ends(&store);
+    assert_eq!(dry, wet, "the pair stops together");
+    assert!(
+        dry < 0.3 - 0.01,
+        "stopped at {dry} s, not at --max-duration"
+    );
+    let mut by_pair = 0;
+    for k in [&dry_key, &wet_key] {
+        assert_eq!(
+            spec_json(&store, k)["until_steady"]["paired"]["stop_at"],
+            dry
+        );
+        let dir = run_dirs(&store)
+            .into_iter()
+            .find(|(x, _)| x == k)
+            .unwrap()
+            .1;
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        let why = s["stopped"].as_str().unwrap().to_string();
+        assert!(
+            why == "steady and precise" || why == "steady, its paired differences precise",
+            "{k}: {why}"
+        );
+        by_pair += usize::from(why.contains("paired"));
+    }
+    assert!(by_pair > 0, "neither run was short of its own 2 %: no test");
+    // Asked again: nothing runs.
+    let o = run(&args("0.5"));
+    let log = text(&o);
+    assert!(o.status.success() && !log.contains("start "), "{log}");
+    assert_eq!(branch_ends(&store).0 .1, dry);
+    // A rule tighter than where it was met: both go on, and end together.
+    let tighter = rel / 200.0;
+    let o = run(&args(&tighter.to_string()));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    let ((_, dry2), (_, wet2)) = branch_ends(&store);
+    assert_eq!(dry2, wet2, "{log}");
+    assert!(dry2 > dry, "{log}");
+    if dry2 < 0.3 - 0.01 {
+        assert!(met(&log) <= 100.0 * tighter, "{log}");
+    }
+}
+
 #[test]
 fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
     let base = tempfile::tempdir().unwrap();

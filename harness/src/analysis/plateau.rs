@@ -124,6 +124,25 @@ pub struct Criteria {
     /// then, so that older goals read and compare the same).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub at_least: f64,
+    /// A campaign's paired rule (`wetcell campaign --pair-precision`): the
+    /// run goes on, precise or not, until the campaign finds every paired
+    /// difference of its packing precise and writes where the run stands as
+    /// its stop time. None (not written then): the run stops at its own
+    /// precision.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paired: Option<Paired>,
+}
+
+/// The paired rule of a campaign's branches ([`Criteria::paired`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Paired {
+    /// Required SE / |mean| of every wet volume's mean paired difference
+    /// (wet minus dry torque at the same times).
+    pub precision: f64,
+    /// The time (s of the run's clock) the run stops at, steady: where it
+    /// stood when the paired differences were found precise (None: not yet).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_at: Option<f64>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -137,6 +156,7 @@ impl Default for Criteria {
             min_n_eff: 30.0,
             trend_z: 2.0,
             at_least: 0.0,
+            paired: None,
         }
     }
 }
@@ -162,6 +182,20 @@ impl Criteria {
                 self.at_least
             ));
         }
+        if let Some(p) = &self.paired {
+            if !(p.precision.is_finite() && p.precision > 0.0 && p.precision < 1.0) {
+                return Err(format!(
+                    "pair precision {} must be a fraction in (0, 1), e.g. 0.15 for 15 %",
+                    p.precision
+                ));
+            }
+            if p.stop_at.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
+                return Err(format!(
+                    "stop_at {:?} must be a time of at least 0 s",
+                    p.stop_at
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -175,6 +209,11 @@ pub struct Check {
     pub precise: bool,
     /// Why not, one entry per failed part (empty when precise).
     pub reasons: Vec<String>,
+    /// The run may stop: precise, or, under a paired goal
+    /// ([`Criteria::paired`]), steady at its stop time whatever its own
+    /// precision (false in records before session 21).
+    #[serde(default)]
+    pub done: bool,
     /// Start of the window (units of t, s).
     #[serde(default = "nan")]
     pub window_start: f64,
@@ -437,10 +476,16 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
     // is biased high, and a run that falls short of the precision at this
     // window is simply continued (the campaign checks again).
     let needed_window = (c.min_n_eff.max((cv / c.precision).powi(2))) * tau_t;
+    let precise = steady && rel_se <= c.precision && reached;
+    let done = match c.paired {
+        None => precise,
+        Some(p) => steady && p.stop_at.is_some_and(|s| end >= s - 1e-9 * s.max(1.0)),
+    };
     Ok(Check {
         steady,
-        precise: steady && rel_se <= c.precision && reached,
+        precise,
         reasons,
+        done,
         window_start: s.start_time,
         window_end: s.end_time,
         n_samples: n,

@@ -824,9 +824,11 @@ pub struct ShearSummary {
     /// The plateau check at the end (runs until steady; also the others).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steady: Option<Check>,
-    /// Why the run stopped: `duration reached`, `steady and precise`, or,
-    /// when an until-steady run ran out of time, `not steady: ...` or
-    /// `steady, not precise: ...` with the reasons.
+    /// Why the run stopped: `duration reached`, `steady and precise`,
+    /// `steady, its paired differences precise` (a campaign's paired rule,
+    /// [`crate::analysis::plateau::Paired`]), or, when an until-steady run
+    /// ran out of time, `not steady: ...` or `steady, not precise: ...`
+    /// with the reasons.
     #[serde(default)]
     pub stopped: String,
 }
@@ -1694,6 +1696,8 @@ impl ShearRun {
         let mut last_cp = Instant::now();
         let mut output_s = 0.0;
         let mut stopped = "duration reached".to_string();
+        // Its goal is met: precise, or at the stop time of its paired rule.
+        let mut done = false;
         let mut last_check: Option<Check> = None;
         // A resumed run may be steady already: checked where it stands only
         // on the snapshot grid, where the run uninterrupted checks too (a
@@ -1705,13 +1709,14 @@ impl ShearRun {
             .filter(|_| self.sim.step_count().is_multiple_of(snap_every))
         {
             if let Some(k) = self.check(&c) {
-                if k.precise {
-                    stopped = "steady and precise".into();
+                if k.done {
+                    done = true;
+                    stopped = stop_reason(&k);
                     last_check = Some(k);
                 }
             }
         }
-        while stopped != "steady and precise" && self.sim.step_count() < turn_end {
+        while !done && self.sim.step_count() < turn_end {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
             // Snapshot steps need not lie on the output grid.
@@ -1766,8 +1771,9 @@ impl ShearRun {
                         &self.dir.join(STEADY_FILE),
                         serde_json::to_string_pretty(&rec)?.as_bytes(),
                     )?;
-                    if self.opts.until_steady.is_some() && k.precise {
-                        stopped = "steady and precise".into();
+                    if self.opts.until_steady.is_some() && k.done {
+                        done = true;
+                        stopped = stop_reason(&k);
                         if next != end {
                             // Make sure the final state is the checkpoint.
                             self.write_timeseries()?;
@@ -1784,14 +1790,14 @@ impl ShearRun {
             output_s += t_out.elapsed().as_secs_f64();
             progress(self.sim.step_count() - first, total - first);
         }
-        if stopped != "steady and precise" && self.sim.step_count() < end {
+        if !done && self.sim.step_count() < end {
             // The turn is over (its last step is on the grid: the time
             // series and the checkpoint are written).
             return Ok(Turn::Paused {
                 at_s: self.sim.time(),
             });
         }
-        if self.opts.until_steady.is_some() && stopped != "steady and precise" {
+        if self.opts.until_steady.is_some() && !done {
             stopped = match &last_check {
                 Some(k) if k.steady => {
                     format!("steady, not precise: {}", k.reasons.join("; "))
@@ -1938,6 +1944,15 @@ impl TorqueEstimate {
                 w.last().map(|p| p.0).unwrap_or(f64::NAN),
             ),
         }
+    }
+}
+
+/// Why a run whose check is done ([`Check::done`]) stopped.
+fn stop_reason(k: &Check) -> String {
+    if k.precise {
+        "steady and precise".into()
+    } else {
+        "steady, its paired differences precise".into()
     }
 }
 

@@ -27,6 +27,15 @@ pub(super) struct CampaignArgs {
     /// from (the 0 nl branch continues it until --precision).
     #[arg(long, default_value_t = wetcell::orchestrate::campaign::DEFAULT_PRE_PRECISION)]
     pre_precision: f64,
+    /// Stop the dry continuation and the wet branches together once every
+    /// wet volume's mean paired difference (its torque minus the dry
+    /// continuation's at the same times) has SE / |difference| at most
+    /// this, with at least --min-n-eff effective samples, every run steady
+    /// (0.15: 15 %): the runs then need not each reach --precision, which
+    /// the paired differences do not use. Needs 0 nl and a wet volume in
+    /// --vb, and turns (not --turn 0).
+    #[arg(long, value_name = "FRACTION")]
+    pair_precision: Option<f64>,
     /// Minimum effective number of independent torque samples.
     #[arg(long, default_value_t = 30.0)]
     min_n_eff: f64,
@@ -108,6 +117,24 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             "--turn {t}: expected seconds of shear, a positive number (0: each run to its end)"
         ),
     };
+    if let Some(p) = a.pair_precision {
+        if !(p.is_finite() && p > 0.0 && p < 1.0) {
+            anyhow::bail!(
+                "--pair-precision {p}: expected a fraction in (0, 1), e.g. 0.15 for 15 %"
+            );
+        }
+        let dry = volumes_m3.contains(&0.0);
+        if !dry || volumes_m3.iter().all(|&v| v == 0.0) {
+            anyhow::bail!(
+                "--pair-precision {p}: pairs a dry continuation with wet branches; --vb needs 0 nl and a wet volume"
+            );
+        }
+        if turn_s.is_none() {
+            anyhow::bail!(
+                "--pair-precision {p} with --turn 0: the paired rule is checked where a run's turn ends; give --turn seconds of shear, or leave it out"
+            );
+        }
+    }
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
         volumes_m3,
@@ -126,6 +153,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         turn_s,
         set,
         branch_set,
+        pair_precision: a.pair_precision,
     };
     let say = |s: String| {
         use std::io::Write;
@@ -158,6 +186,9 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         wetcell::orchestrate::store::physics_id()
     ));
     say(campaign::progress_line(&store, &plan, cores));
+    if let Some(l) = campaign::pair_status(&store, &plan, &opts) {
+        say(l);
+    }
     let mut failures = Vec::new();
     let every = std::time::Duration::from_secs_f64(a.progress_every.max(0.1));
     let run_rest = |plan: &campaign::Plan| campaign::run_local(&store, plan, &opts, every, &say);
@@ -186,10 +217,12 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             if reopened.is_empty() {
                 break;
             }
-            if reopened.iter().any(|(_, s)| s.volume_nl == 0.0) {
+            if opts.pair_precision.is_some() {
+                say("the branches go on to the stop times of their paired rule".into());
+            } else if reopened.iter().any(|(_, s)| s.volume_nl == 0.0) {
                 say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
             }
-            if reopened.iter().any(|(_, s)| s.volume_nl > 0.0) {
+            if opts.pair_precision.is_none() && reopened.iter().any(|(_, s)| s.volume_nl > 0.0) {
                 say("the wet branches go on to the end of their dry continuation (its shear pairs with theirs)".into());
             }
             failures = run_rest(&plan)?;

@@ -303,6 +303,11 @@ pub struct Order<'a> {
     /// to be compared (a campaign's dry continuation and its wet branches)
     /// grow together on fewer cores than runs. None: each runs to its end.
     pub turn_s: Option<f64>,
+    /// Called after a run pauses, before any run starts again (a
+    /// campaign's paired rule, [`crate::orchestrate::campaign::apply_pair_rule`]).
+    /// Given, every run gets turns, waiting runs or not, so that it is
+    /// called at every turn's end.
+    pub on_pause: Option<&'a dyn Fn()>,
 }
 
 /// Run the given runs with local workers within `cores`; returns the
@@ -323,6 +328,7 @@ pub fn run_local(
         after: &after,
         line: None,
         turn_s: None,
+        on_pause: None,
     };
     run_local_with(store, runs, case, cores, native_threads, every, log, order)
 }
@@ -343,6 +349,7 @@ pub fn run_local_with(
         after,
         line,
         turn_s,
+        on_pause,
     } = order;
     // 0 waiting or running, 1 done, 2 failed.
     let mut outcome = vec![0u8; runs.len()];
@@ -416,7 +423,7 @@ pub fn run_local_with(
                 // A prerequisite runs to its end: those behind it wait for
                 // all of it.
                 let needed = after.contains(&Some(k));
-                let turn = turn_s.filter(|_| waiting > 0 && !needed);
+                let turn = turn_s.filter(|_| (waiting > 0 || on_pause.is_some()) && !needed);
                 log(format!(
                     "{} {} [{key}] ({c} cores{})",
                     if turns[k] > 0 { "resume" } else { "start" },
@@ -465,6 +472,9 @@ pub fn run_local_with(
                         runs[k].1.describe(),
                         runs[k].0
                     ));
+                    if let Some(f) = on_pause {
+                        f();
+                    }
                 }
                 Ok(Msg::Finished(k, r)) => {
                     running -= 1;
