@@ -790,6 +790,7 @@ pub fn run_local(
         line: Some(&line),
         turn_s: opts.turn_s,
         on_pause: paired.then_some(&pair_rule as &dyn Fn()),
+        behind_first: paired,
     };
     sweep::run_local_with(
         store,

@@ -308,6 +308,10 @@ pub struct Order<'a> {
     /// Given, every run gets turns, waiting runs or not, so that it is
     /// called at every turn's end.
     pub on_pause: Option<&'a dyn Fn()>,
+    /// Of the runs that may start, the one with the fewest steps done
+    /// goes first (runs from one branch point, compared at common times:
+    /// the one behind catches up). False: in their order.
+    pub behind_first: bool,
 }
 
 /// Run the given runs with local workers within `cores`; returns the
@@ -329,6 +333,7 @@ pub fn run_local(
         line: None,
         turn_s: None,
         on_pause: None,
+        behind_first: false,
     };
     run_local_with(store, runs, case, cores, native_threads, every, log, order)
 }
@@ -350,6 +355,7 @@ pub fn run_local_with(
         line,
         turn_s,
         on_pause,
+        behind_first,
     } = order;
     // 0 waiting or running, 1 done, 2 failed.
     let mut outcome = vec![0u8; runs.len()];
@@ -400,10 +406,20 @@ pub fn run_local_with(
                     reason,
                 });
             }
-            while let Some(pos) = queue
-                .iter()
-                .position(|&k| after[k].is_none_or(|p| outcome[p] == 1))
-            {
+            while let Some(pos) = if behind_first {
+                // The one with the least shear done: runs compared at
+                // common times catch up with each other.
+                queue
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &k)| after[k].is_none_or(|p| outcome[p] == 1))
+                    .min_by_key(|(_, &k)| done_steps[k])
+                    .map(|(pos, _)| pos)
+            } else {
+                queue
+                    .iter()
+                    .position(|&k| after[k].is_none_or(|p| outcome[p] == 1))
+            } {
                 let k = queue[pos];
                 let c = run_cores(&runs[k].1, native_threads).min(cores.max(1));
                 if c > free && running > 0 {
