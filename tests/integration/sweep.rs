@@ -1817,6 +1817,80 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     }
 }
 
+/// Seeds 8 and 9 again: their wet branches had stopped at their own
+/// precision some 6 s of shear behind the dry continuation. Under the
+/// paired rule the branch behind takes the turns until it has caught up
+/// (the pairs grow only with the common end), and the progress line counts
+/// the shear left from the paired differences.
+#[test]
+fn campaign_pair_precision_lets_the_branch_behind_catch_up() {
+    let base = tempfile::tempdir().unwrap();
+    let store = base.path().join("store");
+    for (vb, p) in [("200nl", "0.3"), ("0nl", "0.02")] {
+        let o = run(&pair_args(&store, vb, p));
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let ((_, dry0), (_, wet0)) = branch_ends(&store);
+    assert!(dry0 > wet0 + 0.05, "the case: dry {dry0} s, wet {wet0} s");
+    let args = |pair: &str, status: bool| {
+        let mut a = pair_args(&store, "0nl,200nl", "0.02");
+        a.extend(["--pair-precision", pair, "--cores", "1"].map(String::from));
+        if status {
+            a.push("--status".into());
+        }
+        a
+    };
+    // Where the pair stands, from `--status`: a rule twice as tight.
+    let o = run(&args("0.9", true));
+    let log = text(&o);
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("paired rule"))
+        .unwrap_or_else(|| panic!("{log}"));
+    let rel: f64 = line
+        .split(" N m (")
+        .nth(1)
+        .unwrap()
+        .split(" %")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let o = run(&args(&(rel / 200.0).to_string(), false));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains("the branches' from their paired differences"),
+        "{log}"
+    );
+    // The wet branch's turns before the dry continuation's first.
+    let first_dry = log
+        .lines()
+        .position(|l| {
+            l.contains(" 0 nl r0 [") && (l.starts_with("start ") || l.starts_with("resume "))
+        })
+        .unwrap_or(usize::MAX);
+    let caught_up = log
+        .lines()
+        .take(first_dry)
+        .filter(|l| l.starts_with("pause ") && l.contains(" 200 nl r0 ["))
+        .filter_map(|l| {
+            l.split(" at ")
+                .nth(1)?
+                .split(" s:")
+                .next()?
+                .parse::<f64>()
+                .ok()
+        })
+        .fold(wet0, f64::max);
+    let (_, (_, wet1)) = branch_ends(&store);
+    assert!(wet1 > wet0 + 0.05, "the wet branch did not go on: {log}");
+    assert!(
+        caught_up >= dry0.min(wet1) - 0.025,
+        "the wet branch was at {caught_up} s when the dry one (at {dry0} s) went on: {log}"
+    );
+}
+
 #[test]
 fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch() {
     let base = tempfile::tempdir().unwrap();

@@ -831,4 +831,75 @@ mod tests {
         .unwrap_err()
         .contains("at_least"));
     }
+
+    /// A paired goal (`campaign --pair-precision`) is done only at its stop
+    /// time, steady, precise or not: not before the campaign sets it (a
+    /// precise series goes on, the pair decides), not before the series
+    /// reaches it, and then whatever the series' own SE. Without a paired
+    /// goal, done is precise; the goal is not written when absent.
+    #[test]
+    fn a_paired_goal_is_done_at_its_stop_time_whatever_its_own_precision() {
+        let (t, x) = (times(3000, 0.01), ar1(3000, 0.5, 100.0, 7));
+        let loose = Criteria {
+            precision: 0.01,
+            min_n_eff: 5.0,
+            ..Criteria::default()
+        };
+        let tight = Criteria {
+            precision: 1e-6,
+            ..loose
+        };
+        let end: f64 = format!("{}", t[2999]).parse().unwrap();
+        let paired = |c: Criteria, stop_at: Option<f64>| Criteria {
+            paired: Some(Paired {
+                precision: 0.15,
+                stop_at,
+            }),
+            ..c
+        };
+        let free = check(&t, &x, &loose).unwrap();
+        assert!(free.precise && free.done, "{free:?}");
+        assert!(!check(&t, &x, &tight).unwrap().done);
+        for (c, done) in [
+            (paired(loose, None), false),
+            (paired(loose, Some(end + 0.5)), false),
+            (paired(tight, Some(end + 0.5)), false),
+            (paired(tight, Some(end)), true),
+            (paired(tight, Some(0.5 * end)), true),
+            (paired(loose, Some(end)), true),
+        ] {
+            let k = check(&t, &x, &c).unwrap();
+            assert_eq!(k.done, done, "{c:?}: {k:?}");
+            assert!(k.steady, "{k:?}");
+            // The paired goal leaves the rest of the check as it was.
+            assert_eq!(
+                k.precise,
+                check(&t, &x, &Criteria { paired: None, ..c })
+                    .unwrap()
+                    .precise
+            );
+        }
+        // Not steady (a ramp): not done at the stop time either.
+        let ramp: Vec<f64> = x.iter().zip(&t).map(|(v, ti)| v + 20.0 * ti).collect();
+        let k = check(&t, &ramp, &paired(loose, Some(end))).unwrap();
+        assert!(!k.steady && !k.done, "{k:?}");
+        assert!(!serde_json::to_string(&loose).unwrap().contains("paired"));
+        for bad in [f64::NAN, 0.0, 1.0] {
+            let c = Criteria {
+                paired: Some(Paired {
+                    precision: bad,
+                    stop_at: None,
+                }),
+                ..loose
+            };
+            assert!(
+                c.validate().unwrap_err().contains("pair precision"),
+                "{bad}"
+            );
+        }
+        assert!(paired(loose, Some(-1.0))
+            .validate()
+            .unwrap_err()
+            .contains("stop_at"));
+    }
 }

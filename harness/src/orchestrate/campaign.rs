@@ -719,11 +719,38 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         .filter(|(cv, t)| cv.is_finite() && t.is_finite() && *t > 0.0)
         .unwrap_or((DEFAULT_CV, DEFAULT_TAU_S));
     let all = plan.all();
+    // Under the paired rule a branch runs until the pair is precise: to
+    // the common end plus the shear that takes (PairState::shear_left).
+    let pair_left: Option<Vec<f64>> = plan
+        .branches
+        .iter()
+        .find_map(|(_, s)| s.until_steady)
+        .and_then(|c| c.paired.map(|p| (p.precision, c.min_n_eff)))
+        .filter(|_| !plan.branches_wait)
+        .and_then(|(p, m)| {
+            let specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
+            let st = pair_state(store, &plan.case, &specs, p, m).ok()?;
+            // The pairs grow with the common end: each branch goes on to
+            // that end plus what the differences need.
+            let target =
+                st.shear_left(p, m) + st.ends.iter().copied().fold(f64::INFINITY, f64::min);
+            target
+                .is_finite()
+                .then(|| st.ends.iter().map(|e| (target - e).max(0.0)).collect())
+        });
+    let first_branch = 1 + plan.direct.len();
     let mut rates = Vec::new();
     let mut left = Vec::new();
     let mut done = 0;
-    for (k, s) in &all {
-        let (l, r) = remaining(store, k, s, fallback);
+    for (i, (k, s)) in all.iter().enumerate() {
+        let (mut l, r) = remaining(store, k, s, fallback);
+        let finished = matches!(store.status(k).map(|s| s.state), Ok(RunState::Done));
+        if let Some(p) = pair_left
+            .as_ref()
+            .filter(|_| !finished && i >= first_branch)
+        {
+            l = p[i - first_branch].min(s.duration_s);
+        }
         if l == 0.0 {
             done += 1;
         }
@@ -745,10 +772,15 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         pre + rest
     });
     format!(
-        "campaign `{}`: {done}/{} runs done or at their precision, {:.1} s of shear left (estimated from each run's measured correlation time, fluctuation and standard error), ETA {}",
+        "campaign `{}`: {done}/{} runs done or at their precision, {:.1} s of shear left (estimated from each run's measured correlation time, fluctuation and standard error{}), ETA {}",
         plan.case.spec.name,
         all.len(),
         left.iter().sum::<f64>(),
+        if pair_left.is_some() {
+            ", the branches' from their paired differences"
+        } else {
+            ""
+        },
         match eta {
             Some(s) => format!("{:.1} h", s / 3600.0),
             None => "unknown until a run has measured its speed".into(),
