@@ -1799,6 +1799,20 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
         by_pair += usize::from(why.contains("paired"));
     }
     assert!(by_pair > 0, "neither run was short of its own 2 %: no test");
+    // Repeatable: the same campaign in another store, bit for bit.
+    let other = base.path().join("other");
+    let mut a = args("0.5");
+    let at = a.iter().position(|x| x == "--store").unwrap();
+    a[at + 1] = other.display().to_string();
+    assert!(run(&a).status.success());
+    for (k, d) in run_dirs(&store) {
+        let mine = std::fs::read(d.join("timeseries.csv")).unwrap();
+        let (_, od) = run_dirs(&other).into_iter().find(|(x, _)| *x == k).unwrap();
+        assert!(
+            mine == std::fs::read(od.join("timeseries.csv")).unwrap(),
+            "{k}"
+        );
+    }
     // Asked again: nothing runs.
     let o = run(&args("0.5"));
     let log = text(&o);
