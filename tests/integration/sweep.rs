@@ -1183,11 +1183,11 @@ fn campaign_without_report(dir: &std::path::Path) -> tempfile::TempDir {
 /// campaign without a report says so, and a pool without cohesion leaves
 /// no earlier pool_cohesion.json behind.
 #[test]
-fn pool_of_two_packings_lists_the_random_effects_slopes_with_every_coefficient() {
+fn pool_of_two_packings_takes_the_random_effects_slopes_and_lists_the_inverse_variance_ones() {
     // Seeds 4 and 6 as committed: two packings, each with its paired slope
-    // (b) and its report (a). The random-effects rows are the packings'
-    // slopes combined by `random_effects` and stand in the table of every
-    // coefficient beside the inverse-variance ones.
+    // (b) and its report (a). The verdicts' b and a are the packings'
+    // slopes combined by `random_effects`; the inverse-variance means stand
+    // beside them in the table of every coefficient.
     let out = tempfile::tempdir().unwrap();
     let dir = crate::root().join("reports/paper-verdict");
     let mut a: Vec<String> = vec!["pool".into()];
@@ -1219,13 +1219,19 @@ fn pool_of_two_packings_lists_the_random_effects_slopes_with_every_coefficient()
                 .collect::<Vec<_>>(),
         )
         .unwrap();
-        let re = p.slope_random_effects.as_ref().expect(file);
+        // The verdicts' slope is the random-effects mean; the
+        // inverse-variance one is listed beside it.
+        let re = &p.coefficients[1];
         assert_eq!((re.estimate, re.se, re.dof), (want.slope, want.se, 1.0));
-        let line = format!(
-            "| {row}, random effects [{}] | {:.5} |",
-            re.unit, re.estimate
-        );
-        assert!(every.contains(&line), "{line} not in\n{every}");
+        let iv = p.slope_inverse_variance.as_ref().expect(file);
+        assert_eq!((iv.estimate, iv.se), (p.slope.slope, p.slope.se));
+        for (c, name) in [
+            (re, row.to_string()),
+            (iv, format!("{row}, inverse variance")),
+        ] {
+            let line = format!("| {name} [{}] | {:.5} |", c.unit, c.estimate);
+            assert!(every.contains(&line), "{line} not in\n{every}");
+        }
     }
 }
 

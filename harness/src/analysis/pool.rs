@@ -28,10 +28,24 @@
 //!   windows ([`super::paired`]: the wet minus the dry torque at the same
 //!   times, which cancels the packing's slow rearrangements that both
 //!   follow from the branch point), else the line through its own dry and
-//!   wet means. The packings' slopes are independent and combine by
-//!   inverse-variance weights. Their random-effects mean ([`RandomEffects`])
-//!   is compared with the paper beside it (`b, random effects`), with the
-//!   packings it would take to decide.
+//!   wet means. The packings' slopes are independent. The verdicts' b is
+//!   their random-effects mean ([`RandomEffects`]), with the packings it
+//!   would take to decide; their inverse-variance mean with its
+//!   Birge-scaled SE ([`Slopes`]) is compared with the paper beside it
+//!   (`b, inverse variance`), and is the verdicts' b where there is one
+//!   packing. Why the random-effects mean (decided in session 21, while
+//!   both said "inconclusive", so not by its verdict): the packings are
+//!   draws of one preparation protocol (`run.seed`), and the paper's b is
+//!   one number for that protocol, so the quantity compared is the mean
+//!   over packings, not the common value of the packings at hand; a
+//!   packing's b differs from that mean by its own physical scatter (seeds
+//!   1 to 7: tau = 4.1 N, Q = 7.3 on 5 dof), which is additive, not a
+//!   factor on the packings' SEs as the Birge scaling assumes, and the
+//!   inverse-variance weights then favour the packings that happened to be
+//!   measured longest. T0 is the random-effects mean of the intercepts for
+//!   the same reason. With no spread beyond the errors (tau = 0) the two
+//!   means are one, and the SE (the larger of the DerSimonian-Laird and the
+//!   Hartung-Knapp one, on k - 1 dof) is the Birge-scaled one.
 //! - The line with one intercept for every sample ([`fit::wls_line`],
 //!   `Auto`) is kept beside them as a cross-check (the pool's `fit`).
 //!   b' = b / (1 + theta/2) (eq. 4: S_c = (1 + theta/2) V_b^(1/3)).
@@ -264,17 +278,21 @@ pub struct Pool {
     pub dof_rule: String,
     /// T0, b, b'.
     pub coefficients: Vec<Coefficient>,
-    /// The slope as the packings' random-effects mean ([`RandomEffects`])
-    /// compared with the paper too: how much the verdict depends on the
-    /// packings' weights (the verdicts' own b is `coefficients[1]`).
+    /// Where the verdicts' b is the packings' random-effects mean
+    /// (`coefficients[1]`, two packings or more): their inverse-variance
+    /// mean with its Birge-scaled SE ([`Slopes`]) compared with the paper
+    /// too, as a cross-check of how much the verdict depends on the
+    /// packings' weights (the verdicts' b until session 21).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub slope_random_effects: Option<Coefficient>,
+    pub slope_inverse_variance: Option<Coefficient>,
     /// Core hours of the steady samples.
     pub core_h: f64,
-    /// Core hours for the slope to +-10 % (90 % interval) of the paper's.
+    /// Core hours for the inverse-variance slope to +-10 % (90 % interval)
+    /// of the paper's, with more of the same runs.
     pub slope_to_10_percent_core_h: f64,
     /// The same for the random-effects slope in packings: (packings in
-    /// all, core hours of the new ones at the mean of a packing here).
+    /// all, core hours of the new ones at the mean of a packing here);
+    /// the verdicts' b's where it has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_random_effects_to_10_percent: Option<(usize, f64)>,
     /// (1 + theta/2), S_c / V_b^(1/3).
@@ -554,6 +572,19 @@ impl RandomEffects {
         self.first_count(|se, dof| {
             fit::student_t_quantile(0.95, dof).is_ok_and(|t| t * se <= 0.1 * target.value.abs())
         })
+    }
+
+    /// The same mean in units `factor` times larger (b' = b / (1 +
+    /// theta/2) from b: `factor` 1 / (1 + theta/2)).
+    pub fn scaled(&self, factor: f64) -> RandomEffects {
+        RandomEffects {
+            tau: self.tau * factor.abs(),
+            slope: self.slope * factor,
+            se: self.se * factor.abs(),
+            variance_per_packing: self.variance_per_packing * factor * factor,
+            se_rule: self.se_rule.clone(),
+            ..*self
+        }
     }
 
     /// The smallest count n from today's k to 10000 for which `enough(SE,
@@ -836,31 +867,6 @@ pub fn pool(
     };
     let core_s: f64 = steady.iter().map(|s| s.core_s).sum();
     let core_h = core_s / 3600.0;
-    let mut coefficients = Vec::new();
-    for (name, unit, est, se, dof, target) in [
-        (&n0, u, pf.intercept, pf.se_intercept, pf.dof_intercept, t0),
-        (&n1, su, sl.slope, sl.se, sl.dof, b),
-        (
-            &n2,
-            su,
-            sl.slope / rupture_factor,
-            sl.se / rupture_factor,
-            sl.dof,
-            b_prime,
-        ),
-    ] {
-        let c = verdict::compare_to_published(est, se, dof, target.value, target.margin)?;
-        coefficients.push(Coefficient {
-            name: name.to_string(),
-            unit: unit.to_string(),
-            estimate: est,
-            se,
-            dof,
-            decide_core_h: c.grow_factor.map(|g| g * core_h),
-            comparison: c,
-            packings_to_decide: None,
-        });
-    }
     // The core hours of a packing that informs the slope, on average.
     let per_packing_h = steady
         .iter()
@@ -869,35 +875,78 @@ pub fn pool(
         .sum::<f64>()
         / 3600.0
         / sl.packings.len().max(1) as f64;
-    let slope_random_effects = match &sl.random {
-        Some(r) => {
-            let c = verdict::compare_to_published(r.slope, r.se, r.dof, b.value, b.margin)?;
-            let k = sl.packings.len();
-            let more = c
-                .grow_factor
-                .and_then(|_| r.packings_to_decide(b))
-                .map(|n| n.max(k + 1));
-            Some(Coefficient {
-                name: format!("{n1}, random effects"),
-                unit: su.to_string(),
-                estimate: r.slope,
-                se: r.se,
-                dof: r.dof,
-                decide_core_h: more.map(|n| (n - k) as f64 * per_packing_h),
-                comparison: c,
-                packings_to_decide: more,
-            })
-        }
-        None => None,
+    let k = sl.packings.len();
+    let row = |name: &str, unit: &str, est: f64, se: f64, dof: f64, target: Target| {
+        let c = verdict::compare_to_published(est, se, dof, target.value, target.margin)?;
+        Ok::<_, String>(Coefficient {
+            name: name.to_string(),
+            unit: unit.to_string(),
+            estimate: est,
+            se,
+            dof,
+            decide_core_h: c.grow_factor.map(|g| g * core_h),
+            comparison: c,
+            packings_to_decide: None,
+        })
     };
-    let hb = coefficients[1].comparison.half_width;
+    // A random-effects row: its cost to decide in new packings.
+    let re_row = |name: &str, r: &RandomEffects, target: Target| {
+        let mut c = row(name, su, r.slope, r.se, r.dof, target)?;
+        let more = c
+            .comparison
+            .grow_factor
+            .and_then(|_| r.packings_to_decide(target))
+            .map(|n| n.max(k + 1));
+        c.decide_core_h = more.map(|n| (n - k) as f64 * per_packing_h);
+        c.packings_to_decide = more;
+        Ok::<_, String>(c)
+    };
+    let mut coefficients = vec![row(
+        &n0,
+        u,
+        pf.intercept,
+        pf.se_intercept,
+        pf.dof_intercept,
+        t0,
+    )?];
+    let slope_inverse_variance = match &sl.random {
+        // The verdicts' b is the random-effects mean (module doc).
+        Some(r) => {
+            coefficients.push(re_row(&n1, r, b)?);
+            coefficients.push(re_row(&n2, &r.scaled(1.0 / rupture_factor), b_prime)?);
+            Some(row(
+                &format!("{n1}, inverse variance"),
+                su,
+                sl.slope,
+                sl.se,
+                sl.dof,
+                b,
+            )?)
+        }
+        None => {
+            coefficients.push(row(&n1, su, sl.slope, sl.se, sl.dof, b)?);
+            coefficients.push(row(
+                &n2,
+                su,
+                sl.slope / rupture_factor,
+                sl.se / rupture_factor,
+                sl.dof,
+                b_prime,
+            )?);
+            None
+        }
+    };
+    let hb = slope_inverse_variance
+        .as_ref()
+        .unwrap_or(&coefficients[1])
+        .comparison
+        .half_width;
     let slope_random_effects_to_10_percent = sl.random.as_ref().and_then(|r| {
-        let k = sl.packings.len();
         r.packings_to_10_percent(b)
             .map(|n| (n, n.saturating_sub(k) as f64 * per_packing_h))
     });
     Ok(Pool {
-        slope_random_effects,
+        slope_inverse_variance,
         quantity: quantity.clone(),
         samples: samples.to_vec(),
         pooled,
@@ -1123,9 +1172,10 @@ pub fn markdown(p: &Pool) -> String {
                 s,
                 "Random-effects mean (DerSimonian-Laird, Q = {:.2} on {} dof, tau = {:.2} {su}; \
                  the larger of its SE and the Hartung-Knapp one, here the {}): \
-                 {n1} = {:.2} +- {:.2} {su} on {:.0} dof. The verdicts take the inverse-variance \
-                 mean above; the row `{n1}, random effects` below shows the verdict with the \
-                 packings weighted more equally{}.\n\n",
+                 {n1} = {:.2} +- {:.2} {su} on {:.0} dof. The verdicts take this mean, the \
+                 estimate of the mean over packings that the paper's one number is compared \
+                 with; the row `{n1}, inverse variance` below shows the verdict of the \
+                 inverse-variance mean above{}.\n\n",
                 r.q,
                 p.slope.packings.len() - 1,
                 r.tau,
@@ -1133,7 +1183,7 @@ pub fn markdown(p: &Pool) -> String {
                 r.slope,
                 r.se,
                 r.dof,
-                match p.slope_random_effects.as_ref().and_then(|c| c.packings_to_decide.zip(c.decide_core_h)) {
+                match p.coefficients.get(1).and_then(|c| c.packings_to_decide.zip(c.decide_core_h)) {
                     Some((n, h)) => format!(
                         "; if its estimate and a packing's scatter about it ({:.2} {su}, tau in it) stay, \
                          it decides with {n} packings, {} more: its `core h to decide` is theirs, \
@@ -1150,7 +1200,7 @@ pub fn markdown(p: &Pool) -> String {
         }
     }
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
-    for c in p.coefficients.iter().chain(&p.slope_random_effects) {
+    for c in p.coefficients.iter().chain(&p.slope_inverse_variance) {
         let v = &c.comparison;
         let _ = writeln!(
             s,
@@ -1159,7 +1209,14 @@ pub fn markdown(p: &Pool) -> String {
             c.unit,
             comparison_cells(v),
             v.grow_factor.map_or("-".into(), |g| format!("{g:.2}")),
-            c.decide_core_h.map_or("-".into(), |h| format!("{h:.0}")),
+            match (c.decide_core_h, c.packings_to_decide) {
+                (None, _) => "-".to_string(),
+                (Some(h), None) => format!("{h:.0}"),
+                (Some(h), Some(n)) => format!(
+                    "{h:.0} ({} more packings)",
+                    n.saturating_sub(p.slope.packings.len())
+                ),
+            },
         );
     }
     let _ = write!(
@@ -1167,17 +1224,20 @@ pub fn markdown(p: &Pool) -> String {
         "\nThe steady samples took {:.1} core hours (one thread per run; CPU time of each run's \
          threads where its campaign measured it, else its wall time, which counts the waits \
          for cores shared with other work too). \
-         {n1} to +-10 % (a 90 % interval of +-10 % of the paper's {n1}) would take \
-         about {:.0} core hours of the same runs in all{}.\n",
+         {n1} to +-10 % (a 90 % interval of +-10 % of the paper's {n1}) would take {}.\n",
         p.core_h,
-        p.slope_to_10_percent_core_h,
         match p.slope_random_effects_to_10_percent {
             Some((n, h)) => format!(
-                "; the random-effects {n1}, with a packing's scatter as it is, {n} packings \
-                 ({} more, about {h:.0} core hours)",
-                n.saturating_sub(p.slope.packings.len())
+                "{n} packings, with a packing's scatter as it is ({} more, about {h:.0} core \
+                 hours; the verdicts' random-effects {n1}); the inverse-variance {n1} about \
+                 {:.0} core hours of the same runs in all",
+                n.saturating_sub(p.slope.packings.len()),
+                p.slope_to_10_percent_core_h
             ),
-            None => String::new(),
+            None => format!(
+                "about {:.0} core hours of the same runs in all",
+                p.slope_to_10_percent_core_h
+            ),
         }
     );
     s
@@ -1493,15 +1553,25 @@ mod tests {
         assert!(sl.scaled && (sl.chi2_per_dof - chi2).abs() < 1e-9 * chi2);
         assert!((sl.se - (chi2 / (1.0 + wb)).sqrt()).abs() < 1e-9);
         assert_eq!(sl.dof, 1.0);
-        assert_eq!(p.coefficients[1].estimate, sl.slope);
-        // The random-effects row: the same two slopes, weighted by
-        // 1/(SE^2 + tau^2), compared with the paper's b on k - 1 = 1 dof.
+        // The verdicts' b: the same two slopes, weighted by 1/(SE^2 +
+        // tau^2), compared with the paper's b on k - 1 = 1 dof; b' the
+        // same over 1 + theta/2; the inverse-variance mean beside them.
         let re = random_effects(&[(25.0, 1.0), (35.0, se_b)]).unwrap();
-        let row = p.slope_random_effects.as_ref().unwrap();
-        assert_eq!((row.name.as_str(), row.dof), ("b, random effects", 1.0));
-        assert!((row.estimate - re.slope).abs() < 1e-9 * re.slope);
+        let (b, bp) = (&p.coefficients[1], &p.coefficients[2]);
+        assert_eq!((b.name.as_str(), b.dof), ("b", 1.0));
+        assert!((b.estimate - re.slope).abs() < 1e-9 * re.slope);
+        assert!((b.se - re.se).abs() < 1e-9 * re.se);
+        assert!((bp.estimate - re.slope / 1.2).abs() < 1e-9 * re.slope);
+        assert!((bp.se - re.se / 1.2).abs() < 1e-9 * re.se);
+        // The paper's b' here is its b / 1.2: the same ratio.
+        assert!((bp.comparison.ratio - b.comparison.ratio).abs() < 1e-12);
         assert!(re.tau > 0.0 && re.slope > want, "{re:?}");
-        assert!(pool_markdown_has(&p, "| b, random effects [N] |"));
+        let iv = p.slope_inverse_variance.as_ref().unwrap();
+        assert_eq!(
+            (iv.name.as_str(), iv.estimate, iv.se),
+            ("b, inverse variance", sl.slope, sl.se)
+        );
+        assert!(pool_markdown_has(&p, "| b, inverse variance [N] |"));
         assert!(pool_markdown_has(
             &p,
             "| A | r | paired | 25.00 | 1.00 | 20.0 |"

@@ -2008,10 +2008,10 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let rows = p
         .coefficients
         .iter()
-        .chain(&p.slope_random_effects)
+        .chain(&p.slope_inverse_variance)
         .chain(
             pc.iter()
-                .flat_map(|pc| pc.coefficients.iter().chain(&pc.slope_random_effects)),
+                .flat_map(|pc| pc.coefficients.iter().chain(&pc.slope_inverse_variance)),
         )
         .map(|c| (format!("{} [{}]", c.name, c.unit), &c.comparison))
         .chain(pcs.iter().flat_map(|q| {

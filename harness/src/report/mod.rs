@@ -1240,6 +1240,9 @@ pub fn pool_figures(
     let q = &p.quantity;
     let (y, u, su) = (&q.symbol, &q.unit, &q.slope_unit);
     let [n0, n1, _] = &q.coefficients;
+    // The verdicts' slope (the packings' random-effects mean where there
+    // are two or more).
+    let (b, se_b) = (p.coefficients[1].estimate, p.coefficients[1].se);
     let mut series = vec![
         figures::Series::dashed_line(
             format!("paper: {paper_t0} {u} + {paper_b} {su} V_b^(1/3)"),
@@ -1250,11 +1253,11 @@ pub fn pool_figures(
             format!(
                 "pooled: {n0} {} {u}, {n1} {} +- {} {su}",
                 sig4(p.coefficients[0].estimate),
-                sig4(p.slope.slope),
-                sig4(p.slope.se)
+                sig4(b),
+                sig4(se_b)
             ),
             1,
-            &line(p.coefficients[0].estimate, p.slope.slope),
+            &line(p.coefficients[0].estimate, b),
         ),
     ];
     for (k, i) in p.packings.intercepts.iter().enumerate() {
@@ -1296,13 +1299,9 @@ pub fn pool_figures(
                 &line(0.0, paper_b),
             ),
             figures::Series::line(
-                format!(
-                    "pooled: {n1} = {} +- {} {su}",
-                    sig4(p.slope.slope),
-                    sig4(p.slope.se)
-                ),
+                format!("pooled: {n1} = {} +- {} {su}", sig4(b), sig4(se_b)),
                 1,
-                &line(0.0, p.slope.slope),
+                &line(0.0, b),
             ),
         ];
         for (k, q) in p.paired.iter().enumerate() {
