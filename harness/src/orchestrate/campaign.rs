@@ -398,6 +398,10 @@ pub struct PairState {
     pub ends: Vec<f64>,
     /// Why the rule is not met (empty: met).
     pub reasons: Vec<String>,
+    /// The shear (s) the longest-short run needs for the effective samples
+    /// of its own steadiness ([`plateau::Check::shear_left`] at no
+    /// precision), 0 when every run is steady.
+    pub steady_left: f64,
 }
 
 impl PairState {
@@ -410,7 +414,8 @@ impl PairState {
     /// the longest, over the wet volumes, of the growth of the paired
     /// window that brings the SE to the precision (SE ~ window^(-1/2)) and
     /// the effective samples to `min_n_eff` (as [`plateau::Check::shear_left`]
-    /// does for one run). NaN without a difference.
+    /// does for one run), and of a run that is not steady yet for its own
+    /// effective samples. NaN without a difference.
     pub fn shear_left(&self, precision: f64, min_n_eff: f64) -> f64 {
         self.diffs
             .iter()
@@ -419,7 +424,7 @@ impl PairState {
                 let rel = d.se / d.diff.abs();
                 let by_se = w * ((rel / precision).powi(2) - 1.0);
                 let by_n = w * (min_n_eff / d.n_eff - 1.0);
-                by_se.max(by_n).max(0.0)
+                by_se.max(by_n).max(self.steady_left).max(0.0)
             })
             .fold(f64::NAN, f64::max)
     }
@@ -491,11 +496,23 @@ pub fn pair_state(
     }
     let mut reasons = Vec::new();
     let mut windows = Vec::new();
+    let mut steady_left: f64 = 0.0;
     for (s, (t, x, _)) in specs.iter().zip(&series) {
-        match plateau::check(t, x, &s.until_steady.unwrap_or_default()) {
+        let goal = s.until_steady.unwrap_or_default();
+        match plateau::check(t, x, &goal) {
             Ok(c) => {
                 if !c.steady {
-                    reasons.push(format!("{} is not steady yet", name(s)));
+                    reasons.push(format!(
+                        "{} is not steady yet ({})",
+                        name(s),
+                        c.reasons.first().map_or("", String::as_str)
+                    ));
+                    let any_precision = plateau::Criteria {
+                        precision: 0.999,
+                        at_least: 0.0,
+                        ..goal
+                    };
+                    steady_left = steady_left.max(c.shear_left(&any_precision));
                 }
                 windows.push([c.window_start, c.window_end]);
             }
@@ -563,6 +580,11 @@ pub fn pair_state(
         diffs,
         ends: series.iter().map(|s| s.2).collect(),
         reasons,
+        steady_left: if steady_left.is_finite() {
+            steady_left
+        } else {
+            0.0
+        },
     })
 }
 
