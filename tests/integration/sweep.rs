@@ -1837,6 +1837,53 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     }
 }
 
+/// The paired rule decides on each series up to its last snapshot-grid
+/// time, where runs pause: a campaign killed (SIGKILL) at random points and
+/// started again stops its pair where the uninterrupted one does, bit for
+/// bit.
+#[test]
+fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted_one_does() {
+    let base = tempfile::tempdir().unwrap();
+    let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
+    let args = |store: &Path| {
+        let mut a = pair_args(store, "0nl,200nl", "0.02");
+        a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
+        a
+    };
+    let t0 = Instant::now();
+    let o = run(&args(&reference));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("paired rule met"), "{}", text(&o));
+    let t_full = t0.elapsed().as_secs_f64();
+    for k in 0..2 {
+        let mut child = Command::new(exe())
+            .args(args(&killed))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let at = (0.3 + 0.6 * clock_fraction(&format!("pair kill {k}"))) * t_full;
+        std::thread::sleep(Duration::from_secs_f64(at));
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    let o = run(&args(&killed));
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (run_dirs(&reference), run_dirs(&killed));
+    assert_eq!(
+        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+    );
+    for ((key, da), (_, db)) in a.iter().zip(&b) {
+        assert!(
+            std::fs::read(da.join("timeseries.csv")).unwrap()
+                == std::fs::read(db.join("timeseries.csv")).unwrap(),
+            "{key}: the time series differs from the uninterrupted campaign"
+        );
+        assert_eq!(spec_json(&reference, key), spec_json(&killed, key), "{key}");
+    }
+}
+
 /// Seeds 8 and 9 again: their wet branches had stopped at their own
 /// precision some 6 s of shear behind the dry continuation. Under the
 /// paired rule the branch behind takes the turns until it has caught up
