@@ -1805,6 +1805,13 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
         by_pair += usize::from(why.contains("paired"));
     }
     assert!(by_pair > 0, "neither run was short of its own 2 %: no test");
+    // campaign.md says why the runs stopped.
+    let md = std::fs::read_to_string(store.join("campaign/campaign.md")).unwrap();
+    assert!(
+        md.contains("The branches stop on their paired differences")
+            && md.contains("paired rule met (50 % asked): 200 nl"),
+        "{md}"
+    );
     // Repeatable: the same campaign in another store, bit for bit.
     let other = base.path().join("other");
     let mut a = args("0.5");

@@ -659,14 +659,14 @@ pub fn pair_status(store: &Store, plan: &Plan, opts: &CampaignOptions) -> Option
             }
         }
     }
+    pair_line(store, &plan.case, &mut specs)
+}
+
+/// The paired rule of these branches' goals in one line (None: they have
+/// none).
+fn pair_line(store: &Store, case: &Case, specs: &mut [RunSpec]) -> Option<String> {
     let mut line = None;
-    stop_if_paired_precise(
-        store,
-        &plan.case,
-        &mut specs,
-        &mut |s| line = Some(s),
-        false,
-    );
+    stop_if_paired_precise(store, case, specs, &mut |s| line = Some(s), false);
     line
 }
 
@@ -952,6 +952,10 @@ pub struct Summary {
     /// absent in campaign.json files of before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paper_cell: Option<bool>,
+    /// Where the branches' paired rule (`--pair-precision`) stands, in one
+    /// line; absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paired_rule: Option<String>,
 }
 
 fn result_of(store: &Store, key: &str, spec: &RunSpec) -> RunResult {
@@ -1135,6 +1139,12 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
         paper_cell: shearcell::CellInfo::of(&plan.case)
             .ok()
             .map(|c| crate::report::is_paper_cell(&c, true)),
+        paired_rule: if plan.branches_wait {
+            None
+        } else {
+            let mut specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
+            pair_line(store, &plan.case, &mut specs)
+        },
     }
 }
 
@@ -1209,6 +1219,12 @@ pub fn markdown(s: &Summary, command: &str) -> String {
                 );
             }
         }
+    }
+    if let Some(l) = &s.paired_rule {
+        let _ = writeln!(
+            o,
+            "\nThe branches stop on their paired differences, not on their own precision (`--pair-precision`): {l}."
+        );
     }
     let _ = writeln!(o, "\nWhy not yet precise (latest check):\n");
     for r in &s.runs {
