@@ -917,27 +917,44 @@ fn campaign_killed_and_started_again_ends_with_the_bits_of_an_uninterrupted_one(
         .join("campaign/timeseries/branch-200nl.csv")
         .exists());
     // Killed (SIGKILL) twice at random points, then started again.
+    killed_twice_then_run(
+        &campaign_args(&killed),
+        (0.15, 0.5),
+        t_full,
+        "campaign kill",
+    );
+    same_runs(&reference, &killed, &["timeseries.csv", "checkpoint.bin"]);
+}
+
+/// Start `wetcell args` twice and kill it (SIGKILL: no clean-up) at random
+/// points, each at (from + span u) of `t_full` seconds, u uniform in [0,
+/// 1); then run it to its end.
+fn killed_twice_then_run(args: &[String], (from, span): (f64, f64), t_full: f64, label: &str) {
     for k in 0..2 {
         let mut child = Command::new(exe())
-            .args(campaign_args(&killed))
+            .args(args)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let at = (0.15 + 0.5 * clock_fraction(&format!("campaign kill {k}"))) * t_full;
+        let at = (from + span * clock_fraction(&format!("{label} {k}"))) * t_full;
         std::thread::sleep(Duration::from_secs_f64(at));
         child.kill().unwrap();
         child.wait().unwrap();
     }
-    let o = run(&campaign_args(&killed));
+    let o = run(args);
     assert!(o.status.success(), "{}", text(&o));
-    let (a, b) = (run_dirs(&reference), run_dirs(&killed));
+}
+
+/// Two stores hold the same runs, whose `files` are the same bit for bit.
+fn same_runs(reference: &Path, other: &Path, files: &[&str]) {
+    let (a, b) = (run_dirs(reference), run_dirs(other));
     assert_eq!(
         a.iter().map(|x| &x.0).collect::<Vec<_>>(),
         b.iter().map(|x| &x.0).collect::<Vec<_>>()
     );
     for ((key, da), (_, db)) in a.iter().zip(&b) {
-        for f in ["timeseries.csv", "checkpoint.bin"] {
+        for f in files {
             assert!(
                 std::fs::read(da.join(f)).unwrap() == std::fs::read(db.join(f)).unwrap(),
                 "{key}: {f} differs from the uninterrupted campaign"
@@ -1862,32 +1879,14 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("paired rule met"), "{}", text(&o));
     let t_full = t0.elapsed().as_secs_f64();
-    for k in 0..2 {
-        let mut child = Command::new(exe())
-            .args(args(&killed))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let at = (0.3 + 0.6 * clock_fraction(&format!("pair kill {k}"))) * t_full;
-        std::thread::sleep(Duration::from_secs_f64(at));
-        child.kill().unwrap();
-        child.wait().unwrap();
-    }
-    let o = run(&args(&killed));
-    assert!(o.status.success(), "{}", text(&o));
-    let (a, b) = (run_dirs(&reference), run_dirs(&killed));
-    assert_eq!(
-        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
-        b.iter().map(|x| &x.0).collect::<Vec<_>>()
-    );
-    for ((key, da), (_, db)) in a.iter().zip(&b) {
-        assert!(
-            std::fs::read(da.join("timeseries.csv")).unwrap()
-                == std::fs::read(db.join("timeseries.csv")).unwrap(),
-            "{key}: the time series differs from the uninterrupted campaign"
+    killed_twice_then_run(&args(&killed), (0.3, 0.6), t_full, "pair kill");
+    same_runs(&reference, &killed, &["timeseries.csv"]);
+    for (key, _) in run_dirs(&reference) {
+        assert_eq!(
+            spec_json(&reference, &key),
+            spec_json(&killed, &key),
+            "{key}"
         );
-        assert_eq!(spec_json(&reference, key), spec_json(&killed, key), "{key}");
     }
 }
 
