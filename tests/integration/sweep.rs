@@ -1794,6 +1794,13 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     assert!(o.status.success(), "{log}");
     let rel = met(&log);
     assert!(rel <= 50.0, "{log}");
+    // The pre-shear, which the branches start from, runs to its end.
+    assert!(
+        log.lines()
+            .filter(|l| l.starts_with("start pre-shear"))
+            .all(|l| !l.contains("a turn")),
+        "{log}"
+    );
     let ((dry_key, dry), (wet_key, wet)) = branch_ends(&store);
     assert_eq!(dry, wet, "the pair stops together");
     assert!(

@@ -835,10 +835,13 @@ pub fn run_local(
             log(format!("paired rule: {e:#}"));
         }
     };
-    let paired = plan
-        .branches
-        .iter()
-        .any(|(_, s)| s.until_steady.is_some_and(|c| c.paired.is_some()));
+    // The branches under the paired rule (not the pre-shear before them,
+    // which runs to its end).
+    let paired = !plan.branches_wait
+        && plan
+            .branches
+            .iter()
+            .any(|(_, s)| s.until_steady.is_some_and(|c| c.paired.is_some()));
     let order = sweep::Order {
         after: &after,
         line: Some(&line),
