@@ -340,14 +340,7 @@ pub fn plan(
     if let Some(p) = pair_rule {
         // The paired rule: the runs grow together in turns and stop
         // together, so neither follows the other's end.
-        for s in &mut specs {
-            if let Some(c) = s.until_steady.as_mut() {
-                c.paired = Some(plateau::Paired {
-                    precision: p,
-                    stop_at: None,
-                });
-            }
-        }
+        ask_pair(&mut specs, p);
         if pre_end.is_some() {
             stop_if_paired_precise(store, &case, &mut specs, log, true);
         }
@@ -641,15 +634,10 @@ fn stop_if_paired_precise(
     }
 }
 
-/// Where the paired rule `opts` ask for stands on the plan's branches, in
-/// one line (None: they ask for none, or the branches wait).
-pub fn pair_status(store: &Store, plan: &Plan, opts: &CampaignOptions) -> Option<String> {
-    let precision = opts.pair_precision?;
-    if plan.branches_wait {
-        return None;
-    }
-    let mut specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
-    for s in &mut specs {
+/// Give the branches' goals the paired rule at `precision` (a goal that
+/// has it at that precision keeps its stop time).
+fn ask_pair(specs: &mut [RunSpec], precision: f64) {
+    for s in specs {
         if let Some(c) = s.until_steady.as_mut() {
             if c.paired.is_none_or(|p| p.precision != precision) {
                 c.paired = Some(plateau::Paired {
@@ -659,6 +647,17 @@ pub fn pair_status(store: &Store, plan: &Plan, opts: &CampaignOptions) -> Option
             }
         }
     }
+}
+
+/// Where the paired rule `opts` ask for stands on the plan's branches, in
+/// one line (None: they ask for none, or the branches wait).
+pub fn pair_status(store: &Store, plan: &Plan, opts: &CampaignOptions) -> Option<String> {
+    let precision = opts.pair_precision?;
+    if plan.branches_wait {
+        return None;
+    }
+    let mut specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
+    ask_pair(&mut specs, precision);
     pair_line(store, &plan.case, &mut specs)
 }
 
