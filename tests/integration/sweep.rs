@@ -1897,6 +1897,90 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
     }
 }
 
+/// CI (session 21's last commit): the random-kill test above found the
+/// killed campaign's 200 nl series longer than the uninterrupted one's. A
+/// run resumed from a wall-time checkpoint inside a turn paused a whole
+/// turn after where it resumed, not where the uninterrupted run paused,
+/// and the branch behind was chosen by the steps last reported by the
+/// runs' progress; so the killed campaign checked its paired rule at
+/// other times and met it elsewhere. Here each kill is made where that
+/// happens: once a branch's checkpoint lies inside a turn (off the
+/// snapshot grid), first early, then in the uninterrupted campaign's last
+/// turn.
+#[test]
+fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_uninterrupted_one_does(
+) {
+    let base = tempfile::tempdir().unwrap();
+    let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
+    let args = |store: &Path| {
+        let mut a = pair_args(store, "0nl,200nl", "0.02");
+        a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
+        a
+    };
+    let o = run(&args(&reference));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("paired rule met"), "{}", text(&o));
+    let ((_, stop), _) = branch_ends(&reference);
+    let case = wetcell::case::load_file(Path::new(&tiny())).unwrap();
+    let grid = (case.spec.output.snapshot_interval / case.dt).round() as u64;
+    let stop_step = (stop / case.dt).round() as u64 / grid * grid;
+    assert!(stop_step > 2 * grid, "the pair stops at {stop} s");
+    // Early: in any branch's turn; late: in the last turn of the pair.
+    for (label, from) in [("early", 0), ("late", stop_step - grid)] {
+        let mut child = Command::new(exe())
+            .args(args(&killed))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        let at = loop {
+            if let Some(step) = branch_checkpoint_inside_a_turn(&killed, grid, from) {
+                child.kill().unwrap();
+                break step;
+            }
+            if child.try_wait().unwrap().is_some() || t0.elapsed() > Duration::from_secs(120) {
+                panic!("{label}: no branch checkpoint inside a turn after step {from}");
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        };
+        child.wait().unwrap();
+        eprintln!("{label} kill: a branch checkpoint at step {at} (grid {grid})");
+    }
+    let o = run(&args(&killed));
+    assert!(o.status.success(), "{}", text(&o));
+    same_runs(&reference, &killed, &["timeseries.csv"]);
+    for (key, _) in run_dirs(&reference) {
+        assert_eq!(
+            spec_json(&reference, &key),
+            spec_json(&killed, &key),
+            "{key}"
+        );
+    }
+}
+
+/// The step of a branch's checkpoint in `store` that lies inside a turn
+/// (off the grid of `grid` steps) after step `from`, if one does now.
+fn branch_checkpoint_inside_a_turn(store: &Path, grid: u64, from: u64) -> Option<u64> {
+    let runs = std::fs::read_dir(store.join("runs")).ok()?;
+    for e in runs.flatten() {
+        let spec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(e.path().join("spec.json")).ok()?)
+                .ok()?;
+        if spec["role"] != "branch" {
+            continue;
+        }
+        for d in std::fs::read_dir(e.path()).ok()?.flatten() {
+            if let Ok(step) = wetcell::cell::shearcell::last_step(&d.path()) {
+                if step > from && step % grid != 0 {
+                    return Some(step);
+                }
+            }
+        }
+    }
+    None
+}
+
 /// Seeds 8 and 9 again: their wet branches had stopped at their own
 /// precision some 6 s of shear behind the dry continuation. Under the
 /// paired rule the branch behind takes the turns until it has caught up

@@ -1663,8 +1663,8 @@ impl ShearRun {
     }
 
     /// [`ShearRun::run`] for one turn of about `turn_s` seconds of shear
-    /// when given: the run pauses at the first snapshot-interval step at
-    /// least `turn_s` after where it stands, with its time series and
+    /// when given: the run pauses at the next step of the turn grid
+    /// ([`turn_grid`], [`turn_end`]) after where it stands, with its time series and
     /// checkpoint written and its steady-state check done there as on
     /// every interval, and no summary (it has not ended). Resumed, it goes
     /// on bit for bit: the grid step is one where an uninterrupted run
@@ -1685,13 +1685,10 @@ impl ShearRun {
         let total = self.total_steps();
         let first = self.opts.start_step;
         let end = stop_at_step.map(|s| s.min(total)).unwrap_or(total);
-        // The turn's last step: on the snapshot grid, after at least one
-        // step.
-        let pause = turn_s.map(|t| {
-            let s = self.sim.step_count() + ((t / dt).round() as u64).max(1);
-            s.div_ceil(snap_every) * snap_every
-        });
-        let turn_end = pause.map_or(end, |p| p.min(end));
+        // The turn's last step: the next on the turn grid, whatever step
+        // the run resumed from.
+        let pause = turn_s.map(|t| turn_end(self.sim.step_count(), turn_grid(&self.case, Some(t))));
+        let turn_stop = pause.map_or(end, |p| p.min(end));
         let cp_wall = std::time::Duration::from_secs_f64(self.opts.checkpoint_wall_s);
         let mut last_cp = Instant::now();
         let mut output_s = 0.0;
@@ -1716,12 +1713,12 @@ impl ShearRun {
                 }
             }
         }
-        while !done && self.sim.step_count() < turn_end {
+        while !done && self.sim.step_count() < turn_stop {
             let s = self.sim.step_count();
             let next_out = ((s / every) + 1) * every;
             // Snapshot steps need not lie on the output grid.
             let next_snap = ((s / snap_every) + 1) * snap_every;
-            let next = next_out.min(next_snap).min(turn_end);
+            let next = next_out.min(next_snap).min(turn_stop);
             let is_snap = self.opts.snapshots && next.is_multiple_of(snap_every);
             if is_snap {
                 self.sim.run(next - s - 1)?;
@@ -2055,6 +2052,26 @@ pub enum BranchPoint {
 /// `None` for a run that did not branch.
 pub fn branch_step(dir: &Path) -> Result<Option<u64>> {
     Ok(read_run_file(dir)?.opts.parent.map(|p| p.step))
+}
+
+/// The turn grid, in steps: `turn_s` seconds of shear rounded up to a
+/// whole number of snapshot intervals (one interval without a turn). Runs
+/// given turns pause on its multiples, counted from step 0, so that where
+/// a run pauses is a function of the step alone: a run resumed from a
+/// wall-time checkpoint in the middle of a turn pauses where the run that
+/// was not interrupted did (it used to pause a whole turn after where it
+/// resumed, and a campaign killed and started again then checked its
+/// paired rule at other times).
+pub fn turn_grid(case: &Case, turn_s: Option<f64>) -> u64 {
+    let snap = ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1);
+    let turn = turn_s.map_or(snap, |t| ((t / case.dt).round() as u64).max(1));
+    turn.div_ceil(snap) * snap
+}
+
+/// The turn's last step for a run standing at `step`: the next multiple of
+/// the turn grid `grid` ([`turn_grid`]) after it.
+pub fn turn_end(step: u64, grid: u64) -> u64 {
+    (step / grid + 1) * grid
 }
 
 /// The step of the last checkpoint of the run in `dir` (its end, once it

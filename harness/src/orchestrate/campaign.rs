@@ -105,6 +105,9 @@ pub struct Plan {
     pub branches_wait: bool,
     /// The runs started directly from the settled packing.
     pub direct: Vec<(String, RunSpec)>,
+    /// The turn grid, steps ([`shearcell::turn_grid`]): the runs pause,
+    /// and the paired rule decides, on its multiples.
+    pub turn_grid: u64,
 }
 
 impl Plan {
@@ -337,12 +340,13 @@ pub fn plan(
     let (wet_end, dry_end) = (end_of(true), end_of(false));
     let paired = specs.iter().any(|s| s.volume_nl == 0.0);
     let pair_rule = opts.pair_precision.filter(|_| paired);
+    let turn_grid = shearcell::turn_grid(&case, opts.turn_s);
     if let Some(p) = pair_rule {
         // The paired rule: the runs grow together in turns and stop
         // together, so neither follows the other's end.
         ask_pair(&mut specs, p);
         if pre_end.is_some() {
-            stop_if_paired_precise(store, &case, &mut specs, log, true);
+            stop_if_paired_precise(store, &case, turn_grid, &mut specs, log, true);
         }
     }
     for mut s in specs {
@@ -378,6 +382,7 @@ pub fn plan(
         branches,
         branches_wait: pre_end.is_none(),
         direct,
+        turn_grid,
     })
 }
 
@@ -451,9 +456,10 @@ impl PairState {
 /// The paired rule (`--pair-precision`) on a packing's branches as they
 /// stand in the store: each wet branch minus the dry continuation at the
 /// same times ([`crate::analysis::paired`], the pool's pairing), over each
-/// series up to its last time on the snapshot grid (where a run pauses and
-/// checks, so that a campaign killed and started again decides on the same
-/// data as one that ran through). Met when every run is steady by its own
+/// series up to its last time on the turn grid `grid` (steps,
+/// [`shearcell::turn_grid`]: where a run pauses and the rule is checked, so
+/// that a campaign killed and started again decides on the same data as
+/// one that ran through). Met when every run is steady by its own
 /// goal and every wet volume's mean difference has at least `min_n_eff`
 /// effective samples and SE / |difference| at most `precision`. Errs while
 /// a branch has no time series or there is no dry continuation.
@@ -461,11 +467,12 @@ pub fn pair_state(
     store: &Store,
     case: &Case,
     specs: &[RunSpec],
+    grid: u64,
     precision: f64,
     min_n_eff: f64,
 ) -> std::result::Result<PairState, String> {
     use crate::analysis::paired::{paired_slope, Branch, Pairing};
-    let grid = sweep::run_steps(case, case.spec.output.snapshot_interval).max(1) as f64 * case.dt;
+    let grid = grid.max(1) as f64 * case.dt;
     let name = |s: &RunSpec| format!("{} nl [{}]", s.volume_nl, s.key());
     let mut series = Vec::new();
     for s in specs {
@@ -587,6 +594,7 @@ pub fn pair_state(
 fn stop_if_paired_precise(
     store: &Store,
     case: &Case,
+    grid: u64,
     specs: &mut [RunSpec],
     log: &mut dyn FnMut(String),
     quiet: bool,
@@ -597,7 +605,7 @@ fn stop_if_paired_precise(
     let Some(rule) = goal.paired else {
         return false;
     };
-    match pair_state(store, case, specs, rule.precision, goal.min_n_eff) {
+    match pair_state(store, case, specs, grid, rule.precision, goal.min_n_eff) {
         Ok(st) if st.met() => {
             for (s, end) in specs.iter_mut().zip(&st.ends) {
                 if let Some(p) = s.until_steady.as_mut().and_then(|c| c.paired.as_mut()) {
@@ -658,14 +666,15 @@ pub fn pair_status(store: &Store, plan: &Plan, opts: &CampaignOptions) -> Option
     }
     let mut specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
     ask_pair(&mut specs, precision);
-    pair_line(store, &plan.case, &mut specs)
+    pair_line(store, plan, &mut specs)
 }
 
 /// The paired rule of these branches' goals in one line (None: they have
 /// none).
-fn pair_line(store: &Store, case: &Case, specs: &mut [RunSpec]) -> Option<String> {
+fn pair_line(store: &Store, plan: &Plan, specs: &mut [RunSpec]) -> Option<String> {
     let mut line = None;
-    stop_if_paired_precise(store, case, specs, &mut |s| line = Some(s), false);
+    let grid = plan.turn_grid;
+    stop_if_paired_precise(store, &plan.case, grid, specs, &mut |s| line = Some(s), false);
     line
 }
 
@@ -687,7 +696,7 @@ pub fn apply_pair_rule(store: &Store, plan: &Plan, log: &mut dyn FnMut(String)) 
     if plan.branches_wait || stopping {
         return Ok(());
     }
-    if stop_if_paired_precise(store, &plan.case, &mut specs, log, false) {
+    if stop_if_paired_precise(store, &plan.case, plan.turn_grid, &mut specs, log, false) {
         for s in &specs {
             store.add(s)?;
         }
@@ -750,7 +759,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         .filter(|_| !plan.branches_wait)
         .and_then(|(p, m)| {
             let specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
-            let st = pair_state(store, &plan.case, &specs, p, m).ok()?;
+            let st = pair_state(store, &plan.case, &specs, plan.turn_grid, p, m).ok()?;
             // The pairs grow with the common end: each branch goes on to
             // that end plus what the differences need.
             let target =
@@ -1145,7 +1154,7 @@ pub fn summary(store: &Store, plan: &Plan, cores: usize) -> Summary {
             None
         } else {
             let mut specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
-            pair_line(store, &plan.case, &mut specs)
+            pair_line(store, plan, &mut specs)
         },
     }
 }

@@ -308,10 +308,27 @@ pub struct Order<'a> {
     /// Given, every run gets turns, waiting runs or not, so that it is
     /// called at every turn's end.
     pub on_pause: Option<&'a dyn Fn()>,
-    /// Of the runs that may start, the one with the fewest steps done
-    /// goes first (runs from one branch point, compared at common times:
-    /// the one behind catches up). False: in their order.
+    /// Of the runs that may start, the one that stands furthest behind
+    /// on the turn grid goes first ([`standing`]; runs from one branch
+    /// point, compared at common times: the one behind catches up). False:
+    /// in their order.
     pub behind_first: bool,
+}
+
+/// Where a waiting run stands, for [`Order::behind_first`]: the step of its
+/// checkpoint (where it resumes), else its branch point (else 0), rounded
+/// down to the turn grid `grid` ([`shearcell::turn_grid`]). Ties go to the
+/// run given first. So the order is a function of what the store holds,
+/// and a campaign killed in a turn and started again takes its turns as
+/// the one that ran through did (the order used to follow the steps last
+/// reported by a run's progress, which lag its turns by wall time and
+/// after a kill point into the middle of a turn).
+fn standing(store: &Store, (_, spec): &(String, RunSpec), grid: u64) -> u64 {
+    let step = shearcell::last_step(&store.run_dir(spec))
+        .ok()
+        .or(spec.parent_step)
+        .unwrap_or(0);
+    step / grid * grid
 }
 
 /// Run the given runs with local workers within `cores`; returns the
@@ -357,6 +374,7 @@ pub fn run_local_with(
         on_pause,
         behind_first,
     } = order;
+    let grid = shearcell::turn_grid(case, turn_s);
     // 0 waiting or running, 1 done, 2 failed.
     let mut outcome = vec![0u8; runs.len()];
     let steps: Vec<u64> = runs
@@ -413,7 +431,7 @@ pub fn run_local_with(
                     .iter()
                     .enumerate()
                     .filter(|(_, &k)| after[k].is_none_or(|p| outcome[p] == 1))
-                    .min_by_key(|(_, &k)| done_steps[k])
+                    .min_by_key(|(_, &k)| (standing(store, &runs[k], grid), k))
                     .map(|(pos, _)| pos)
             } else {
                 queue
