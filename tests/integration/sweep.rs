@@ -1908,8 +1908,8 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
 /// snapshot grid), first early, then in the uninterrupted campaign's last
 /// turn.
 #[test]
-fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_uninterrupted_one_does(
-) {
+fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_uninterrupted_one_does()
+{
     let base = tempfile::tempdir().unwrap();
     let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
     let args = |store: &Path| {
