@@ -1876,24 +1876,34 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
 fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted_one_does() {
     let base = tempfile::tempdir().unwrap();
     let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
-    let args = |store: &Path| {
-        let mut a = pair_args(store, "0nl,200nl", "0.02");
-        a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
-        a
-    };
     let t0 = Instant::now();
-    let o = run(&args(&reference));
+    paired_campaign_met(&reference);
+    let t_full = t0.elapsed().as_secs_f64();
+    killed_twice_then_run(&pair_kill_args(&killed), (0.3, 0.6), t_full, "pair kill");
+    same_pair(&reference, &killed);
+}
+
+/// The kill tests' paired campaign: 0 and 200 nl on one core, stopped on
+/// `--pair-precision 0.5`.
+fn pair_kill_args(store: &Path) -> Vec<String> {
+    let mut a = pair_args(store, "0nl,200nl", "0.02");
+    a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
+    a
+}
+
+/// Run [`pair_kill_args`] in `store` to its end: its paired rule met.
+fn paired_campaign_met(store: &Path) {
+    let o = run(&pair_kill_args(store));
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("paired rule met"), "{}", text(&o));
-    let t_full = t0.elapsed().as_secs_f64();
-    killed_twice_then_run(&args(&killed), (0.3, 0.6), t_full, "pair kill");
-    same_runs(&reference, &killed, &["timeseries.csv"]);
-    for (key, _) in run_dirs(&reference) {
-        assert_eq!(
-            spec_json(&reference, &key),
-            spec_json(&killed, &key),
-            "{key}"
-        );
+}
+
+/// The two stores hold the same series and the same goals (stop times
+/// included), bit for bit.
+fn same_pair(reference: &Path, other: &Path) {
+    same_runs(reference, other, &["timeseries.csv"]);
+    for (key, _) in run_dirs(reference) {
+        assert_eq!(spec_json(reference, &key), spec_json(other, &key), "{key}");
     }
 }
 
@@ -1912,14 +1922,7 @@ fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_unint
 {
     let base = tempfile::tempdir().unwrap();
     let (reference, killed) = (base.path().join("reference"), base.path().join("killed"));
-    let args = |store: &Path| {
-        let mut a = pair_args(store, "0nl,200nl", "0.02");
-        a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
-        a
-    };
-    let o = run(&args(&reference));
-    assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("paired rule met"), "{}", text(&o));
+    paired_campaign_met(&reference);
     let ((_, stop), _) = branch_ends(&reference);
     let case = wetcell::case::load_file(Path::new(&tiny())).unwrap();
     let grid = (case.spec.output.snapshot_interval / case.dt).round() as u64;
@@ -1928,7 +1931,7 @@ fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_unint
     // Early: in any branch's turn; late: in the last turn of the pair.
     for (label, from) in [("early", 0), ("late", stop_step - grid)] {
         let mut child = Command::new(exe())
-            .args(args(&killed))
+            .args(pair_kill_args(&killed))
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -1947,16 +1950,9 @@ fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_unint
         child.wait().unwrap();
         eprintln!("{label} kill: a branch checkpoint at step {at} (grid {grid})");
     }
-    let o = run(&args(&killed));
+    let o = run(&pair_kill_args(&killed));
     assert!(o.status.success(), "{}", text(&o));
-    same_runs(&reference, &killed, &["timeseries.csv"]);
-    for (key, _) in run_dirs(&reference) {
-        assert_eq!(
-            spec_json(&reference, &key),
-            spec_json(&killed, &key),
-            "{key}"
-        );
-    }
+    same_pair(&reference, &killed);
 }
 
 /// The step of a branch's checkpoint in `store` that lies inside a turn
