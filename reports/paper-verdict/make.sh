@@ -56,7 +56,8 @@ done
 args=(--campaign "seed 1 (session 11, branches from 9 s)=reports/paper-settings/base/campaign.json")
 [ -f "$O/seed1-200nl-from-10s/campaign.json" ] &&
   args+=(--campaign "seed 1, 200 nl from 10 s=$O/seed1-200nl-from-10s/campaign.json")
-for f in "$O"/seed[0-9]*/campaign.json; do
+# In the seeds' order (seed 2 before seed 11).
+for f in $(printf '%s\n' "$O"/seed[0-9]*/campaign.json | sort -V); do
   n=$(basename "$(dirname "$f")")
   case $n in *-*) continue ;; esac
   args+=(--campaign "seed ${n#seed}=$f")
