@@ -1637,9 +1637,12 @@ pub fn branch_step(dir: &Path) -> Result<Option<u64>> {
 /// resumed, and a campaign killed and started again then checked its
 /// paired rule at other times).
 pub fn turn_grid(case: &Case, turn_s: Option<f64>) -> u64 {
-    let snap = ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1);
-    let turn = turn_s.map_or(snap, |t| ((t / case.dt).round() as u64).max(1));
-    turn.div_ceil(snap) * snap
+    let interval = case.spec.output.snapshot_interval;
+    let snap = ((interval / case.dt).round() as u64).max(1);
+    // Whole intervals counted on the times, so that a turn of three
+    // intervals is three whatever the rounding of each to steps.
+    let n = turn_s.map_or(1.0, |t| (t / interval - 1e-9).ceil().max(1.0));
+    n as u64 * snap
 }
 
 /// The turn's last step for a run standing at `step`: the next multiple of
@@ -1663,3 +1666,43 @@ fn read_run_file(dir: &Path) -> Result<RunFile> {
 
 /// A run's time series ([`timeseries::read`]).
 pub use crate::files::timeseries::{read as read_timeseries, TimeSeries};
+
+#[cfg(test)]
+mod tests {
+    use super::{turn_end, turn_grid};
+
+    /// The turn grid is the turn rounded up to whole snapshot intervals,
+    /// and a run pauses at its next multiple wherever inside a turn it
+    /// stands: a run resumed from a wall-time checkpoint in the middle of
+    /// a turn pauses where the uninterrupted run did (session 22's CI
+    /// failure paused it a whole turn later).
+    #[test]
+    fn turns_end_on_a_grid_whatever_step_a_run_resumed_from() {
+        let case = crate::case::profiles::profile("paper").unwrap().unwrap();
+        let snap = ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1);
+        let interval = case.spec.output.snapshot_interval;
+        // (turn, the grid in snapshot intervals)
+        for (turn, intervals) in [
+            (None, 1),
+            (Some(interval), 1),
+            (Some(interval * 0.01), 1),
+            (Some(interval * 1.5), 2),
+            (Some(interval * 3.0), 3),
+            (Some(interval * 7.0), 7),
+            (Some(interval * 7.000001), 8),
+        ] {
+            let grid = turn_grid(&case, turn);
+            assert_eq!(grid, intervals * snap, "turn {turn:?}");
+            for k in [0u64, 1, 7] {
+                // From the grid step itself and from anywhere inside the turn.
+                for into in [0, 1, grid / 2, grid - 1] {
+                    assert_eq!(
+                        turn_end(k * grid + into, grid),
+                        (k + 1) * grid,
+                        "turn {turn:?}, {into} steps into turn {k}"
+                    );
+                }
+            }
+        }
+    }
+}
