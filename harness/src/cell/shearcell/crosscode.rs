@@ -141,6 +141,6 @@ pub fn crosscode_job(
             ("inner".into(), members(Group::Inner)),
         ],
         momentum_group: members(Group::Mobile),
-        snapshot_every: ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1),
+        snapshot_every: snapshot_steps(case),
     })
 }

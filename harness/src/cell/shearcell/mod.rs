@@ -1255,7 +1255,7 @@ impl ShearRun {
         let timings0 = self.sim.timings();
         let dt = self.case.dt;
         let every = ((self.case.spec.output.interval / dt).round() as u64).max(1);
-        let snap_every = ((self.case.spec.output.snapshot_interval / dt).round() as u64).max(1);
+        let snap_every = snapshot_steps(&self.case);
         let total = self.total_steps();
         let first = self.opts.start_step;
         let end = stop_at_step.map(|s| s.min(total)).unwrap_or(total);
@@ -1628,6 +1628,12 @@ pub fn branch_step(dir: &Path) -> Result<Option<u64>> {
     Ok(read_run_file(dir)?.opts.parent.map(|p| p.step))
 }
 
+/// Steps per snapshot interval (at least 1): the grid on which runs
+/// check, checkpoint and write snapshots.
+pub fn snapshot_steps(case: &Case) -> u64 {
+    ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1)
+}
+
 /// The turn grid, in steps: `turn_s` seconds of shear rounded up to a
 /// whole number of snapshot intervals (one interval without a turn). Runs
 /// given turns pause on its multiples, counted from step 0, so that where
@@ -1638,7 +1644,7 @@ pub fn branch_step(dir: &Path) -> Result<Option<u64>> {
 /// paired rule at other times).
 pub fn turn_grid(case: &Case, turn_s: Option<f64>) -> u64 {
     let interval = case.spec.output.snapshot_interval;
-    let snap = ((interval / case.dt).round() as u64).max(1);
+    let snap = snapshot_steps(case);
     // Whole intervals counted on the times, so that a turn of three
     // intervals is three whatever the rounding of each to steps.
     let n = turn_s.map_or(1.0, |t| (t / interval - 1e-9).ceil().max(1.0));
@@ -1679,7 +1685,7 @@ mod tests {
     #[test]
     fn turns_end_on_a_grid_whatever_step_a_run_resumed_from() {
         let case = crate::case::profiles::profile("paper").unwrap().unwrap();
-        let snap = ((case.spec.output.snapshot_interval / case.dt).round() as u64).max(1);
+        let snap = super::snapshot_steps(&case);
         let interval = case.spec.output.snapshot_interval;
         // (turn, the grid in snapshot intervals)
         for (turn, intervals) in [
