@@ -87,6 +87,21 @@ pub fn format_volume_nl(v_m3: f64) -> String {
     format!("{} nl", fmt_num(v_m3 * 1e12))
 }
 
+/// `x` to 4 significant digits, in exponent form from 1e4 on or below 1e-3.
+pub fn sig4(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e4).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let d = if a == 0.0 {
+            3
+        } else {
+            (3 - a.log10().floor() as i32).max(0) as usize
+        };
+        format!("{x:.d$}")
+    }
+}
+
 /// Shortest round-tripping decimal form of a float.
 pub fn fmt_num(x: f64) -> String {
     let s = format!("{x:?}");

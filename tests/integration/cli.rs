@@ -359,6 +359,26 @@ fn run_and_campaign_flags_go_through_the_case_checks_before_any_work() {
             &["--pair-precision=0.2", "--turn=0"],
             "--pair-precision 0.2 with --turn 0",
         ),
+        (
+            &["--pair-precision=0.2", "--pair-yardstick=-3N"],
+            "--pair-yardstick -3n: expected `paper`, `own` or a positive slope in newtons",
+        ),
+        (
+            &["--pair-precision=0.2", "--pair-yardstick=40"],
+            "--pair-yardstick 40: expected `paper`, `own` or a positive slope in newtons",
+        ),
+        (
+            &["--pair-precision=0.2", "--pair-yardstick=papr"],
+            "--pair-yardstick papr: expected `paper`, `own` or a positive slope in newtons",
+        ),
+        (
+            &["--pair-precision=0.2", "--pair-yardstick=nanN"],
+            "--pair-yardstick nann: expected `paper`, `own` or a positive slope in newtons",
+        ),
+        (
+            &["--pair-yardstick=paper"],
+            "--pair-yardstick paper: measures --pair-precision, which is not given",
+        ),
     ] {
         let mut a = vec!["campaign", "--profile", "smoke", "--store"];
         a.push(store.to_str().unwrap());

@@ -1763,6 +1763,25 @@ fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
     assert_eq!(ends().2, wet1);
 }
 
+/// The mean difference and its SE (N m) where the paired rule was met,
+/// from its log line "paired rule met (...): 200 nl D +- S N m (...".
+fn met_diff(log: &str) -> (f64, f64) {
+    let line = log
+        .lines()
+        .find_map(|l| l.split_once("paired rule met").map(|(_, r)| r))
+        .unwrap_or_else(|| panic!("the rule was not met: {log}"));
+    let rest = line.split("): 200 nl ").nth(1).unwrap();
+    let mut w = rest.split_whitespace();
+    let d: f64 = w.next().unwrap().parse().unwrap();
+    assert_eq!(w.next(), Some("+-"), "{line}");
+    (d, w.next().unwrap().parse().unwrap())
+}
+
+/// The paired rule's line in a store's campaign.md.
+fn log_of_met(store: &Path) -> String {
+    std::fs::read_to_string(store.join("campaign/campaign.md")).unwrap()
+}
+
 /// Seeds 8 and 9 (session 20): the 200 nl branch was precise at 10 s,
 /// while the dry continuation went on alone towards its own 3 % for some
 /// 30 s of shear that the paired differences, which use common times only,
@@ -1776,11 +1795,22 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let store = base.path().join("store");
     let args = |pair: &str| {
         let mut a = pair_args(&store, "0nl,200nl", "0.02");
-        a.extend(["--pair-precision", pair, "--cores", "1"].map(String::from));
+        a.extend(
+            [
+                "--pair-precision",
+                pair,
+                "--pair-yardstick",
+                "own",
+                "--cores",
+                "1",
+            ]
+            .map(String::from),
+        );
         a
     };
     // The relative SE of the difference where the rule was met, from its
-    // log line: "paired rule met (P % asked): 200 nl D +- S N m (R %, ...".
+    // log line: "paired rule met (SE at most P % of the difference
+    // itself): 200 nl D +- S N m (R %, ...".
     let met = |log: &str| -> f64 {
         let line = log
             .lines()
@@ -1833,7 +1863,7 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let md = std::fs::read_to_string(store.join("campaign/campaign.md")).unwrap();
     assert!(
         md.contains("The branches stop on their paired differences")
-            && md.contains("paired rule met (50 % asked): 200 nl"),
+            && md.contains("paired rule met (SE at most 50 % of the difference itself): 200 nl"),
         "{md}"
     );
     // Repeatable: the same campaign in another store, bit for bit.
@@ -1855,6 +1885,63 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let log = text(&o);
     assert!(o.status.success() && !log.contains("start "), "{log}");
     assert_eq!(branch_ends(&store).0 .1, dry);
+    // The same precision against a fixed slope (`--pair-yardstick`): the SE
+    // is compared with 50 % of b V_b^(1/3). A slope that allows a little
+    // more than the SE where the pair stands is met there, and neither run
+    // moves; one that allows 60 % of it reopens both, and where they stop
+    // again the SE is within the bound.
+    let (d, se) = met_diff(&log_of_met(&store));
+    let x = (200e-12f64).cbrt();
+    let slope = |allowed: f64| allowed / (0.5 * x);
+    let with_slope = |b: f64| {
+        let mut a = pair_args(&store, "0nl,200nl", "0.02");
+        a.extend(
+            [
+                "--pair-precision",
+                "0.5",
+                "--pair-yardstick",
+                &format!("{b}N"),
+                "--cores",
+                "1",
+            ]
+            .map(String::from),
+        );
+        a
+    };
+    let loose = slope(1.05 * se);
+    let o = run(&with_slope(loose));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains(&format!(
+            "paired rule met (SE at most 50 % of b V_b^(1/3) at b = {loose:?} N)"
+        )),
+        "{log}"
+    );
+    assert_eq!(branch_ends(&store).0 .1, dry);
+    for k in [&dry_key, &wet_key] {
+        let paired = &spec_json(&store, k)["until_steady"]["paired"];
+        assert_eq!(paired["yardstick_n"], loose, "{k}");
+        assert_eq!(paired["stop_at"], dry, "{k}");
+    }
+    let tight = slope(0.6 * se);
+    let o = run(&with_slope(tight));
+    let log = text(&o);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains("at most") && log.contains(" N m asked (SE at most 50 % of b V_b^(1/3)"),
+        "{log}"
+    );
+    let ((_, dry1), (_, wet1)) = branch_ends(&store);
+    assert_eq!(dry1, wet1, "{log}");
+    assert!(dry1 > dry, "{log}");
+    if dry1 < 0.3 - 0.01 {
+        let (d1, se1) = met_diff(&log);
+        assert!(
+            se1 <= 0.6 * se * (1.0 + 1e-3),
+            "{d} +- {se}, then {d1} +- {se1}: {log}"
+        );
+    }
     // A rule tighter than where it was met: both go on, and end together.
     let tighter = rel / 200.0;
     let o = run(&args(&tighter.to_string()));
@@ -1887,7 +1974,17 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
 /// `--pair-precision 0.5`.
 fn pair_kill_args(store: &Path) -> Vec<String> {
     let mut a = pair_args(store, "0nl,200nl", "0.02");
-    a.extend(["--pair-precision", "0.5", "--cores", "1"].map(String::from));
+    a.extend(
+        [
+            "--pair-precision",
+            "0.5",
+            "--pair-yardstick",
+            "own",
+            "--cores",
+            "1",
+        ]
+        .map(String::from),
+    );
     a
 }
 
@@ -1994,7 +2091,17 @@ fn campaign_pair_precision_lets_the_branch_behind_catch_up() {
     assert!(dry0 > wet0 + 0.05, "the case: dry {dry0} s, wet {wet0} s");
     let args = |pair: &str, status: bool| {
         let mut a = pair_args(&store, "0nl,200nl", "0.02");
-        a.extend(["--pair-precision", pair, "--cores", "1"].map(String::from));
+        a.extend(
+            [
+                "--pair-precision",
+                pair,
+                "--pair-yardstick",
+                "own",
+                "--cores",
+                "1",
+            ]
+            .map(String::from),
+        );
         if status {
             a.push("--status".into());
         }

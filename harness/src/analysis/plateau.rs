@@ -136,9 +136,19 @@ pub struct Criteria {
 /// The paired rule of a campaign's branches ([`Criteria::paired`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Paired {
-    /// Required SE / |mean| of every wet volume's mean paired difference
-    /// (wet minus dry torque at the same times).
+    /// Required SE of every wet volume's mean paired difference (wet minus
+    /// dry torque at the same times), as a fraction of the yardstick.
     pub precision: f64,
+    /// The slope the SE is measured against, N (`--pair-yardstick`; the
+    /// paper's b for a paper campaign): each wet volume's SE at most
+    /// `precision * yardstick_n * V_b^(1/3)`, a bound fixed before the
+    /// runs. None (goals before session 23, `--pair-yardstick own`): at
+    /// most `precision * |difference|`, the run's own mean, which is met
+    /// sooner where the mean has fluctuated up and so biases the stopped
+    /// difference up (3 to 4 % at 15 %, [`crate::orchestrate::campaign::pair`]'s
+    /// test of the rule on synthetic pairs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yardstick_n: Option<f64>,
     /// The time (s of the run's clock) the run stops at, steady: where it
     /// stood when the paired differences were found precise (None: not yet).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -187,6 +197,12 @@ impl Criteria {
                 return Err(format!(
                     "pair precision {} must be a fraction in (0, 1), e.g. 0.15 for 15 %",
                     p.precision
+                ));
+            }
+            if p.yardstick_n.is_some_and(|y| !(y.is_finite() && y > 0.0)) {
+                return Err(format!(
+                    "pair yardstick {:?} N must be a positive slope",
+                    p.yardstick_n
                 ));
             }
             if p.stop_at.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
@@ -853,6 +869,7 @@ mod tests {
         let paired = |c: Criteria, stop_at: Option<f64>| Criteria {
             paired: Some(Paired {
                 precision: 0.15,
+                yardstick_n: None,
                 stop_at,
             }),
             ..c
@@ -888,6 +905,7 @@ mod tests {
             let c = Criteria {
                 paired: Some(Paired {
                     precision: bad,
+                    yardstick_n: None,
                     stop_at: None,
                 }),
                 ..loose
@@ -901,5 +919,16 @@ mod tests {
             .validate()
             .unwrap_err()
             .contains("stop_at"));
+        for bad in [f64::NAN, 0.0, -33.46, f64::INFINITY] {
+            let c = Criteria {
+                paired: Some(Paired {
+                    precision: 0.15,
+                    yardstick_n: Some(bad),
+                    stop_at: None,
+                }),
+                ..loose
+            };
+            assert!(c.validate().unwrap_err().contains("yardstick"), "{bad}");
+        }
     }
 }

@@ -29,13 +29,21 @@ pub(super) struct CampaignArgs {
     pre_precision: f64,
     /// Stop the dry continuation and the wet branches together once every
     /// wet volume's mean paired difference (its torque minus the dry
-    /// continuation's at the same times) has SE / |difference| at most
-    /// this, with at least --min-n-eff effective samples, every run steady
-    /// (0.15: 15 %): the runs then need not each reach --precision, which
-    /// the paired differences do not use. Needs 0 nl and a wet volume in
-    /// --vb, and turns (not --turn 0).
+    /// continuation's at the same times) has an SE of at most this
+    /// fraction of --pair-yardstick's b V_b^(1/3), with at least
+    /// --min-n-eff effective samples, every run steady (0.2: 20 %): the
+    /// runs then need not each reach --precision, which the paired
+    /// differences do not use. Needs 0 nl and a wet volume in --vb, and
+    /// turns (not --turn 0).
     #[arg(long, value_name = "FRACTION")]
     pair_precision: Option<f64>,
+    /// What --pair-precision is a fraction of: `paper` (b V_b^(1/3) with
+    /// the paper's b, reference/paper.toml), a slope b with its unit (e.g.
+    /// 40N), or `own` (the difference itself: the rule before session 23,
+    /// which stops where the difference has fluctuated up and biases it up
+    /// by some 4 %); default: paper.
+    #[arg(long, value_name = "paper|own|SLOPE")]
+    pair_yardstick: Option<String>,
     /// Minimum effective number of independent torque samples.
     #[arg(long, default_value_t = 30.0)]
     min_n_eff: f64,
@@ -82,6 +90,26 @@ pub(super) struct CampaignArgs {
     /// without it.
     #[arg(long = "branch-set", value_name = "KEY=VALUE")]
     branch_set: Vec<String>,
+}
+
+/// The slope (N) of `--pair-yardstick`: the paper's b for `paper`, None
+/// for `own`, else a slope with its unit.
+fn pair_yardstick(text: &str) -> Result<Option<f64>> {
+    let t = text.trim();
+    if t == "own" {
+        return Ok(None);
+    }
+    if t == "paper" {
+        let b = wetcell::reference::paper()?.coefficient("b")?.value;
+        return Ok(Some(b));
+    }
+    let number = t.strip_suffix('N').map(str::trim);
+    match number.and_then(|n| n.parse::<f64>().ok()) {
+        Some(b) if b.is_finite() && b > 0.0 => Ok(Some(b)),
+        _ => anyhow::bail!(
+            "--pair-yardstick {text}: expected `paper`, `own` or a positive slope in newtons, e.g. 40N"
+        ),
+    }
 }
 
 pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
@@ -135,6 +163,17 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             );
         }
     }
+    let pair_rule = match (a.pair_precision, &a.pair_yardstick) {
+        (None, None) => None,
+        (None, Some(y)) => anyhow::bail!(
+            "--pair-yardstick {y}: measures --pair-precision, which is not given; give both or neither"
+        ),
+        (Some(precision), y) => Some(wetcell::analysis::plateau::Paired {
+            precision,
+            yardstick_n: pair_yardstick(y.as_deref().unwrap_or("paper"))?,
+            stop_at: None,
+        }),
+    };
     let opts = campaign::CampaignOptions {
         profile: a.profile.clone(),
         volumes_m3,
@@ -153,7 +192,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         turn_s,
         set,
         branch_set,
-        pair_precision: a.pair_precision,
+        pair_rule,
     };
     let say = |s: String| {
         use std::io::Write;
@@ -217,12 +256,12 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
             if reopened.is_empty() {
                 break;
             }
-            if opts.pair_precision.is_some() {
+            if opts.pair_rule.is_some() {
                 say("the branches go on to the stop times of their paired rule".into());
             } else if reopened.iter().any(|(_, s)| s.volume_nl == 0.0) {
                 say("the dry continuation goes on to the end of its wet branches (their paired differences cover their windows)".into());
             }
-            if opts.pair_precision.is_none() && reopened.iter().any(|(_, s)| s.volume_nl > 0.0) {
+            if opts.pair_rule.is_none() && reopened.iter().any(|(_, s)| s.volume_nl > 0.0) {
                 say("the wet branches go on to the end of their dry continuation (its shear pairs with theirs)".into());
             }
             failures = run_rest(&plan)?;

@@ -19,6 +19,7 @@ pub mod junit;
 use crate::analysis::{band, cg, fit, steady, verdict};
 use crate::cell::shearcell::{CellInfo, ShearSummary};
 use crate::files::snapshot;
+use crate::units::sig4;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -1336,21 +1337,6 @@ pub fn pool_figures(
         ));
     }
     Ok(out)
-}
-
-/// `x` to 4 significant digits, in exponent form from 1e4 on or below 1e-3.
-fn sig4(x: f64) -> String {
-    let a = x.abs();
-    if a != 0.0 && !(1e-3..1e4).contains(&a) {
-        format!("{x:.3e}")
-    } else {
-        let d = if a == 0.0 {
-            3
-        } else {
-            (3 - a.log10().floor() as i32).max(0) as usize
-        };
-        format!("{x:.d$}")
-    }
 }
 
 /// The paper's figures redrawn with every code's points: (file name, SVG).

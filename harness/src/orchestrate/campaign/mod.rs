@@ -90,12 +90,13 @@ pub struct CampaignOptions {
     /// filling. Dry branches of bridge-only changes are the unchanged
     /// case's own runs.
     pub branch_set: Vec<Setting>,
-    /// The paired rule (`--pair-precision`): a paired campaign's dry
-    /// continuation and wet branches stop together once every wet volume's
-    /// mean paired difference has SE / |difference| at most this
-    /// ([`pair_state`]), whatever each run's own precision. None: each
-    /// run stops at its own precision.
-    pub pair_precision: Option<f64>,
+    /// The paired rule (`--pair-precision`, `--pair-yardstick`; its
+    /// `stop_at` None): a paired campaign's dry continuation and wet
+    /// branches stop together once every wet volume's mean paired
+    /// difference has an SE of at most [`allowed_se`] ([`pair_state`]),
+    /// whatever each run's own precision. None: each run stops at its own
+    /// precision.
+    pub pair_rule: Option<plateau::Paired>,
 }
 
 /// The campaign's runs in the store.
@@ -350,7 +351,7 @@ pub fn plan(
     };
     let (wet_end, dry_end) = (end_of(true), end_of(false));
     let paired = specs.iter().any(|s| s.volume_nl == 0.0);
-    let pair_rule = opts.pair_precision.filter(|_| paired);
+    let pair_rule = opts.pair_rule.filter(|_| paired);
     let turn_grid = shearcell::turn_grid(&case, opts.turn_s);
     if let Some(p) = pair_rule {
         // The paired rule: the runs grow together in turns and stop
@@ -448,15 +449,15 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         .branches
         .iter()
         .find_map(|(_, s)| s.until_steady)
-        .and_then(|c| c.paired.map(|p| (p.precision, c.min_n_eff)))
+        .and_then(|c| c.paired.map(|p| (p, c.min_n_eff)))
         .filter(|_| !plan.branches_wait)
         .and_then(|(p, m)| {
             let specs: Vec<RunSpec> = plan.branches.iter().map(|(_, s)| s.clone()).collect();
-            let st = pair_state(store, &plan.case, &specs, plan.turn_grid, p, m).ok()?;
+            let st = pair_state(store, &plan.case, &specs, plan.turn_grid, &p, m).ok()?;
             // The pairs grow with the common end: each branch goes on to
             // that end plus what the differences need.
             let target =
-                st.shear_left(p, m) + st.ends.iter().copied().fold(f64::INFINITY, f64::min);
+                st.shear_left(&p, m) + st.ends.iter().copied().fold(f64::INFINITY, f64::min);
             target
                 .is_finite()
                 .then(|| st.ends.iter().map(|e| (target - e).max(0.0)).collect())
