@@ -17,11 +17,14 @@
 # Seeds 3 and 4 ran --vb 200nl until session 16, then --vb 0nl,200nl (the
 # dry continuation pairs with the wet branch at the same times: b from
 # paired differences, analysis/paired.rs); new replicas should run
-# --vb 0nl,200nl from the start. Seeds 8 and on: --pair-precision 0.15 (the
-# pair stops together once its paired difference is precise), e.g.
+# --vb 0nl,200nl from the start. Seeds 8, 9 and 11: --pair-precision 0.15
+# against their own difference (the pair stops together once its paired
+# difference is precise; that rule biases the stopped difference up by
+# some 4 %). Seeds 10, 12 and on (session 23): the SE at most 20 % of the
+# paper's b V_b^(1/3), a bound fixed before the runs, e.g.
 #   wetcell campaign --profile paper --set run.seed=10 --store /work/stores/seed10 \
-#     --vb 0nl,200nl --precision 0.03 --pre-precision 0.05 --pair-precision 0.15 \
-#     --cores 1 --checkpoint-every 300
+#     --vb 0nl,200nl --precision 0.03 --pre-precision 0.05 --pair-precision 0.2 \
+#     --pair-yardstick paper --cores 1 --checkpoint-every 300
 #
 # A replica's campaign.json is written from its store, while the store
 # exists (stores do not outlive a session's machine), with the command that
