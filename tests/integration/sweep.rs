@@ -1974,6 +1974,13 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
 /// `--pair-precision 0.5`.
 fn pair_kill_args(store: &Path) -> Vec<String> {
     let mut a = pair_args(store, "0nl,200nl", "0.02");
+    // A checkpoint at (nearly) every output row, so that one lies inside a
+    // turn for most of its wall time whatever the machine's speed: with 50
+    // ms, a turn of this cell that took less (an Intel Xeon of session 23)
+    // wrote its checkpoints on the grid only, and the kill inside a turn
+    // never came.
+    let at = a.iter().position(|x| x == "--checkpoint-every").unwrap();
+    a[at + 1] = "0.0005".into();
     a.extend(
         [
             "--pair-precision",

@@ -928,36 +928,96 @@ fn sh(cmd: &str, args: &[&str]) -> String {
         .unwrap_or_default()
 }
 
-/// The clock the current core runs at, GHz: a chain of dependent integer
-/// additions retires one addition per cycle, so 4 x 10^8 of them (about
-/// 0.15 s) give the cycles per second. x86_64 only (`None` elsewhere).
-/// `scripts/probes/clock.c` is the same measurement in C.
+/// The clock the current core runs at, GHz: a chain of dependent 64-bit
+/// register multiplications, `imul r64, r64`, each 3 cycles of latency on
+/// every x86-64 core since Intel's Core 2 and AMD's K10 (A. Fog,
+/// Instruction tables, "IMUL r64,r64" latency 3), so 10^8 of them (about
+/// 0.1 s) give the cycles per second. A chain of `add reg, 1` was used
+/// until session 23: an Intel Xeon there retired four of them a cycle
+/// (immediate adds folded at rename), and the probe read 10.6 to 13.8 GHz.
+/// x86_64 only (`None` elsewhere). `scripts/probes/clock.c` is the same
+/// measurement in C.
 pub fn core_clock_ghz() -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
     {
-        let n: u64 = 100_000_000;
-        let mut x: u64 = 0;
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            // SAFETY: four register additions; no memory, no flags read.
-            unsafe {
-                std::arch::asm!(
-                    "add {0}, 1",
-                    "add {0}, 1",
-                    "add {0}, 1",
-                    "add {0}, 1",
-                    inout(reg) x,
-                    options(nomem, nostack)
-                );
-            }
-        }
-        let s = t.elapsed().as_secs_f64();
-        std::hint::black_box(x);
-        (s > 0.0).then(|| 4.0 * n as f64 / s / 1e9)
+        let (chains, s) = chain_seconds(Chain::Multiply, 25_000_000);
+        (s > 0.0).then(|| 3.0 * chains as f64 / s / 1e9)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         None
+    }
+}
+
+/// A dependent instruction chain for [`core_clock_ghz`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+enum Chain {
+    /// `imul x, y` (3 cycles each).
+    Multiply,
+    /// `add x, y` of two registers (1 cycle each).
+    #[cfg_attr(not(test), allow(dead_code))]
+    AddRegisters,
+}
+
+/// Seconds for `n` iterations of four dependent instructions of `chain`:
+/// the instructions run and the seconds they took.
+#[cfg(target_arch = "x86_64")]
+fn chain_seconds(chain: Chain, n: u64) -> (u64, f64) {
+    let mut x: u64 = 1;
+    let y: u64 = std::hint::black_box(1);
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        // SAFETY: four register operations; no memory, no stack.
+        unsafe {
+            match chain {
+                Chain::Multiply => std::arch::asm!(
+                    "imul {0}, {1}",
+                    "imul {0}, {1}",
+                    "imul {0}, {1}",
+                    "imul {0}, {1}",
+                    inout(reg) x,
+                    in(reg) y,
+                    options(nomem, nostack)
+                ),
+                Chain::AddRegisters => std::arch::asm!(
+                    "add {0}, {1}",
+                    "add {0}, {1}",
+                    "add {0}, {1}",
+                    "add {0}, {1}",
+                    inout(reg) x,
+                    in(reg) y,
+                    options(nomem, nostack)
+                ),
+            }
+        }
+    }
+    let s = t.elapsed().as_secs_f64();
+    std::hint::black_box(x);
+    (4 * n, s)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod clock_tests {
+    use super::*;
+
+    /// The Xeon of session 23 retired four `add reg, 1` a cycle and the
+    /// probe read 10.6 GHz: the multiply chain's clock must agree with one
+    /// from a chain of register adds (1 cycle each, which no core folds),
+    /// within 40 %. A core that shortened either chain would be off by a
+    /// factor of 2 or more; 40 % leaves room for another process taking the
+    /// core during one of the two 0.1 s measurements (22 % seen under a
+    /// build).
+    #[test]
+    fn the_clock_probe_is_not_fooled_by_a_core_that_folds_adds() {
+        let ghz = core_clock_ghz().unwrap();
+        let (n, s) = chain_seconds(Chain::AddRegisters, 25_000_000);
+        let by_add = n as f64 / s / 1e9;
+        assert!((0.3..10.0).contains(&ghz), "{ghz} GHz");
+        assert!(
+            (ghz / by_add - 1.0).abs() < 0.4,
+            "multiply chain {ghz:.3} GHz, add chain {by_add:.3} GHz"
+        );
     }
 }
 
