@@ -1763,6 +1763,23 @@ fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
     assert_eq!(ends().2, wet1);
 }
 
+/// [`pair_args`] at 0 and 200 nl under the paired rule `--pair-precision
+/// precision --pair-yardstick yardstick`, the runs in turns on one core.
+fn paired_args(store: &Path, precision: &str, yardstick: &str) -> Vec<String> {
+    let mut a = pair_args(store, "0nl,200nl", "0.02");
+    for x in [
+        "--pair-precision",
+        precision,
+        "--pair-yardstick",
+        yardstick,
+        "--cores",
+        "1",
+    ] {
+        a.push(x.to_string());
+    }
+    a
+}
+
 /// The mean difference and its SE (N m) where the paired rule was met,
 /// from its log line "paired rule met (...): 200 nl D +- S N m (...".
 fn met_diff(log: &str) -> (f64, f64) {
@@ -1793,21 +1810,7 @@ fn log_of_met(store: &Path) -> String {
 fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let base = tempfile::tempdir().unwrap();
     let store = base.path().join("store");
-    let args = |pair: &str| {
-        let mut a = pair_args(&store, "0nl,200nl", "0.02");
-        a.extend(
-            [
-                "--pair-precision",
-                pair,
-                "--pair-yardstick",
-                "own",
-                "--cores",
-                "1",
-            ]
-            .map(String::from),
-        );
-        a
-    };
+    let args = |pair: &str| paired_args(&store, pair, "own");
     // The relative SE of the difference where the rule was met, from its
     // log line: "paired rule met (SE at most P % of the difference
     // itself): 200 nl D +- S N m (R %, ...".
@@ -1893,21 +1896,7 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let (d, se) = met_diff(&log_of_met(&store));
     let x = (200e-12f64).cbrt();
     let slope = |allowed: f64| allowed / (0.5 * x);
-    let with_slope = |b: f64| {
-        let mut a = pair_args(&store, "0nl,200nl", "0.02");
-        a.extend(
-            [
-                "--pair-precision",
-                "0.5",
-                "--pair-yardstick",
-                &format!("{b}N"),
-                "--cores",
-                "1",
-            ]
-            .map(String::from),
-        );
-        a
-    };
+    let with_slope = |b: f64| paired_args(&store, "0.5", &format!("{b}N"));
     let loose = slope(1.05 * se);
     let o = run(&with_slope(loose));
     let log = text(&o);
@@ -1973,7 +1962,7 @@ fn campaign_pair_precision_killed_and_started_again_stops_where_an_uninterrupted
 /// The kill tests' paired campaign: 0 and 200 nl on one core, stopped on
 /// `--pair-precision 0.5`.
 fn pair_kill_args(store: &Path) -> Vec<String> {
-    let mut a = pair_args(store, "0nl,200nl", "0.02");
+    let mut a = paired_args(store, "0.5", "own");
     // A checkpoint at (nearly) every output row, so that one lies inside a
     // turn for most of its wall time whatever the machine's speed: with 50
     // ms, a turn of this cell that took less (an Intel Xeon of session 23)
@@ -1981,17 +1970,6 @@ fn pair_kill_args(store: &Path) -> Vec<String> {
     // never came.
     let at = a.iter().position(|x| x == "--checkpoint-every").unwrap();
     a[at + 1] = "0.0005".into();
-    a.extend(
-        [
-            "--pair-precision",
-            "0.5",
-            "--pair-yardstick",
-            "own",
-            "--cores",
-            "1",
-        ]
-        .map(String::from),
-    );
     a
 }
 
@@ -2097,18 +2075,7 @@ fn campaign_pair_precision_lets_the_branch_behind_catch_up() {
     let ((_, dry0), (_, wet0)) = branch_ends(&store);
     assert!(dry0 > wet0 + 0.05, "the case: dry {dry0} s, wet {wet0} s");
     let args = |pair: &str, status: bool| {
-        let mut a = pair_args(&store, "0nl,200nl", "0.02");
-        a.extend(
-            [
-                "--pair-precision",
-                pair,
-                "--pair-yardstick",
-                "own",
-                "--cores",
-                "1",
-            ]
-            .map(String::from),
-        );
+        let mut a = paired_args(&store, pair, "own");
         if status {
             a.push("--status".into());
         }

@@ -9,8 +9,11 @@
 //! to 0.015 N m (0.113 over 10.6-13 s against 0.128 over 9-27 s). The
 //! difference d(t) = T_wet(t) - T_dry(t) at the same time stamps cancels
 //! that shared part (common random numbers: the variance of a difference
-//! is Var_w + Var_d - 2 Cov), so its mean, with its own block-averaging SE
-//! ([`super::steady::block_average`], the Lee 2011 rule), measures the
+//! is Var_w + Var_d - 2 Cov), so its mean, with its own SE (the largest of
+//! the block-averaging SE, [`super::steady::block_average`] by the Lee 2011
+//! rule, s sqrt(tau_int / n) and the spread of window means: a run's own
+//! rule, [`super::plateau::mean_se`]; the blocks alone until session 23),
+//! measures the
 //! torque increase of that volume with about half the SE of the two means
 //! apart.
 //!
@@ -277,12 +280,16 @@ pub fn paired_slope(
         let d: Vec<f64> = pairs.iter().map(|p| p.2 - p.3).collect();
         let n = d.len();
         let (se, n_eff, block) = if rule.blocked {
+            // The block SE and, as a run's own check takes it, s
+            // sqrt(tau_int / n) and the spread of window means, the largest
+            // (plateau::mean_se), and at least s / sqrt(n) (a tau_int
+            // estimated below 1 does not make positively correlated torques
+            // better than independent): over a short window the blocks
+            // alone can put the SE far below s / sqrt(n).
             let ba = block_average(&d, PlateauRule::Lee2011)?;
-            (
-                ba.se,
-                n as f64 * (ba.naive_se / ba.se).powi(2),
-                ba.block_size,
-            )
+            let sd = ba.naive_se * (n as f64).sqrt();
+            let se = super::plateau::mean_se(&d, ba.se, sd)?.se.max(ba.naive_se);
+            (se, (sd / se).powi(2), ba.block_size)
         } else {
             ((cov(&d, &d) / n as f64).sqrt(), n as f64, 1)
         };
@@ -522,6 +529,59 @@ mod tests {
         // The differences share the dry series' fast noise: positive covariances.
         assert!(p.cov[1][0] > 0.0 && p.cov[2][1] > 0.0, "{:?}", p.cov);
         assert_eq!(p.shrunk, 0);
+    }
+
+    /// Seed 10 (session 23): over the 94 stamps of its first paired second
+    /// the block SE of the difference was 2.0e-4 N m, a ninth of s /
+    /// sqrt(n), and the pair rule read 7257 effective samples from 94.
+    /// Over short windows of positively correlated differences (AR(1),
+    /// phi = 0.6, tau_int 4 stamps) the SE now never falls below s /
+    /// sqrt(n) (so n_eff <= n), and its 90 % intervals cover the true mean
+    /// (0) in at least 85 % of 400 windows: the binomial SE of a 90 %
+    /// coverage over 400 is 1.5 %, so 85 % is 3.3 of them below, while
+    /// the blocks alone cover less. Measured: 88.2 %, the blocks alone
+    /// 77.2 % (47 of the 400 block SEs below s / sqrt(n)).
+    #[test]
+    fn a_short_paired_window_gets_no_se_below_its_naive_one() {
+        let n = 94;
+        let t: Vec<f64> = (0..n).map(|i| 6.06 + 0.01 * i as f64).collect();
+        let (mut covered, mut covered_blocks, mut below) = (0, 0, 0);
+        let windows = 400;
+        for seed in 0..windows {
+            let dry = ar1(n, 0.6, 0.01, 2 * seed + 100);
+            let wet = ar1(n, 0.6, 0.01, 2 * seed + 101);
+            let branches = [Branch {
+                key: "w",
+                volume_nl: 200.0,
+                window_s: [t[0], t[n - 1]],
+                t: &t,
+                x: &wet,
+            }];
+            let p = paired_slope("r", "p", &t, &dry, &branches, Pairing::torque()).unwrap();
+            let d = &p.diffs[0];
+            let diff: Vec<f64> = wet.iter().zip(&dry).map(|(w, x)| w - x).collect();
+            let m = mean(&diff);
+            let naive = (cov(&diff, &diff) / n as f64).sqrt();
+            assert!(
+                d.se >= naive * (1.0 - 1e-12),
+                "seed {seed}: {} < {naive}",
+                d.se
+            );
+            assert!(
+                d.n_eff <= n as f64 * (1.0 + 1e-9),
+                "seed {seed}: {}",
+                d.n_eff
+            );
+            covered += usize::from(m.abs() <= 1.645 * d.se);
+            let blocks = block_average(&diff, PlateauRule::Lee2011).unwrap().se;
+            covered_blocks += usize::from(m.abs() <= 1.645 * blocks);
+            below += usize::from(blocks < naive);
+        }
+        let f = covered as f64 / windows as f64;
+        let fb = covered_blocks as f64 / windows as f64;
+        eprintln!("90 % intervals covering: {f:.3} (blocks alone {fb:.3}, below s/sqrt(n) in {below} of {windows})");
+        assert!(f >= 0.85, "coverage {f}");
+        assert!(fb < f, "the blocks alone covered {fb}, the SE used {f}");
     }
 
     #[test]

@@ -374,19 +374,32 @@ fn slope(t: &[f64], x: &[f64]) -> (f64, f64) {
     (b, (rss / (n - 2.0).max(1.0) / sxx).sqrt())
 }
 
-/// Apply the rule (module doc) to `x` sampled at the equally spaced times
-/// `t`. Errors for series too short to analyse (fewer than 20 samples) or
-/// unequal spacing.
-pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
-    c.validate()?;
-    let s = steady::steady_state(t, x, Truncation::default(), PlateauRule::Lee2011)?;
-    let w = &x[s.start_index..];
-    let tw = &t[s.start_index..];
-    let dt = if t.len() > 1 {
-        (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64
-    } else {
-        0.0
-    };
+/// The SE of the mean of a steady window ([`mean_se`]) and its parts.
+#[derive(Clone, Copy, Debug)]
+pub struct MeanSe {
+    /// The SE used: the largest of the block SE, `se_tau` and `se_windows`.
+    pub se: f64,
+    /// The window's integrated autocorrelation time (infinite below 8
+    /// samples).
+    pub tau: AutocorrelationTime,
+    /// s sqrt(tau_int / n).
+    pub se_tau: f64,
+    /// The spread of `n_windows` windows' means (NaN without 3 of at least
+    /// 5 tau_int).
+    pub se_windows: f64,
+    /// Those windows (0: none).
+    pub n_windows: usize,
+}
+
+/// The SE of the mean of the steady window `w` (standard deviation
+/// `std_dev`) given its block-averaging SE `block_se`: the largest of that,
+/// s sqrt(tau_int / n) and the spread of 3 to 8 independent windows' means
+/// (each at least 5 tau_int), since the blocks of a short window can see
+/// too few blocks (seed 10's paired difference over 94 stamps: a block SE
+/// of 2.0e-4 N m, the naive s / sqrt(n) 1.8e-3) and the tau_int of a short
+/// window is biased low. Used by [`check`] for a run and by
+/// [`super::paired`] for a mean paired difference.
+pub fn mean_se(w: &[f64], block_se: f64, std_dev: f64) -> Result<MeanSe, String> {
     let n = w.len();
     let tau = if n >= 8 {
         autocorrelation_time(w)?
@@ -397,7 +410,7 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
             converged: false,
         }
     };
-    let se_tau = s.std_dev * (tau.tau_samples / n as f64).sqrt();
+    let se_tau = std_dev * (tau.tau_samples / n as f64).sqrt();
     // The spread of independent windows' means (each at least 5 tau_int):
     // it sees fluctuations slower than the blocks and than the tau_int of a
     // short window (which is biased low), so the SE used is the largest of
@@ -415,10 +428,40 @@ pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
         f64::NAN
     };
     let se = if se_windows.is_finite() {
-        s.se.max(se_tau).max(se_windows)
+        block_se.max(se_tau).max(se_windows)
     } else {
-        s.se.max(se_tau)
+        block_se.max(se_tau)
     };
+    Ok(MeanSe {
+        se,
+        tau,
+        se_tau,
+        se_windows,
+        n_windows,
+    })
+}
+
+/// Apply the rule (module doc) to `x` sampled at the equally spaced times
+/// `t`. Errors for series too short to analyse (fewer than 20 samples) or
+/// unequal spacing.
+pub fn check(t: &[f64], x: &[f64], c: &Criteria) -> Result<Check, String> {
+    c.validate()?;
+    let s = steady::steady_state(t, x, Truncation::default(), PlateauRule::Lee2011)?;
+    let w = &x[s.start_index..];
+    let tw = &t[s.start_index..];
+    let dt = if t.len() > 1 {
+        (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64
+    } else {
+        0.0
+    };
+    let n = w.len();
+    let MeanSe {
+        se,
+        tau,
+        se_tau,
+        se_windows,
+        n_windows,
+    } = mean_se(w, s.se, s.std_dev)?;
     let n_eff = if se > 0.0 {
         (s.std_dev / se).powi(2)
     } else {
