@@ -51,6 +51,11 @@ use crate::stats::mean;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
+/// V_b^(1/3), m, of a bridge volume in nl: the abscissa of b and a.
+pub fn cube_root_m(volume_nl: f64) -> f64 {
+    (volume_nl * 1e-12).cbrt()
+}
+
 /// How a series' differences are turned into a mean and its SE.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pairing {
@@ -293,7 +298,7 @@ pub fn paired_slope(
         } else {
             ((cov(&d, &d) / n as f64).sqrt(), n as f64, 1)
         };
-        let x = (b.volume_nl * 1e-12).cbrt();
+        let x = cube_root_m(b.volume_nl);
         let diff = mean(&d);
         diffs.push(PairedDiff {
             key: b.key.to_string(),
@@ -381,7 +386,7 @@ pub fn paired_slope(
             ));
         }
     };
-    let x: Vec<f64> = diffs.iter().map(|d| (d.volume_nl * 1e-12).cbrt()).collect();
+    let x: Vec<f64> = diffs.iter().map(|d| cube_root_m(d.volume_nl)).collect();
     let dv: Vec<f64> = diffs.iter().map(|d| d.diff).collect();
     // Weights 1/Var D_i (working independence), the variance from the full
     // covariance matrix (the sandwich).

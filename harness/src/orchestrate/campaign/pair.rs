@@ -41,7 +41,7 @@ pub struct PairState {
 /// |difference|` without a yardstick.
 pub fn allowed_se(rule: &plateau::Paired, d: &crate::analysis::paired::PairedDiff) -> f64 {
     match rule.yardstick_n {
-        Some(y) => rule.precision * y * (d.volume_nl * 1e-12).cbrt(),
+        Some(y) => rule.precision * y * crate::analysis::paired::cube_root_m(d.volume_nl),
         None => rule.precision * d.diff.abs(),
     }
 }
@@ -339,15 +339,16 @@ pub(super) fn stop_if_paired_precise(
 /// Give the branches' goals the paired rule `rule` (a goal that has that
 /// rule, its precision and its yardstick, keeps its stop time).
 pub(super) fn ask_pair(specs: &mut [RunSpec], rule: plateau::Paired) {
+    let asked = plateau::Paired {
+        stop_at: None,
+        ..rule
+    };
     for s in specs {
         if let Some(c) = s.until_steady.as_mut() {
             if c.paired
-                .is_none_or(|p| p.precision != rule.precision || p.yardstick_n != rule.yardstick_n)
+                .is_none_or(|p| plateau::Paired { stop_at: None, ..p } != asked)
             {
-                c.paired = Some(plateau::Paired {
-                    stop_at: None,
-                    ..rule
-                });
+                c.paired = Some(asked);
             }
         }
     }
