@@ -974,4 +974,55 @@ mod tests {
             assert!(c.validate().unwrap_err().contains("yardstick"), "{bad}");
         }
     }
+
+    /// A run stopped at its own precision (SE / |mean| at most P, the
+    /// rule of every dry run and of seeds 1 to 7's branches) is stopped
+    /// sooner where its running mean has fluctuated up, since the bound
+    /// grows with |mean|: the same kind of bias as the paired rule on its
+    /// own difference (`pair.rs`), but of the order of P squared instead
+    /// of the difference's relative error. 4000 synthetic dry runs shaped
+    /// like the paper runs (AR(1) rows every 0.01 s, tau_int 0.04 s, mean
+    /// 0.112 N m, s.d. 0.024 N m), checked once a 1 s turn at P = 3 %
+    /// (`--precision 0.03`): the mean they stop on must be within 0.5 %
+    /// of the truth, a quarter of T0's 2.1 % relative SE in the pool, and
+    /// the Monte Carlo SE (a stopped mean's 3 % over sqrt(4000), 0.05 %)
+    /// lets it be read to a tenth of that. Measured: printed with
+    /// `--nocapture`.
+    #[test]
+    fn a_stop_on_the_runs_own_precision_leaves_its_mean_within_half_a_percent() {
+        use rayon::prelude::*;
+        let (mean, sd, phi, rows) = (0.112, 0.024, 0.6f64, 3000);
+        let t = times(rows, 0.01);
+        let crit = Criteria {
+            precision: 0.03,
+            min_n_eff: 30.0,
+            ..Criteria::default()
+        };
+        let stopped: Vec<(f64, f64)> = (0..4000u64)
+            .into_par_iter()
+            .map(|seed| {
+                let x: Vec<f64> = ar1(rows, phi, 0.0, 7000 + seed)
+                    .into_iter()
+                    .map(|v| mean + sd * (1.0 - phi * phi).sqrt() * v)
+                    .collect();
+                (1..=rows / 100)
+                    .find_map(|turn| {
+                        let n = 100 * turn;
+                        let c = check(&t[..n], &x[..n], &crit).ok()?;
+                        c.precise.then_some((c.mean, turn as f64))
+                    })
+                    .expect("every run reaches 3 % within 30 s")
+            })
+            .collect();
+        let n = stopped.len() as f64;
+        let rel: Vec<f64> = stopped.iter().map(|(m, _)| m / mean - 1.0).collect();
+        let bias = rel.iter().sum::<f64>() / n;
+        let se = (rel.iter().map(|r| (r - bias).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        let shear = stopped.iter().map(|(_, s)| s).sum::<f64>() / n;
+        eprintln!(
+            "own precision 3 %: relative bias of the stopped mean {bias:+.5} +- {se:.5}, stopped after {shear:.2} s on average"
+        );
+        assert!(bias.abs() < 0.005, "relative bias {bias:+.5} +- {se:.5}");
+        assert!(se < 0.001, "Monte Carlo SE {se:.5}");
+    }
 }
