@@ -38,6 +38,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+mod eta;
 mod golden;
 mod pair;
 mod pool;
@@ -412,9 +413,13 @@ const DEFAULT_TAU_S: f64 = 0.27;
 const DEFAULT_TRANSIENT_S: f64 = 2.0;
 
 /// Simulated time (s) a run still needs, from its latest check or the
-/// defaults, and the wall seconds per simulated second it measured (if it
-/// ran).
-fn remaining(store: &Store, key: &str, spec: &RunSpec, fallback: (f64, f64)) -> (f64, Option<f64>) {
+/// defaults, and the speed it measured (if it ran).
+fn remaining(
+    store: &Store,
+    key: &str,
+    spec: &RunSpec,
+    fallback: (f64, f64),
+) -> (f64, Option<eta::Speed>) {
     let c = &spec.until_steady.unwrap_or_default();
     let dir = store.run_dir(spec);
     if matches!(store.status(key).map(|s| s.state), Ok(RunState::Done)) {
@@ -423,7 +428,7 @@ fn remaining(store: &Store, key: &str, spec: &RunSpec, fallback: (f64, f64)) -> 
     match latest_check(&dir) {
         Some(r) => {
             let left = r.check.shear_left(c).min(spec.duration_s - r.simulated_s);
-            (left.max(0.0), Some(r.wall_per_sim_s))
+            (left.max(0.0), Some(eta::Speed::of(&r)))
         }
         None => {
             let (cv, tau) = fallback;
@@ -463,7 +468,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
                 .then(|| st.ends.iter().map(|e| (target - e).max(0.0)).collect())
         });
     let first_branch = 1 + plan.direct.len();
-    let mut rates = Vec::new();
+    let mut speeds = Vec::new();
     let mut left = Vec::new();
     let mut done = 0;
     for (i, (k, s)) in all.iter().enumerate() {
@@ -478,23 +483,10 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         if l == 0.0 {
             done += 1;
         }
-        if let Some(r) = r {
-            rates.push(r);
-        }
+        speeds.push(r);
         left.push(l);
     }
-    // Wall seconds per simulated second: the runs' own, else the median.
-    let med = if rates.is_empty() {
-        None
-    } else {
-        rates.sort_by(f64::total_cmp);
-        Some(rates[rates.len() / 2])
-    };
-    let eta = med.map(|w| {
-        let pre = left[0] * w;
-        let rest: f64 = left[1..].iter().sum::<f64>() * w / cores.max(1) as f64;
-        pre + rest
-    });
+    let eta = eta::eta_s(&left, &speeds, cores);
     format!(
         "campaign `{}`: {done}/{} runs done or at their precision, {:.1} s of shear left (estimated from each run's measured correlation time, fluctuation and standard error{}), ETA {}",
         plan.case.spec.name,
@@ -505,10 +497,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         } else {
             ""
         },
-        match eta {
-            Some(s) => format!("{:.1} h", s / 3600.0),
-            None => "unknown until a run has measured its speed".into(),
-        }
+        eta::words(eta)
     )
 }
 
