@@ -224,7 +224,11 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
         opts.threads,
         wetcell::orchestrate::store::physics_id()
     ));
-    say(campaign::progress_line(&store, &plan, cores));
+    say(campaign::progress_line(
+        &store,
+        &plan,
+        campaign::runs_at_once(cores, a.threads.clamp(1, cores.max(1))),
+    ));
     if let Some(l) = campaign::pair_status(&store, &plan, &opts) {
         say(l);
     }

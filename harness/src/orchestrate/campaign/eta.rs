@@ -93,6 +93,13 @@ pub(crate) fn eta_s(left: &[f64], speeds: &[Option<Speed>], cores: usize) -> Opt
     ))
 }
 
+/// How many of a campaign's runs go at once on `cores` with `threads`
+/// each (the local workers give a native run as many cores as it has
+/// threads): what the branches' time is shared out over.
+pub fn runs_at_once(cores: usize, threads: usize) -> usize {
+    (cores.max(1) / threads.max(1)).max(1)
+}
+
 /// The progress line's ETA words.
 pub(crate) fn words(eta: Option<(f64, f64)>) -> String {
     match eta {
@@ -148,6 +155,30 @@ mod tests {
             (own2 - (2.0 * 90.0 + 11.4 * (136.0 + 194.0) / 2.0)).abs() < 1e-9,
             "{own2}"
         );
+    }
+
+    /// `--cores 2 --threads 2` runs one branch at a time (seed 14 in
+    /// session 24): its ETA must not halve the branches' time as two runs
+    /// at once would.
+    #[test]
+    fn a_campaign_of_two_threaded_runs_on_two_cores_runs_one_at_a_time() {
+        assert_eq!(runs_at_once(2, 2), 1);
+        assert_eq!(runs_at_once(2, 1), 2);
+        assert_eq!(runs_at_once(4, 2), 2);
+        assert_eq!(runs_at_once(3, 2), 1);
+        assert_eq!(runs_at_once(0, 0), 1);
+        let two_threads = Some(Speed {
+            wall: 120.0,
+            cpu: Some(200.0),
+            threads: 2,
+        });
+        let (own, _) = eta_s(
+            &[0.0, 5.0, 5.0],
+            &[None, two_threads, two_threads],
+            runs_at_once(2, 2),
+        )
+        .unwrap();
+        assert_eq!(own, 1200.0);
     }
 
     /// A run without a speed of its own is priced at the median of the

@@ -39,6 +39,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 mod eta;
+pub use eta::runs_at_once;
 mod golden;
 mod pair;
 mod pool;
@@ -439,9 +440,9 @@ fn remaining(
 }
 
 /// One progress line: runs done, the remaining simulated time, and the
-/// campaign's remaining wall time on `cores` (pre-shear first, then the
-/// branches shared out over the cores).
-pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
+/// campaign's remaining wall time with `at_once` runs at a time
+/// ([`runs_at_once`]; pre-shear first, then the branches shared out).
+pub fn progress_line(store: &Store, plan: &Plan, at_once: usize) -> String {
     let pre_dir = store.run_dir(&plan.pre.1);
     let fallback = latest_check(&pre_dir)
         .map(|r| (r.check.std_dev / r.check.mean.abs(), r.check.tau_int))
@@ -486,7 +487,7 @@ pub fn progress_line(store: &Store, plan: &Plan, cores: usize) -> String {
         speeds.push(r);
         left.push(l);
     }
-    let eta = eta::eta_s(&left, &speeds, cores);
+    let eta = eta::eta_s(&left, &speeds, at_once);
     format!(
         "campaign `{}`: {done}/{} runs done or at their precision, {:.1} s of shear left (estimated from each run's measured correlation time, fluctuation and standard error{}), ETA {}",
         plan.case.spec.name,
@@ -520,7 +521,7 @@ pub fn run_local(
         .iter()
         .map(|(_, s)| if s.parent.is_some() { pre_idx } else { None })
         .collect();
-    let line = || progress_line(store, plan, opts.cores);
+    let line = || progress_line(store, plan, runs_at_once(opts.cores, opts.threads));
     let pair_rule = || {
         if let Err(e) = apply_pair_rule(store, plan, &mut |s| log(s)) {
             log(format!("paired rule: {e:#}"));
