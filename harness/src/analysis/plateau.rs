@@ -1014,11 +1014,12 @@ mod tests {
                     .expect("every run reaches 3 % within 30 s")
             })
             .collect();
+        use statrs::statistics::Statistics;
         let n = stopped.len() as f64;
         let rel: Vec<f64> = stopped.iter().map(|(m, _)| m / mean - 1.0).collect();
-        let bias = rel.iter().sum::<f64>() / n;
-        let se = (rel.iter().map(|r| (r - bias).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
-        let shear = stopped.iter().map(|(_, s)| s).sum::<f64>() / n;
+        let bias = rel.iter().mean();
+        let se = rel.iter().std_dev() / n.sqrt();
+        let shear = stopped.iter().map(|(_, s)| s).mean();
         eprintln!(
             "own precision 3 %: relative bias of the stopped mean {bias:+.5} +- {se:.5}, stopped after {shear:.2} s on average"
         );

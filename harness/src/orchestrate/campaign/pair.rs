@@ -466,15 +466,11 @@ mod tests {
             .into_par_iter()
             .map(|r| stopped_difference(rule, 1000 + r, truth).expect("every pair stops"))
             .collect();
+        use statrs::statistics::Statistics;
         let n = e.len() as f64;
-        let m = e.iter().map(|(d, _)| d / truth - 1.0).sum::<f64>() / n;
-        let var = e
-            .iter()
-            .map(|(d, _)| (d / truth - 1.0 - m).powi(2))
-            .sum::<f64>()
-            / (n - 1.0);
-        let shear = e.iter().map(|(_, s)| s).sum::<f64>() / n;
-        (m, (var / n).sqrt(), shear)
+        let rel: Vec<f64> = e.iter().map(|(d, _)| d / truth - 1.0).collect();
+        let shear = e.iter().map(|(_, s)| s).mean();
+        (rel.iter().mean(), rel.iter().std_dev() / n.sqrt(), shear)
     }
 
     /// The stop on SE / |own difference| (`--pair-yardstick own`, the rule
