@@ -6,10 +6,78 @@
 //! dump around these; the lines written here are the same in both.
 
 use crate::dump;
-use crate::{AdapterError, Job, SnapParticle, Trajectory};
+use crate::{AdapterError, Job, Outputs, SnapParticle, Snapshot, TorqueTable, Trajectory};
 use std::fmt::Write as _;
 use std::path::Path;
 use wetcell_engine::{Boundary, DVec3, Motion, Wall};
+
+/// The files of a run folder, named alike for both programs (each
+/// program's log has its own name: `liggghts::LOG`, `lammps::LOG`).
+pub mod files {
+    /// The input deck.
+    pub const DECK: &str = "in.wetcell";
+    /// The data file with the particles ([`super::data_file`]).
+    pub const DATA: &str = "particles.data";
+    /// The trajectory dump ([`super::trajectory_dump`]).
+    pub const DUMP: &str = "dump.wetcell";
+    /// The program's screen output.
+    pub const SCREEN: &str = "screen.txt";
+    /// The torque print ([`super::torque_print`]), flushed row by row: the
+    /// progress file.
+    pub const TORQUE: &str = "torque.txt";
+    /// The particle snapshot dump ([`super::particle_dump`]).
+    pub const SNAP_PARTICLES: &str = "snap.particles";
+    /// The contact snapshot dump.
+    pub const SNAP_CONTACTS: &str = "snap.contacts";
+}
+use files::*;
+
+/// Why a job in a box periodic in x and y cannot be translated, if it
+/// cannot: both decks wrap plain runs only (no explicit bounds, torque
+/// groups or snapshots).
+pub fn periodic_box_mismatch(job: &Job) -> Option<&'static str> {
+    (matches!(job.config.boundary, Boundary::PeriodicXY { .. })
+        && (job.config.bounds.is_some()
+            || !job.torque_groups.is_empty()
+            || job.snapshot_every > 0))
+        .then_some(
+            "a periodic x-y box is translated for plain runs only (no explicit bounds, torque groups or snapshots)",
+        )
+}
+
+/// Write a job's deck and data file into `dir` ([`files::DECK`],
+/// [`files::DATA`]).
+pub fn write_deck(dir: &Path, deck: String, data: String) -> Result<(), AdapterError> {
+    for (name, text) in [(DECK, deck), (DATA, data)] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
+    }
+    Ok(())
+}
+
+/// The outputs `job` asks for, read from the files of `dir`: the
+/// trajectory dump, and the torques and snapshots with the program's own
+/// parsers (their rows differ: LAMMPS prints the torques at step 0 too, and
+/// the two contact dumps have other columns).
+pub fn parse_outputs(
+    job: &Job,
+    dir: &Path,
+    torques: fn(&Job, &Path) -> Result<TorqueTable, AdapterError>,
+    snapshots: fn(&Job, &Path, &Path) -> Result<Vec<Snapshot>, AdapterError>,
+) -> Result<Outputs, AdapterError> {
+    let mut out = Outputs::default();
+    if job.trajectory {
+        let p = dir.join(DUMP);
+        out.trajectory = Some(trajectory(job, &p, &read_dump(&p)?)?);
+    }
+    if !job.torque_groups.is_empty() {
+        out.torques = Some(torques(job, &dir.join(TORQUE))?);
+    }
+    if job.snapshot_every > 0 {
+        out.snapshots = snapshots(job, &dir.join(SNAP_PARTICLES), &dir.join(SNAP_CONTACTS))?;
+    }
+    Ok(out)
+}
 
 /// A number as both programs read it back exactly (Rust's shortest
 /// round-trip form with an exponent).

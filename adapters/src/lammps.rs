@@ -23,7 +23,7 @@ use crate::{AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, CoulombLimit, NormalInLimit};
+use wetcell_engine::{CoulombLimit, NormalInLimit};
 
 /// The LAMMPS adapter.
 #[derive(Clone, Debug)]
@@ -47,37 +47,18 @@ impl Default for Lammps {
 /// The log file a run writes in its directory.
 pub const LOG: &str = "log.lammps";
 
-const DECK: &str = "in.wetcell";
-const DATA: &str = "particles.data";
-const DUMP: &str = "dump.wetcell";
-const SCREEN: &str = "screen.txt";
-const TORQUE: &str = "torque.txt";
-const SNAP_PARTICLES: &str = "snap.particles";
-const SNAP_CONTACTS: &str = "snap.contacts";
+use family::files::*;
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
-    AdapterError::Unsupported {
-        code: "lammps".into(),
-        job: job.name.clone(),
-        what: what.into(),
-    }
+    AdapterError::unsupported("lammps", job, what)
 }
 
 /// Check that LAMMPS can express the job exactly.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
-    let c = &job.config;
-    // The boundary first: a sector is why a shear cell cannot run here at
-    // all (its backing walls would be refused too).
-    if !matches!(
-        c.boundary,
-        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
-    ) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: LAMMPS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
-        ));
+    if let Some(what) = crate::boundary_mismatch(job, "LAMMPS") {
+        return Err(unsupported(job, what));
     }
-    let l = &c.laws;
+    let l = &job.config.laws;
     planes(job)?;
     if l.bridge.wet() {
         return Err(unsupported(
@@ -85,13 +66,8 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "LAMMPS has no liquid bridge law (pair granular's cohesion is JKR or DMT adhesion, not a capillary bridge): only dry jobs (0 nl)",
         ));
     }
-    if let Boundary::PeriodicXY { .. } = c.boundary {
-        if c.bounds.is_some() || !job.torque_groups.is_empty() || job.snapshot_every > 0 {
-            return Err(unsupported(
-                job,
-                "a periodic x-y box is translated for plain runs only (no explicit bounds, torque groups or snapshots)",
-            ));
-        }
+    if let Some(what) = family::periodic_box_mismatch(job) {
+        return Err(unsupported(job, what));
     }
     let t = &l.tangential;
     if t.damping > 0.0 && l.normal.damping <= 0.0 {
@@ -293,11 +269,7 @@ impl Code for Lammps {
 
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let (d, data) = deck(job)?;
-        for (name, text) in [(DECK, d), (DATA, data)] {
-            let p = dir.join(name);
-            std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
-        }
-        Ok(())
+        family::write_deck(dir, d, data)
     }
 
     fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
@@ -332,19 +304,7 @@ impl Code for Lammps {
     }
 
     fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {
-        let mut out = Outputs::default();
-        if job.trajectory {
-            let p = dir.join(DUMP);
-            let frames = family::read_dump(&p)?;
-            out.trajectory = Some(family::trajectory(job, &p, &frames)?);
-        }
-        if !job.torque_groups.is_empty() {
-            out.torques = Some(torques(job, &dir.join(TORQUE))?);
-        }
-        if job.snapshot_every > 0 {
-            out.snapshots = snapshots(job, &dir.join(SNAP_PARTICLES), &dir.join(SNAP_CONTACTS))?;
-        }
-        Ok(out)
+        family::parse_outputs(job, dir, torques, snapshots)
     }
 }
 

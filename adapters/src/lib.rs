@@ -201,6 +201,35 @@ impl AdapterError {
             source,
         }
     }
+
+    /// `code` (its short name, `lammps`) cannot run `job`: `what`, the
+    /// reason with the setting to change where there is one.
+    pub fn unsupported(code: &str, job: &Job, what: impl Into<String>) -> AdapterError {
+        AdapterError::Unsupported {
+            code: code.into(),
+            job: job.name.clone(),
+            what: what.into(),
+        }
+    }
+}
+
+/// Why `code` (as a message names it: `LAMMPS`) cannot run `job` on its
+/// boundary, if it cannot: none of the external codes has an angular
+/// periodic boundary, so only open space, the full circle (one sector) and
+/// a box periodic in x and y are translated. Checked first, since a sector
+/// is why a shear cell cannot run there at all (its backing walls would be
+/// refused too).
+pub(crate) fn boundary_mismatch(job: &Job, code: &str) -> Option<String> {
+    use wetcell_engine::Boundary;
+    (!matches!(
+        job.config.boundary,
+        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
+    ))
+    .then(|| {
+        format!(
+            "periodic boundaries: {code} has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)"
+        )
+    })
 }
 
 /// An external DEM code.

@@ -27,7 +27,7 @@ use crate::{AdapterError, Code, Job, Outputs, SnapContact, Snapshot, TorqueTable
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use wetcell_engine::{Boundary, BridgeLaw, DVec3};
+use wetcell_engine::{BridgeLaw, DVec3};
 
 /// The LIGGGHTS adapter.
 #[derive(Clone, Debug)]
@@ -54,35 +54,17 @@ pub use crate::family::loop_time;
 /// The log file a run writes in its directory.
 pub const LOG: &str = "log.liggghts";
 
-const DECK: &str = "in.wetcell";
-const DATA: &str = "particles.data";
-const DUMP: &str = "dump.wetcell";
-const SCREEN: &str = "screen.txt";
-const TORQUE: &str = "torque.txt";
-const SNAP_PARTICLES: &str = "snap.particles";
-const SNAP_CONTACTS: &str = "snap.contacts";
+use crate::family::files::*;
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
-    AdapterError::Unsupported {
-        code: "liggghts".into(),
-        job: job.name.clone(),
-        what: what.into(),
-    }
+    AdapterError::unsupported("liggghts", job, what)
 }
 
 /// Check that LIGGGHTS can express the job.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    // The boundary first: a sector is why a shear cell cannot run here at
-    // all (its backing walls would be refused too).
-    if !matches!(
-        c.boundary,
-        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
-    ) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: LIGGGHTS has no angular periodic boundary, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
-        ));
+    if let Some(what) = crate::boundary_mismatch(job, "LIGGGHTS") {
+        return Err(unsupported(job, what));
     }
     planes(job)?;
     if !c.walls.is_empty() && c.laws.bridge.wet() {
@@ -91,13 +73,8 @@ pub fn check(job: &Job) -> Result<(), AdapterError> {
             "liquid bridges to geometric walls are not translated (easo against a primitive wall is untested)",
         ));
     }
-    if let Boundary::PeriodicXY { .. } = c.boundary {
-        if c.bounds.is_some() || !job.torque_groups.is_empty() || job.snapshot_every > 0 {
-            return Err(unsupported(
-                job,
-                "a periodic x-y box is translated for plain runs only (no explicit bounds, torque groups or snapshots)",
-            ));
-        }
+    if let Some(what) = crate::family::periodic_box_mismatch(job) {
+        return Err(unsupported(job, what));
     }
     match c.laws.bridge {
         BridgeLaw::Willett(w) if w.wet() => {
@@ -332,11 +309,7 @@ impl Code for Liggghts {
 
     fn write_input(&self, job: &Job, dir: &Path) -> Result<(), AdapterError> {
         let (d, data) = deck(job)?;
-        for (name, text) in [(DECK, d), (DATA, data)] {
-            let p = dir.join(name);
-            std::fs::write(&p, text).map_err(|e| AdapterError::io(&p, e))?;
-        }
-        Ok(())
+        crate::family::write_deck(dir, d, data)
     }
 
     fn run(&self, _job: &Job, dir: &Path) -> Result<(), AdapterError> {
@@ -375,20 +348,7 @@ impl Code for Liggghts {
     }
 
     fn parse(&self, job: &Job, dir: &Path) -> Result<Outputs, AdapterError> {
-        let mut out = Outputs::default();
-        if job.trajectory {
-            let p = dir.join(DUMP);
-            let bytes = std::fs::read(&p).map_err(|e| AdapterError::io(&p, e))?;
-            let frames = crate::dump::parse(&p, &bytes)?;
-            out.trajectory = Some(trajectory(job, &p, &frames)?);
-        }
-        if !job.torque_groups.is_empty() {
-            out.torques = Some(torques(job, &dir.join(TORQUE))?);
-        }
-        if job.snapshot_every > 0 {
-            out.snapshots = snapshots(job, &dir.join(SNAP_PARTICLES), &dir.join(SNAP_CONTACTS))?;
-        }
-        Ok(out)
+        crate::family::parse_outputs(job, dir, torques, snapshots)
     }
 }
 

@@ -85,26 +85,14 @@ const PROGRESS: &str = "progress.txt";
 const SNAP: &str = "snap";
 
 fn unsupported(job: &Job, what: impl Into<String>) -> AdapterError {
-    AdapterError::Unsupported {
-        code: "yade".into(),
-        job: job.name.clone(),
-        what: what.into(),
-    }
+    AdapterError::unsupported("yade", job, what)
 }
 
 /// Check that the job can be written for YADE.
 pub fn check(job: &Job) -> Result<(), AdapterError> {
     let c = &job.config;
-    // The boundary first: a sector is why a shear cell cannot run here at
-    // all (its backing walls would be refused too).
-    if !matches!(
-        c.boundary,
-        Boundary::Open | Boundary::Sector { n: 1 } | Boundary::PeriodicXY { .. }
-    ) {
-        return Err(unsupported(
-            job,
-            "periodic boundaries: YADE has no angular periodic boundary here, so a sector cell cannot run there; use a full 360 degree profile (`--profile crosscode-smoke` or `--profile crosscode`)",
-        ));
+    if let Some(what) = crate::boundary_mismatch(job, "YADE") {
+        return Err(unsupported(job, what));
     }
     wall_facets(job)?;
     if !c.walls.is_empty() && c.laws.bridge.wet() {

@@ -171,3 +171,56 @@ pub fn installed<C: wetcell_adapters::Code>(code: C) -> C {
     }
     code
 }
+
+/// The job of the micro case `name` (`impact-equal-coarse`: one impact of
+/// two equal spheres, the job of the crash and truncation tests).
+pub fn micro_job(name: &str) -> wetcell_adapters::Job {
+    let mc = wetcell::micro::cases()
+        .into_iter()
+        .find(|c| c.name() == name)
+        .unwrap_or_else(|| panic!("no micro case `{name}`"));
+    wetcell::micro::job(&mc)
+}
+
+/// What a run of `code` on a broken input gives back: the exit status and
+/// the screen's last lines of the failure, the folder it names, and the
+/// run's folder (kept until dropped).
+pub struct Broken {
+    /// The failure's exit status, as the error writes it.
+    pub status: String,
+    /// The last lines of the screen output.
+    pub tail: String,
+    /// The folder the error names.
+    pub dir: std::path::PathBuf,
+    /// The run's folder.
+    pub run: tempfile::TempDir,
+}
+
+/// Write `code`'s input for the impact job, put the line `bad` before the
+/// first `before` of its file `input`, and run it: the failure, which must
+/// be an [`wetcell_adapters::AdapterError::Failed`].
+pub fn run_broken(
+    code: &dyn wetcell_adapters::Code,
+    input: &str,
+    before: &str,
+    bad: &str,
+) -> Broken {
+    let job = micro_job("impact-equal-coarse");
+    let run = tempfile::tempdir().unwrap();
+    code.write_input(&job, run.path()).unwrap();
+    let p = run.path().join(input);
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains(before), "{input} has no `{before}`");
+    std::fs::write(&p, text.replacen(before, &format!("{bad}\n{before}"), 1)).unwrap();
+    match code.run(&job, run.path()) {
+        Err(wetcell_adapters::AdapterError::Failed {
+            status, tail, dir, ..
+        }) => Broken {
+            status,
+            tail,
+            dir,
+            run,
+        },
+        other => panic!("{}: expected a failure, got {other:?}", code.name()),
+    }
+}

@@ -5,7 +5,7 @@
 use wetcell::codes::{lammps_parity, CodeName};
 use wetcell::micro;
 use wetcell_adapters::lammps::{self, Lammps};
-use wetcell_adapters::{run_job, AdapterError, Code};
+use wetcell_adapters::{run_job, Code};
 
 fn lammps() -> Lammps {
     crate::crosscode::installed(Lammps::default())
@@ -157,46 +157,22 @@ fn missing_lammps_says_how_to_install_it() {
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn lammps_crash_reports_exit_status_and_the_error_line_and_keeps_the_directory() {
-    let l = lammps();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
-    let dir = tempfile::tempdir().unwrap();
-    l.write_input(&job, dir.path()).unwrap();
-    let deck = dir.path().join("in.wetcell");
-    let text = std::fs::read_to_string(&deck)
-        .unwrap()
-        .replace("run ", "frobnicate 1\nrun ");
-    std::fs::write(&deck, text).unwrap();
-    match l.run(&job, dir.path()) {
-        Err(AdapterError::Failed {
-            status,
-            tail,
-            dir: d,
-            ..
-        }) => {
-            assert!(status.contains('1'), "{status}");
-            assert!(
-                tail.contains("ERROR") && tail.contains("frobnicate"),
-                "{tail}"
-            );
-            assert_eq!(d, dir.path());
-        }
-        other => panic!("expected a failure, got {other:?}"),
-    }
+    // An unknown command before `run`.
+    let b = crate::crosscode::run_broken(&lammps(), "in.wetcell", "run ", "frobnicate 1");
+    assert!(b.status.contains('1'), "{}", b.status);
+    assert!(
+        b.tail.contains("ERROR") && b.tail.contains("frobnicate"),
+        "{}",
+        b.tail
+    );
+    assert_eq!(b.dir, b.run.path());
 }
 
 #[test]
 #[ignore = "needs LAMMPS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_lammps_output_is_an_error_naming_the_file() {
     let l = lammps();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
+    let job = crate::crosscode::micro_job("impact-equal-coarse");
     let dir = tempfile::tempdir().unwrap();
     let out = run_job(&l, &job, Some(dir.path())).unwrap();
     assert_eq!(

@@ -4,7 +4,7 @@
 
 use wetcell::micro;
 use wetcell_adapters::liggghts::Liggghts;
-use wetcell_adapters::{run_job, AdapterError, Code};
+use wetcell_adapters::{run_job, Code};
 
 fn liggghts() -> Liggghts {
     crate::crosscode::installed(Liggghts::default())
@@ -70,47 +70,22 @@ fn missing_liggghts_says_how_to_install_it() {
 #[test]
 #[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn liggghts_crash_reports_exit_code_and_log_tail_and_keeps_the_directory() {
-    let l = liggghts();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
-    let dir = tempfile::tempdir().unwrap();
-    l.write_input(&job, dir.path()).unwrap();
-    // Break the deck: an unknown command.
-    let deck = dir.path().join("in.wetcell");
-    let text = std::fs::read_to_string(&deck)
-        .unwrap()
-        .replace("run ", "frobnicate 1\nrun ");
-    std::fs::write(&deck, text).unwrap();
-    match l.run(&job, dir.path()) {
-        Err(AdapterError::Failed {
-            status,
-            tail,
-            dir: d,
-            ..
-        }) => {
-            assert!(status.contains('1'), "{status}");
-            assert!(
-                tail.contains("frobnicate") || tail.contains("ERROR"),
-                "{tail}"
-            );
-            assert_eq!(d, dir.path());
-        }
-        other => panic!("expected a failure, got {other:?}"),
-    }
+    // An unknown command before `run`.
+    let b = crate::crosscode::run_broken(&liggghts(), "in.wetcell", "run ", "frobnicate 1");
+    assert!(b.status.contains('1'), "{}", b.status);
+    assert!(
+        b.tail.contains("frobnicate") || b.tail.contains("ERROR"),
+        "{}",
+        b.tail
+    );
+    assert_eq!(b.dir, b.run.path());
 }
 
 #[test]
 #[ignore = "needs LIGGGHTS: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_liggghts_output_is_an_error_naming_the_file() {
     let l = liggghts();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
+    let job = crate::crosscode::micro_job("impact-equal-coarse");
     let dir = tempfile::tempdir().unwrap();
     let out = run_job(&l, &job, Some(dir.path())).unwrap();
     assert_eq!(

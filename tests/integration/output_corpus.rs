@@ -18,7 +18,6 @@
 //! [1, 2] with the momentum group [0]: a torque row is `step T T L_z`.
 
 use std::path::{Path, PathBuf};
-use wetcell::micro;
 use wetcell_adapters::{dump, lammps, liggghts, yade, AdapterError, Job};
 
 /// The corpus folder.
@@ -87,11 +86,7 @@ fn manifest() -> Vec<Entry> {
 /// A job of 3 particles with torque groups, a momentum group, trajectory and
 /// snapshots, `steps` long with outputs and snapshots every 10 steps.
 pub(crate) fn job(name: &str, steps: u64) -> Job {
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let mut job = micro::job(&mc);
+    let mut job = crate::crosscode::micro_job("impact-equal-coarse");
     let p0 = job.particles[0].clone();
     job.particles = [(-0.99e-3, 0.0), (0.99e-3, 0.0), (0.0, 4e-3)]
         .iter()

@@ -3,7 +3,7 @@
 
 use wetcell::micro;
 use wetcell_adapters::yade::Yade;
-use wetcell_adapters::{run_job, AdapterError, Code};
+use wetcell_adapters::{run_job, Code};
 
 fn yade() -> Yade {
     crate::crosscode::installed(Yade::default())
@@ -38,37 +38,22 @@ fn missing_yade_says_how_to_install_it() {
 #[test]
 #[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn python_exception_in_the_script_is_exit_1_with_its_traceback() {
-    let y = yade();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
-    let dir = tempfile::tempdir().unwrap();
-    y.write_input(&job, dir.path()).unwrap();
-    let p = dir.path().join("wetcell_job.py");
-    let text = std::fs::read_to_string(&p)
-        .unwrap()
-        .replace("O.dt = ", "undefined_name_in_script()\nO.dt = ");
-    std::fs::write(&p, text).unwrap();
-    match y.run(&job, dir.path()) {
-        Err(AdapterError::Failed { status, tail, .. }) => {
-            assert!(status.contains("exit 1"), "{status}");
-            assert!(tail.contains("undefined_name_in_script"), "{tail}");
-        }
-        other => panic!("expected a failure, got {other:?}"),
-    }
+    let b = crate::crosscode::run_broken(
+        &yade(),
+        "wetcell_job.py",
+        "O.dt = ",
+        "undefined_name_in_script()",
+    );
+    assert!(b.status.contains("exit 1"), "{}", b.status);
+    assert!(b.tail.contains("undefined_name_in_script"), "{}", b.tail);
+    assert_eq!(b.dir, b.run.path());
 }
 
 #[test]
 #[ignore = "needs YADE: scripts/test.sh installs them and runs these (cargo test -- --include-ignored)"]
 fn truncated_yade_output_is_an_error_naming_the_file() {
     let y = yade();
-    let mc = micro::cases()
-        .into_iter()
-        .find(|c| c.name() == "impact-equal-coarse")
-        .unwrap();
-    let job = micro::job(&mc);
+    let job = crate::crosscode::micro_job("impact-equal-coarse");
     let dir = tempfile::tempdir().unwrap();
     run_job(&y, &job, Some(dir.path())).unwrap();
     let f = dir.path().join("trajectory.txt");
