@@ -10,6 +10,7 @@ pub mod band;
 pub mod cg;
 pub mod effects;
 pub mod fit;
+pub mod moderators;
 pub mod paired;
 pub mod plateau;
 pub mod pool;

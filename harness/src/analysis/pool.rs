@@ -295,6 +295,13 @@ pub struct Pool {
     /// the verdicts' b's where it has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_random_effects_to_10_percent: Option<(usize, f64)>,
+    /// The packings' paired slopes regressed on properties of each packing
+    /// ([`covariates`]), one at a time: whether any explains their spread.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub moderators: Vec<super::moderators::Moderator>,
+    /// Why packings or covariates were left out of `moderators`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub moderators_left_out: Vec<String>,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
 }
@@ -726,6 +733,72 @@ fn slopes(steady: &[&Sample], paired: &[super::paired::PairedSlope]) -> Result<S
     })
 }
 
+/// The packings' paired slopes against properties of each packing: the
+/// dry value over its pair window, that window's start and length (of the
+/// packing's largest volume, which weighs most on its slope) and its
+/// intercept T0_i ([`PackingFit`]), each by
+/// [`super::moderators::regress`]; with what was left out and why.
+/// Unpaired packings are left out: their dry and wet means come from
+/// windows of their own, which have no one start or length.
+fn covariates(
+    quantity: &Quantity,
+    pf: &PackingFit,
+    sl: &Slopes,
+    paired: &[super::paired::PairedSlope],
+) -> (Vec<super::moderators::Moderator>, Vec<String>) {
+    let mut left_out = Vec::new();
+    let mut y = Vec::new();
+    let mut x: [Vec<f64>; 4] = Default::default();
+    for ps in &sl.packings {
+        let largest = paired
+            .iter()
+            .find(|p| p.packing == ps.packing && ps.method == "paired")
+            .and_then(|p| {
+                p.diffs
+                    .iter()
+                    .max_by(|a, b| a.volume_nl.total_cmp(&b.volume_nl))
+            });
+        let intercept = pf.intercepts.iter().find(|i| i.packing == ps.packing);
+        match (largest, intercept) {
+            (Some(d), Some(i)) => {
+                y.push((ps.slope, ps.se));
+                x[0].push(d.dry);
+                x[1].push(d.window_s[0]);
+                x[2].push(d.window_s[1] - d.window_s[0]);
+                x[3].push(i.intercept);
+            }
+            _ => left_out.push(format!(
+                "packing {} ({}): {}",
+                ps.packing,
+                ps.replicas.join(", "),
+                if ps.method == "paired" {
+                    "no paired differences listed"
+                } else {
+                    "an unpaired slope (its dry and wet means over windows of their own)"
+                }
+            )),
+        }
+    }
+    let (sym, u, t0) = (&quantity.symbol, &quantity.unit, &quantity.coefficients[0]);
+    let names = [
+        (format!("dry {sym} over the pair window"), u.clone()),
+        ("start of the pair window".to_string(), "s".to_string()),
+        ("length of the pair window".to_string(), "s".to_string()),
+        (format!("{t0}_i, the packing's intercept"), u.clone()),
+    ];
+    let mut out = Vec::new();
+    if y.len() < 3 {
+        return (out, left_out);
+    }
+    for ((name, unit), x) in names.iter().zip(&x) {
+        match super::moderators::regress(name, unit, &y, x) {
+            Ok(m) => out.push(m),
+            Err(e) => left_out.push(e),
+        }
+    }
+    (out, left_out)
+}
+
 /// A published value and its margin, for [`pool`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
@@ -945,7 +1018,10 @@ pub fn pool(
         r.packings_to_10_percent(b)
             .map(|n| (n, n.saturating_sub(k) as f64 * per_packing_h))
     });
+    let (moderators, moderators_left_out) = covariates(quantity, &pf, &sl, paired);
     Ok(Pool {
+        moderators,
+        moderators_left_out,
         slope_inverse_variance,
         quantity: quantity.clone(),
         samples: samples.to_vec(),
@@ -1197,6 +1273,11 @@ pub fn markdown(p: &Pool) -> String {
                     None => String::new(),
                 }
             );
+        }
+        let m = super::moderators::markdown(&p.moderators, n1, su, &p.moderators_left_out);
+        if !m.is_empty() {
+            s.push_str(&m);
+            s.push('\n');
         }
     }
     s.push_str("| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict | grow by | core h to decide |\n|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|\n");
@@ -1576,6 +1657,88 @@ mod tests {
             &p,
             "| A | r | paired | 25.00 | 1.00 | 20.0 |"
         ));
+    }
+
+    /// Five packings whose paired b is 30 N plus 2 N per second of their
+    /// pair window, exactly, with SEs of 1 N: the meta-regression on the
+    /// window's length gives 2 N per s to round-off with no spread left,
+    /// says b rises with it, and the window's start (the same for all but
+    /// one packing, uncorrelated with b) finds no trend.
+    #[test]
+    fn a_packings_b_that_follows_its_window_length_is_found_by_the_moderators() {
+        let x2 = (200e-12f64).cbrt();
+        let lengths = [3.0, 5.0, 8.0, 12.0, 20.0];
+        let starts = [4.0, 4.0, 7.0, 4.0, 4.0];
+        let mut s = Vec::new();
+        let mut paired = Vec::new();
+        for (k, (len, start)) in lengths.iter().zip(&starts).enumerate() {
+            let name = format!("P{k}");
+            let b = 30.0 + 2.0 * len;
+            for (v, t) in [(0.0, 0.12), (200.0, 0.12 + b * x2)] {
+                let mut x = sample(v, t, 1e-3, 51.0);
+                x.packing = name.clone();
+                s.push(x);
+            }
+            paired.push(super::super::paired::PairedSlope {
+                replica: format!("seed {k}"),
+                packing: name,
+                diffs: vec![super::super::paired::PairedDiff {
+                    key: "w".into(),
+                    volume_nl: 200.0,
+                    window_s: [*start, start + len],
+                    branch_window_s: [*start, start + len],
+                    n: 100,
+                    of: 100,
+                    wet: 0.12 + b * x2,
+                    dry: 0.12,
+                    diff: b * x2,
+                    se: x2,
+                    n_eff: 50.0,
+                    correlation: 0.5,
+                    slope: b,
+                }],
+                cov: vec![vec![x2 * x2]],
+                shrunk: 0,
+                slope: b,
+                se_slope: 1.0,
+                dof: 49.0,
+                chi2_per_dof: f64::NAN,
+                scaled: false,
+                unpaired: vec![],
+            });
+        }
+        let p = pool(
+            &Quantity::torque(),
+            &s,
+            &paired,
+            [target(0.125), target(30.0), target(25.0)],
+            1.2,
+        )
+        .unwrap();
+        let by = |c: &str| {
+            p.moderators
+                .iter()
+                .find(|m| m.covariate.starts_with(c))
+                .unwrap_or_else(|| panic!("no {c} in {:?}", p.moderators))
+        };
+        let len = by("length");
+        assert!((len.slope - 2.0).abs() < 1e-9, "{len:?}");
+        assert_eq!((len.tau, len.packings, len.range), (0.0, 5, (3.0, 20.0)));
+        assert!(len.p < 1e-3, "{len:?}");
+        assert!(by("start").p > 0.1, "{:?}", by("start"));
+        // The dry torque is 0.12 N m for all: a covariate that does not vary.
+        assert!(
+            p.moderators_left_out
+                .iter()
+                .any(|l| l.starts_with("dry T") && l.contains("the same")),
+            "{:?}",
+            p.moderators_left_out
+        );
+        assert!(pool_markdown_has(
+            &p,
+            "| length of the pair window [s] | 3.000..20.00 | 5 | 2.000 |"
+        ));
+        assert!(pool_markdown_has(&p, "| b rises with it |"));
     }
 
     fn pool_markdown_has(p: &Pool, row: &str) -> bool {
