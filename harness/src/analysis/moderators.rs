@@ -22,9 +22,24 @@
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
+/// One packing in a [`Moderator`]'s fit.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ModeratorPoint {
+    /// The packing.
+    pub packing: String,
+    /// Its covariate.
+    pub x: f64,
+    /// Its slope (b, N; a, Pa/m).
+    pub y: f64,
+    /// The slope's SE.
+    pub se: f64,
+}
+
 /// The packings' slopes regressed on one covariate.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Moderator {
+    /// A short name for files (`length`).
+    pub key: String,
     /// What the covariate is, in words.
     pub covariate: String,
     /// Its unit.
@@ -33,6 +48,8 @@ pub struct Moderator {
     pub packings: usize,
     /// The covariate's range over them: (smallest, largest).
     pub range: (f64, f64),
+    /// beta_0: the fitted slope at a covariate of 0.
+    pub intercept: f64,
     /// beta_1: the slope's change per unit of the covariate.
     pub slope: f64,
     /// Its SE (Knapp-Hartung).
@@ -43,6 +60,8 @@ pub struct Moderator {
     pub p: f64,
     /// The spread between packings left with the covariate, tau.
     pub tau: f64,
+    /// The packings fitted, for replotting.
+    pub points: Vec<ModeratorPoint>,
 }
 
 impl Moderator {
@@ -52,20 +71,33 @@ impl Moderator {
     }
 }
 
-/// The fit of `y` (each packing's value and SE) on `x`, or why there is
-/// none: at least three packings with finite values and positive SEs, and
-/// a covariate that varies.
+/// What a covariate is: a short key for files, the words, the unit.
+#[derive(Clone, Copy, Debug)]
+pub struct Covariate<'a> {
+    /// A short name for files (`length`).
+    pub key: &'a str,
+    /// In words.
+    pub name: &'a str,
+    /// Its unit.
+    pub unit: &'a str,
+}
+
+/// The fit of `y` (each of the `packings`' value and SE) on `x`, or why
+/// there is none: at least three packings with finite values and positive
+/// SEs, and a covariate that varies.
 pub fn regress(
-    covariate: &str,
-    unit: &str,
+    cov: Covariate,
+    packings: &[String],
     y: &[(f64, f64)],
     x: &[f64],
 ) -> Result<Moderator, String> {
-    if y.len() != x.len() {
+    let (covariate, unit) = (cov.name, cov.unit);
+    if y.len() != x.len() || packings.len() != y.len() {
         return Err(format!(
-            "{covariate}: {} values against {} packings",
+            "{covariate}: {} values against {} packings ({} named)",
             x.len(),
-            y.len()
+            y.len(),
+            packings.len()
         ));
     }
     let k = y.len();
@@ -108,10 +140,10 @@ pub fn regress(
             .zip(y)
             .map(|(x, y)| y.0 - ym - b1 * (x - xm))
             .collect();
-        (b1, sxx.recip(), resid, xm, sw, sxx)
+        (b1, sxx.recip(), resid, xm, sw, sxx, ym - b1 * xm)
     };
     let w: Vec<f64> = y.iter().map(|y| y.1.powi(-2)).collect();
-    let (_, _, resid, xm, sw, sxx) = wls(&w);
+    let (_, _, resid, xm, sw, sxx, _) = wls(&w);
     let q_e: f64 = w.iter().zip(&resid).map(|(w, e)| w * e * e).sum();
     // tr(W) - tr((X'WX)^-1 X'W^2 X) for X = (1, x - xm), where X'WX is
     // diagonal: sum w - sum w^2 / sum w - sum w^2 (x - xm)^2 / sxx.
@@ -128,21 +160,34 @@ pub fn regress(
         0.0
     };
     let u: Vec<f64> = y.iter().map(|y| (y.1 * y.1 + tau2).recip()).collect();
-    let (b1, var_model, resid, _, _, _) = wls(&u);
+    let (b1, var_model, resid, _, _, _, b0) = wls(&u);
     let dof = (k - 2) as f64;
     let q_u: f64 = u.iter().zip(&resid).map(|(u, e)| u * e * e).sum::<f64>() / dof;
     let se = (var_model * q_u.max(1.0)).sqrt();
     let t = StudentsT::new(0.0, 1.0, dof).map_err(|e| format!("Student t({dof}): {e}"))?;
     Ok(Moderator {
+        key: cov.key.into(),
         covariate: covariate.into(),
         unit: unit.into(),
         packings: k,
         range: (lo, hi),
+        intercept: b0,
         slope: b1,
         se,
         dof,
         p: 2.0 * t.sf((b1 / se).abs()),
         tau: tau2.sqrt(),
+        points: packings
+            .iter()
+            .zip(x)
+            .zip(y)
+            .map(|((p, &x), &(v, s))| ModeratorPoint {
+                packing: p.clone(),
+                x,
+                y: v,
+                se: s,
+            })
+            .collect(),
     })
 }
 
@@ -198,6 +243,16 @@ mod tests {
     use super::*;
     use crate::analysis::testing::Rng;
 
+    fn fit(name: &str, unit: &str, y: &[(f64, f64)], x: &[f64]) -> Result<Moderator, String> {
+        let names: Vec<String> = (0..y.len()).map(|k| format!("P{k}")).collect();
+        let cov = Covariate {
+            key: "k",
+            name,
+            unit,
+        };
+        regress(cov, &names, y, x)
+    }
+
     /// Equal SEs and a spread beyond them: the weights are equal whatever
     /// tau is, so the slope is the ordinary least-squares one and the SE
     /// the OLS one, s_res / sqrt(Sxx) with s_res^2 = RSS / (k - 2), both
@@ -207,7 +262,7 @@ mod tests {
         let x = [1.0, 2.0, 4.0, 5.0, 7.0, 8.0];
         let yv = [10.0, 13.0, 15.0, 21.0, 20.0, 27.0];
         let y: Vec<(f64, f64)> = yv.iter().map(|&v| (v, 0.5)).collect();
-        let m = regress("x", "1", &y, &x).unwrap();
+        let m = fit("x", "1", &y, &x).unwrap();
         let n = x.len() as f64;
         let (xm, ym) = (x.iter().sum::<f64>() / n, yv.iter().sum::<f64>() / n);
         let sxx: f64 = x.iter().map(|x| (x - xm).powi(2)).sum();
@@ -239,8 +294,11 @@ mod tests {
             .zip(&s)
             .map(|(&x, &s)| (40.0 - 300.0 * (x - 0.12), s))
             .collect();
-        let m = regress("dry torque", "N m", &y, &x).unwrap();
+        let m = fit("dry torque", "N m", &y, &x).unwrap();
         assert!((m.slope + 300.0).abs() < 1e-9, "{}", m.slope);
+        assert!((m.intercept - 76.0).abs() < 1e-9, "{}", m.intercept);
+        assert_eq!(m.points.len(), 5);
+        assert_eq!((m.points[4].packing.as_str(), m.points[4].se), ("P4", 8.0));
         assert_eq!(m.tau, 0.0);
         let w: Vec<f64> = s.iter().map(|s: &f64| s.powi(-2)).collect();
         let sw: f64 = w.iter().sum();
@@ -276,7 +334,7 @@ mod tests {
                         )
                     })
                     .collect();
-                let m = regress("start", "s", &y, &x).unwrap();
+                let m = fit("start", "s", &y, &x).unwrap();
                 *hits += usize::from(m.p < 0.10);
             }
         }
@@ -290,11 +348,11 @@ mod tests {
     #[test]
     fn too_few_packings_or_a_constant_covariate_are_refused_with_the_reason() {
         let y = [(1.0, 1.0), (2.0, 1.0), (3.0, 1.0)];
-        let e = regress("start", "s", &y[..2], &[1.0, 2.0]).unwrap_err();
+        let e = fit("start", "s", &y[..2], &[1.0, 2.0]).unwrap_err();
         assert!(e.contains("2 packings") && e.contains("needs 3"), "{e}");
-        let e = regress("start", "s", &y, &[4.0, 4.0, 4.0]).unwrap_err();
+        let e = fit("start", "s", &y, &[4.0, 4.0, 4.0]).unwrap_err();
         assert!(e.contains("the same 4 s"), "{e}");
-        let e = regress(
+        let e = fit(
             "start",
             "s",
             &[(1.0, 0.0), (2.0, 1.0), (3.0, 1.0)],

@@ -748,6 +748,7 @@ fn covariates(
 ) -> (Vec<super::moderators::Moderator>, Vec<String>) {
     let mut left_out = Vec::new();
     let mut y = Vec::new();
+    let mut names = Vec::new();
     let mut x: [Vec<f64>; 4] = Default::default();
     for ps in &sl.packings {
         let largest = paired
@@ -761,6 +762,7 @@ fn covariates(
         let intercept = pf.intercepts.iter().find(|i| i.packing == ps.packing);
         match (largest, intercept) {
             (Some(d), Some(i)) => {
+                names.push(ps.packing.clone());
                 y.push((ps.slope, ps.se));
                 x[0].push(d.dry);
                 x[1].push(d.window_s[0]);
@@ -780,18 +782,23 @@ fn covariates(
         }
     }
     let (sym, u, t0) = (&quantity.symbol, &quantity.unit, &quantity.coefficients[0]);
-    let names = [
-        (format!("dry {sym} over the pair window"), u.clone()),
-        ("start of the pair window".to_string(), "s".to_string()),
-        ("length of the pair window".to_string(), "s".to_string()),
-        (format!("{t0}_i, the packing's intercept"), u.clone()),
+    let words = [
+        ("dry", format!("dry {sym} over the pair window"), u.as_str()),
+        ("start", "start of the pair window".to_string(), "s"),
+        ("length", "length of the pair window".to_string(), "s"),
+        (
+            "intercept",
+            format!("{t0}_i, the packing's intercept"),
+            u.as_str(),
+        ),
     ];
     let mut out = Vec::new();
     if y.len() < 3 {
         return (out, left_out);
     }
-    for ((name, unit), x) in names.iter().zip(&x) {
-        match super::moderators::regress(name, unit, &y, x) {
+    for ((key, name, unit), x) in words.iter().zip(&x) {
+        let cov = super::moderators::Covariate { key, name, unit };
+        match super::moderators::regress(cov, &names, &y, x) {
             Ok(m) => out.push(m),
             Err(e) => left_out.push(e),
         }
@@ -1739,6 +1746,14 @@ mod tests {
             "| length of the pair window [s] | 3.000..20.00 | 5 | 2.000 |"
         ));
         assert!(pool_markdown_has(&p, "| b rises with it |"));
+        // One figure per covariate fitted, with the fitted line in it.
+        let figs = crate::report::pool_figures(&p, 0.125, 30.0).unwrap();
+        let (_, svg) = figs
+            .iter()
+            .find(|(name, _)| name == "fig4a_pool_b_vs_length.svg")
+            .unwrap_or_else(|| panic!("{:?}", figs.iter().map(|f| &f.0).collect::<Vec<_>>()));
+        assert!(svg.contains("meta-regression: 2.000 +- "), "{svg}");
+        assert!(!figs.iter().any(|(name, _)| name.ends_with("_vs_dry.svg")));
     }
 
     fn pool_markdown_has(p: &Pool, row: &str) -> bool {

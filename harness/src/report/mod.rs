@@ -1336,6 +1336,53 @@ pub fn pool_figures(
             ))?,
         ));
     }
+    // Each packing's slope against each covariate of the meta-regression
+    // (`analysis/moderators.rs`), with its fitted line, the pool's mean and
+    // the paper's.
+    for m in &p.moderators {
+        let (lo, hi) = m.range;
+        let flat = |v: f64| [(lo, v), (hi, v)];
+        let series = vec![
+            figures::Series::dashed_line(
+                format!("paper: {n1} = {paper_b} {su}"),
+                0,
+                &flat(paper_b),
+            ),
+            figures::Series::line(
+                format!("pooled: {n1} = {} +- {} {su}", sig4(b), sig4(se_b)),
+                1,
+                &flat(b),
+            ),
+            figures::Series::line(
+                format!(
+                    "meta-regression: {} +- {} {su} per {}, p = {:.3}",
+                    sig4(m.slope),
+                    sig4(m.se),
+                    m.unit,
+                    m.p
+                ),
+                2,
+                &[
+                    (lo, m.intercept + m.slope * lo),
+                    (hi, m.intercept + m.slope * hi),
+                ],
+            ),
+            figures::Series::points(
+                format!("each packing's {n1} (+- SE)"),
+                3,
+                m.points.iter().map(|q| (q.x, q.y, Some(q.se))).collect(),
+            ),
+        ];
+        out.push((
+            format!("{fig}_pool_{n1}_vs_{}.svg", m.key),
+            figures::xy_figure(&xy(
+                &format!("Each packing's {n1} against the {}", m.covariate),
+                &format!("{} ({})", m.covariate, m.unit),
+                &format!("{n1} ({su})"),
+                series,
+            ))?,
+        ));
+    }
     Ok(out)
 }
 
