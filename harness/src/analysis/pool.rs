@@ -302,6 +302,10 @@ pub struct Pool {
     /// Why packings or covariates were left out of `moderators`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub moderators_left_out: Vec<String>,
+    /// For the verdicts' random-effects slope: the chance of each verdict
+    /// with 5, 10, 20, 50, 100 and 200 more packings.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub slope_decision_chances: Vec<DecisionChance>,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
 }
@@ -581,6 +585,49 @@ impl RandomEffects {
         })
     }
 
+    /// The chance that `n` packings in all decide against `target`: the
+    /// assurance of a planned sample (A. O'Hagan, J. W. Stevens and M. J.
+    /// Campbell, Pharmaceutical Statistics 4, 187-201 (2005)), the
+    /// probability of each verdict averaged over what is not known yet: the
+    /// population's mean, drawn from N(estimate, SE^2), and the new
+    /// packings, each drawn about it with a packing's variance held
+    /// (`variance_per_packing`). The final estimate is then normal about
+    /// today's with variance ((n - k) / n)^2 (SE^2 + v / (n - k)), and its
+    /// interval t90(n - 1) sqrt(v / n) wide each side, as
+    /// [`Self::packings_to_decide`] takes it. `None` for n <= k.
+    pub fn decision_chance(&self, target: Target, n: usize) -> Option<DecisionChance> {
+        let k = self.dof as usize + 1;
+        if n <= k || target.value == 0.0 || target.margin.is_nan() || target.margin <= 0.0 {
+            return None;
+        }
+        let (nf, new) = (n as f64, (n - k) as f64);
+        let v = self.variance_per_packing;
+        let p = target.value.abs();
+        let spread = (new / nf) * (self.se * self.se + v / new).sqrt() / p;
+        let half = fit::student_t_quantile(0.95, nf - 1.0).ok()? * (v / nf).sqrt() / p;
+        let r = self.slope / target.value;
+        let m = target.margin;
+        let below = |x: f64| {
+            if spread > 0.0 {
+                statrs::function::erf::erfc(-(x - r) / (spread * std::f64::consts::SQRT_2)) / 2.0
+            } else {
+                f64::from(u8::from(r <= x))
+            }
+        };
+        let agrees = if half < m {
+            below(1.0 + m - half) - below(1.0 - m + half)
+        } else {
+            0.0
+        };
+        let differs = (1.0 - below(1.0 + m + half)) + below(1.0 - m - half);
+        Some(DecisionChance {
+            packings: n,
+            agrees,
+            differs,
+            core_h: f64::NAN,
+        })
+    }
+
     /// The same mean in units `factor` times larger (b' = b / (1 +
     /// theta/2) from b: `factor` 1 / (1 + theta/2)).
     pub fn scaled(&self, factor: f64) -> RandomEffects {
@@ -605,6 +652,20 @@ impl RandomEffects {
             )
         })
     }
+}
+
+/// The chance of each verdict with a number of packings in all
+/// ([`RandomEffects::decision_chance`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DecisionChance {
+    /// Packings in all.
+    pub packings: usize,
+    /// The chance that the verdict then reads "agrees".
+    pub agrees: f64,
+    /// The chance that it reads "differs".
+    pub differs: f64,
+    /// The core hours of the new packings at the mean of a packing here.
+    pub core_h: f64,
 }
 
 /// [`RandomEffects`] of `(y_i, s_i)`; `None` for fewer than two.
@@ -1026,7 +1087,23 @@ pub fn pool(
             .map(|n| (n, n.saturating_sub(k) as f64 * per_packing_h))
     });
     let (moderators, moderators_left_out) = covariates(quantity, &pf, &sl, paired);
+    let slope_decision_chances = sl
+        .random
+        .as_ref()
+        .map(|r| {
+            [5, 10, 20, 50, 100, 200]
+                .iter()
+                .filter_map(|more| {
+                    r.decision_chance(b, k + more).map(|c| DecisionChance {
+                        core_h: *more as f64 * per_packing_h,
+                        ..c
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     Ok(Pool {
+        slope_decision_chances,
         moderators,
         moderators_left_out,
         slope_inverse_variance,
@@ -1280,6 +1357,27 @@ pub fn markdown(p: &Pool) -> String {
                     None => String::new(),
                 }
             );
+        }
+        if !p.slope_decision_chances.is_empty() {
+            let k = p.slope.packings.len();
+            let _ = write!(
+                s,
+                "The chance that more packings decide {n1} (the assurance of a planned sample, O'Hagan, Stevens and Campbell 2005: each verdict's probability over the random-effects mean's uncertainty today and the new packings' scatter, a packing's variance held; `RandomEffects::decision_chance`). It does not swing with each packing as the count to decide does, which assumes that the estimate stays:\n\n\
+                 | packings in all | more | core h of the new ones | P(agrees) | P(differs) | P(still inconclusive) |\n|---:|---:|---:|---:|---:|---:|\n"
+            );
+            for c in &p.slope_decision_chances {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.0} | {:.2} | {:.2} | {:.2} |",
+                    c.packings,
+                    c.packings - k,
+                    c.core_h,
+                    c.agrees,
+                    c.differs,
+                    (1.0 - c.agrees - c.differs).max(0.0)
+                );
+            }
+            s.push('\n');
         }
         let m = super::moderators::markdown(&p.moderators, n1, su, &p.moderators_left_out);
         if !m.is_empty() {
@@ -1746,6 +1844,17 @@ mod tests {
             "| length of the pair window [s] | 3.000..20.00 | 5 | 2.000 |"
         ));
         assert!(pool_markdown_has(&p, "| b rises with it |"));
+        // The chance of a decision with 5 to 200 more packings, in the table.
+        let more: Vec<usize> = p
+            .slope_decision_chances
+            .iter()
+            .map(|c| c.packings - 5)
+            .collect();
+        assert_eq!(more, [5, 10, 20, 50, 100, 200]);
+        assert!(pool_markdown_has(
+            &p,
+            "| packings in all | more | core h of the new ones |"
+        ));
         // One figure per covariate fitted, with the fitted line in it.
         let figs = crate::report::pool_figures(&p, 0.125, 30.0).unwrap();
         let (_, svg) = figs
@@ -1754,6 +1863,83 @@ mod tests {
             .unwrap_or_else(|| panic!("{:?}", figs.iter().map(|f| &f.0).collect::<Vec<_>>()));
         assert!(svg.contains("meta-regression: 2.000 +- "), "{svg}");
         assert!(!figs.iter().any(|(name, _)| name.ends_with("_vs_dry.svg")));
+    }
+
+    fn pool_like_re() -> RandomEffects {
+        // The paper pool after seed 15: 14 packings, b 39.44 +- 2.76 N, a
+        // packing's scatter 10.04 N.
+        RandomEffects {
+            q: 26.5,
+            tau: 7.03,
+            slope: 39.44,
+            se: 2.76,
+            dof: 13.0,
+            se_rule: "Hartung-Knapp".into(),
+            variance_per_packing: 10.04 * 10.04,
+        }
+    }
+
+    /// The chance of each verdict (assurance) checked two ways. Against a
+    /// simulation of what it stands for, through the verdicts' own
+    /// `compare_to_published`: draw the mean from N(39.44, 2.76^2), 50 new
+    /// packings about it with a packing's variance, pool them with today's
+    /// estimate (equal weights: one variance per packing), and take the
+    /// verdict at SE sqrt(v / n) on n - 1 dof; over 40000 draws each
+    /// fraction within 4 binomial SEs (at most 0.01) of the formula. And
+    /// in the limit of many packings, where the interval shrinks to a
+    /// point: P(agrees) = P(|ratio - 1| <= margin) under N(ratio, SE/b_paper).
+    #[test]
+    fn the_chance_of_a_decision_is_what_a_simulation_of_more_packings_gives() {
+        let re = pool_like_re();
+        let target = Target {
+            value: 33.46,
+            margin: 0.25,
+        };
+        let (k, n) = (14usize, 64usize);
+        let c = re.decision_chance(target, n).unwrap();
+        let mut rng = crate::analysis::testing::Rng(7);
+        let draws = 40_000;
+        let (mut agree, mut differ) = (0usize, 0usize);
+        let v = re.variance_per_packing;
+        for _ in 0..draws {
+            let mu = re.slope + re.se * rng.normal();
+            let new_mean = mu + (v / (n - k) as f64).sqrt() * rng.normal();
+            let fin = (k as f64 * re.slope + (n - k) as f64 * new_mean) / n as f64;
+            let v = verdict::compare_to_published(
+                fin,
+                (v / n as f64).sqrt(),
+                (n - 1) as f64,
+                target.value,
+                target.margin,
+            )
+            .unwrap()
+            .verdict;
+            agree += usize::from(v == verdict::Verdict::Agrees);
+            differ += usize::from(v == verdict::Verdict::Differs);
+        }
+        let (fa, fd) = (agree as f64 / draws as f64, differ as f64 / draws as f64);
+        eprintln!(
+            "50 more packings: P(agrees) {:.4} (simulated {fa:.4}), P(differs) {:.4} (simulated {fd:.4})",
+            c.agrees, c.differs
+        );
+        assert!((c.agrees - fa).abs() < 0.01, "{c:?} against {fa}");
+        assert!((c.differs - fd).abs() < 0.01, "{c:?} against {fd}");
+        assert!(c.agrees > 0.0 && c.differs > 0.0);
+        // Many packings: the interval is a point, the verdict the side of
+        // the margin the mean falls on.
+        let c = re.decision_chance(target, 10_000_000).unwrap();
+        let s = re.se / target.value;
+        let r = re.slope / target.value;
+        let phi = |x: f64| statrs::function::erf::erfc(-x / std::f64::consts::SQRT_2) / 2.0;
+        let want = phi((1.25 - r) / s) - phi((0.75 - r) / s);
+        assert!(
+            (c.agrees - want).abs() < 2e-3,
+            "{} against {want}",
+            c.agrees
+        );
+        assert!((c.agrees + c.differs - 1.0).abs() < 2e-3, "{c:?}");
+        // No more packings than today's: no chance to give.
+        assert!(re.decision_chance(target, k).is_none());
     }
 
     fn pool_markdown_has(p: &Pool, row: &str) -> bool {
