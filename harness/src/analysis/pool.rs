@@ -1697,19 +1697,7 @@ mod tests {
         for (k, p) in ["A", "A", "B", "B"].iter().enumerate() {
             s[k].packing = p.to_string();
         }
-        let paired = super::super::paired::PairedSlope {
-            replica: "r".into(),
-            packing: "A".into(),
-            diffs: vec![],
-            cov: vec![],
-            shrunk: 0,
-            slope: 25.0,
-            se_slope: 1.0,
-            dof: 20.0,
-            chi2_per_dof: f64::NAN,
-            scaled: false,
-            unpaired: vec![],
-        };
+        let paired = paired_slope("r", "A", vec![], 25.0, 1.0, 20.0);
         let p = pool(
             &Quantity::torque(),
             &s,
@@ -1784,33 +1772,24 @@ mod tests {
                 x.packing = name.clone();
                 s.push(x);
             }
-            paired.push(super::super::paired::PairedSlope {
-                replica: format!("seed {k}"),
-                packing: name,
-                diffs: vec![super::super::paired::PairedDiff {
-                    key: "w".into(),
-                    volume_nl: 200.0,
-                    window_s: [*start, start + len],
-                    branch_window_s: [*start, start + len],
-                    n: 100,
-                    of: 100,
-                    wet: 0.12 + b * x2,
-                    dry: 0.12,
-                    diff: b * x2,
-                    se: x2,
-                    n_eff: 50.0,
-                    correlation: 0.5,
-                    slope: b,
-                }],
-                cov: vec![vec![x2 * x2]],
-                shrunk: 0,
+            let diff = super::super::paired::PairedDiff {
+                key: "w".into(),
+                volume_nl: 200.0,
+                window_s: [*start, start + len],
+                branch_window_s: [*start, start + len],
+                n: 100,
+                of: 100,
+                wet: 0.12 + b * x2,
+                dry: 0.12,
+                diff: b * x2,
+                se: x2,
+                n_eff: 50.0,
+                correlation: 0.5,
                 slope: b,
-                se_slope: 1.0,
-                dof: 49.0,
-                chi2_per_dof: f64::NAN,
-                scaled: false,
-                unpaired: vec![],
-            });
+            };
+            let mut q = paired_slope(&format!("seed {k}"), &name, vec![diff], b, 1.0, 49.0);
+            q.cov = vec![vec![x2 * x2]];
+            paired.push(q);
         }
         let p = pool(
             &Quantity::torque(),
@@ -1863,6 +1842,30 @@ mod tests {
             .unwrap_or_else(|| panic!("{:?}", figs.iter().map(|f| &f.0).collect::<Vec<_>>()));
         assert!(svg.contains("meta-regression: 2.000 +- "), "{svg}");
         assert!(!figs.iter().any(|(name, _)| name.ends_with("_vs_dry.svg")));
+    }
+
+    /// A packing's paired slope, unscaled, with the given differences.
+    fn paired_slope(
+        replica: &str,
+        packing: &str,
+        diffs: Vec<super::super::paired::PairedDiff>,
+        slope: f64,
+        se: f64,
+        dof: f64,
+    ) -> super::super::paired::PairedSlope {
+        super::super::paired::PairedSlope {
+            replica: replica.into(),
+            packing: packing.into(),
+            diffs,
+            cov: vec![],
+            shrunk: 0,
+            slope,
+            se_slope: se,
+            dof,
+            chi2_per_dof: f64::NAN,
+            scaled: false,
+            unpaired: vec![],
+        }
     }
 
     fn pool_like_re() -> RandomEffects {
