@@ -192,10 +192,18 @@ pub fn regress(
 }
 
 /// The moderators as a markdown table with a line on how to read it;
-/// `of` names the slope (`b`), `su` its unit. Empty without rows.
+/// `of` names the slope (`b`), `su` its unit. Without rows, only why
+/// (`left_out`), or nothing.
 pub fn markdown(rows: &[Moderator], of: &str, su: &str, left_out: &[String]) -> String {
     if rows.is_empty() {
-        return String::new();
+        return if left_out.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "No meta-regression of the packings' {of}: {}.\n",
+                left_out.join("; ")
+            )
+        };
     }
     let level = 0.10 / rows.len() as f64;
     let mut s = format!(

@@ -855,6 +855,12 @@ fn covariates(
     ];
     let mut out = Vec::new();
     if y.len() < 3 {
+        if sl.packings.len() > 1 {
+            left_out.push(format!(
+                "the meta-regression: {} packing(s) with paired differences, it needs 3",
+                y.len()
+            ));
+        }
         return (out, left_out);
     }
     for ((key, name, unit), x) in words.iter().zip(&x) {
@@ -1706,6 +1712,19 @@ mod tests {
             1.2,
         )
         .unwrap();
+        // Too few paired packings for the meta-regression: said, not fitted.
+        assert!(p.moderators.is_empty());
+        assert!(pool_markdown_has(
+            &p,
+            "No meta-regression of the packings' b: "
+        ));
+        assert!(
+            p.moderators_left_out
+                .iter()
+                .any(|l| l.contains("0 packing(s) with paired differences, it needs 3")),
+            "{:?}",
+            p.moderators_left_out
+        );
         let sl = &p.slope;
         assert_eq!(sl.packings.len(), 2);
         assert_eq!(
