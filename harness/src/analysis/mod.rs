@@ -3,8 +3,11 @@
 //! the `tau = mu P + c` fit ([`band`]), straight-line fits of the paper's
 //! laws with confidence intervals ([`fit`]), steady-state detection and
 //! block-averaged errors of time series ([`steady`]), the stop rule of runs
-//! until steady ([`plateau`]), and equivalence
-//! verdicts against the paper and between codes ([`verdict`]).
+//! until steady ([`plateau`]), equivalence verdicts against the paper and
+//! between codes ([`verdict`]), and over campaigns: the effects of changed
+//! settings ([`effects`]), b from paired differences ([`paired`]), the
+//! replicas pooled with the chance that more of them decide ([`pool`]),
+//! and what the packings' spread follows ([`moderators`]).
 
 pub mod band;
 pub mod cg;
