@@ -145,7 +145,7 @@ pub struct Paired {
     /// runs. None (goals before session 23, `--pair-yardstick own`): at
     /// most `precision * |difference|`, the run's own mean, which is met
     /// sooner where the mean has fluctuated up and so biases the stopped
-    /// difference up (3 to 4 % at 15 %, [`crate::orchestrate::campaign::pair`]'s
+    /// difference up (3 to 4 % at 15 %, `orchestrate/campaign/pair.rs`'s
     /// test of the rule on synthetic pairs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yardstick_n: Option<f64>,

@@ -296,7 +296,7 @@ pub struct Pool {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_random_effects_to_10_percent: Option<(usize, f64)>,
     /// The packings' paired slopes regressed on properties of each packing
-    /// ([`covariates`]), one at a time: whether any explains their spread.
+    /// (`covariates`), one at a time: whether any explains their spread.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub moderators: Vec<super::moderators::Moderator>,
     /// Why packings or covariates were left out of `moderators`.

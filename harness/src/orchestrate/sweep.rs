@@ -309,7 +309,7 @@ pub struct Order<'a> {
     /// called at every turn's end.
     pub on_pause: Option<&'a dyn Fn()>,
     /// Of the runs that may start, the one that stands furthest behind
-    /// on the turn grid goes first ([`standing`]; runs from one branch
+    /// on the turn grid goes first (`standing`; runs from one branch
     /// point, compared at common times: the one behind catches up). False:
     /// in their order.
     pub behind_first: bool,

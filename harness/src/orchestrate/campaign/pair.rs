@@ -112,7 +112,7 @@ impl PairState {
 /// One run's torque series as the paired rule takes it ([`judge`]).
 #[derive(Clone, Debug)]
 pub struct RuleSeries {
-    /// How the reasons name it, e.g. "200 nl [key]".
+    /// How the reasons name it, e.g. `200 nl [key]`.
     pub name: String,
     /// Its store key.
     pub key: String,
