@@ -61,7 +61,7 @@ impl StageTimings {
     }
 }
 
-/// A stage of the step, for [`Simulation::kernel`].
+/// A stage of the step, for [`super::Simulation::kernel`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernel {
     /// First half kick and drift.
