@@ -44,10 +44,6 @@ pub struct Moderator {
     pub covariate: String,
     /// Its unit.
     pub unit: String,
-    /// Packings in the fit.
-    pub packings: usize,
-    /// The covariate's range over them: (smallest, largest).
-    pub range: (f64, f64),
     /// beta_0: the fitted slope at a covariate of 0.
     pub intercept: f64,
     /// beta_1: the slope's change per unit of the covariate.
@@ -65,9 +61,24 @@ pub struct Moderator {
 }
 
 impl Moderator {
+    /// Packings in the fit.
+    pub fn packings(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The covariate's range over them: (smallest, largest).
+    pub fn range(&self) -> (f64, f64) {
+        self.points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q.x), hi.max(q.x))
+            })
+    }
+
     /// The change of the fitted slope across the covariate's range.
     pub fn change_over_range(&self) -> f64 {
-        self.slope * (self.range.1 - self.range.0)
+        let (lo, hi) = self.range();
+        self.slope * (hi - lo)
     }
 }
 
@@ -121,57 +132,41 @@ pub fn regress(
             "{covariate}: the same {lo} {unit} for every packing"
         ));
     }
-    // Weighted least squares of y on (1, x), centred on the weighted mean
-    // of x for round-off: the slope, its model variance and the residuals.
-    let wls = |w: &[f64]| {
-        let sw: f64 = w.iter().sum();
-        let xm = w.iter().zip(x).map(|(w, x)| w * x).sum::<f64>() / sw;
-        let ym = w.iter().zip(y).map(|(w, y)| w * y.0).sum::<f64>() / sw;
-        let sxx: f64 = w.iter().zip(x).map(|(w, x)| w * (x - xm).powi(2)).sum();
-        let sxy: f64 = w
-            .iter()
-            .zip(x)
-            .zip(y)
-            .map(|((w, x), y)| w * (x - xm) * (y.0 - ym))
-            .sum();
-        let b1 = sxy / sxx;
-        let resid: Vec<f64> = x
-            .iter()
-            .zip(y)
-            .map(|(x, y)| y.0 - ym - b1 * (x - xm))
-            .collect();
-        (b1, sxx.recip(), resid, xm, sw, sxx, ym - b1 * xm)
-    };
-    let w: Vec<f64> = y.iter().map(|y| y.1.powi(-2)).collect();
-    let (_, _, resid, xm, sw, sxx, _) = wls(&w);
-    let q_e: f64 = w.iter().zip(&resid).map(|(w, e)| w * e * e).sum();
+    // The fit weighted by 1/s_i^2 alone gives the residual Q; the one
+    // weighted by 1/(s_i^2 + tau^2) the slope, its Birge-scaled SE being the
+    // Knapp-Hartung one never below the model's (`SeScaling::Auto`).
+    let vals: Vec<f64> = y.iter().map(|y| y.0).collect();
+    let ses: Vec<f64> = y.iter().map(|y| y.1).collect();
+    let fixed = super::fit::wls_line(x, &vals, &ses, super::fit::SeScaling::Never)
+        .map_err(|e| format!("{covariate}: {e}"))?;
     // tr(W) - tr((X'WX)^-1 X'W^2 X) for X = (1, x - xm), where X'WX is
-    // diagonal: sum w - sum w^2 / sum w - sum w^2 (x - xm)^2 / sxx.
+    // diagonal: sum w - sum w^2 / sum w - sum w^2 (x - xm)^2 / Sxx, with
+    // Sxx = 1 / var(b) of the unscaled fit.
+    let w: Vec<f64> = ses.iter().map(|s| s.powi(-2)).collect();
+    let sw: f64 = w.iter().sum();
+    let xm = w.iter().zip(x).map(|(w, x)| w * x).sum::<f64>() / sw;
     let c = sw
         - w.iter().map(|w| w * w).sum::<f64>() / sw
         - w.iter()
             .zip(x)
             .map(|(w, x)| w * w * (x - xm).powi(2))
             .sum::<f64>()
-            / sxx;
+            * fixed.se_b.powi(2);
     let tau2 = if c > 0.0 {
-        ((q_e - (k - 2) as f64) / c).max(0.0)
+        ((fixed.chi2 - (k - 2) as f64) / c).max(0.0)
     } else {
         0.0
     };
-    let u: Vec<f64> = y.iter().map(|y| (y.1 * y.1 + tau2).recip()).collect();
-    let (b1, var_model, resid, _, _, _, b0) = wls(&u);
-    let dof = (k - 2) as f64;
-    let q_u: f64 = u.iter().zip(&resid).map(|(u, e)| u * e * e).sum::<f64>() / dof;
-    let se = (var_model * q_u.max(1.0)).sqrt();
+    let total: Vec<f64> = ses.iter().map(|s| (s * s + tau2).sqrt()).collect();
+    let f = super::fit::wls_line(x, &vals, &total, super::fit::SeScaling::Auto)
+        .map_err(|e| format!("{covariate}: {e}"))?;
+    let (b1, se, dof) = (f.b, f.se_b, f.dof as f64);
     let t = StudentsT::new(0.0, 1.0, dof).map_err(|e| format!("Student t({dof}): {e}"))?;
     Ok(Moderator {
         key: cov.key.into(),
         covariate: covariate.into(),
         unit: unit.into(),
-        packings: k,
-        range: (lo, hi),
-        intercept: b0,
+        intercept: f.a,
         slope: b1,
         se,
         dof,
@@ -229,9 +224,9 @@ pub fn markdown(rows: &[Moderator], of: &str, su: &str, left_out: &[String]) -> 
             "| {} [{}] | {}..{} | {} | {} | {} | {} | {:.3} | {} | {reading} |\n",
             m.covariate,
             m.unit,
-            f(m.range.0),
-            f(m.range.1),
-            m.packings,
+            f(m.range().0),
+            f(m.range().1),
+            m.packings(),
             f(m.slope),
             f(m.se),
             f(m.change_over_range()),
@@ -286,7 +281,7 @@ mod tests {
         assert!((m.se - se).abs() < 1e-12 * se, "{} {se}", m.se);
         assert!(m.tau > 0.5, "the points scatter far beyond 0.5: {}", m.tau);
         assert_eq!(m.dof, 4.0);
-        assert_eq!(m.range, (1.0, 8.0));
+        assert_eq!(m.range(), (1.0, 8.0));
     }
 
     /// Points exactly on a line, with errors: the slope to round-off, no

@@ -1826,7 +1826,10 @@ mod tests {
         };
         let len = by("length");
         assert!((len.slope - 2.0).abs() < 1e-9, "{len:?}");
-        assert_eq!((len.tau, len.packings, len.range), (0.0, 5, (3.0, 20.0)));
+        assert_eq!(
+            (len.tau, len.packings(), len.range()),
+            (0.0, 5, (3.0, 20.0))
+        );
         assert!(len.p < 1e-3, "{len:?}");
         assert!(by("start").p > 0.1, "{:?}", by("start"));
         // The dry torque is 0.12 N m for all: a covariate that does not vary.

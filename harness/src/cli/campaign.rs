@@ -227,7 +227,7 @@ pub(super) fn campaign_cmd(a: CampaignArgs) -> Result<ExitCode> {
     say(campaign::progress_line(
         &store,
         &plan,
-        campaign::runs_at_once(cores, a.threads.clamp(1, cores.max(1))),
+        campaign::runs_at_once(cores, opts.threads),
     ));
     if let Some(l) = campaign::pair_status(&store, &plan, &opts) {
         say(l);

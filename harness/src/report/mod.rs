@@ -1340,7 +1340,7 @@ pub fn pool_figures(
     // (`analysis/moderators.rs`), with its fitted line, the pool's mean and
     // the paper's.
     for m in &p.moderators {
-        let (lo, hi) = m.range;
+        let (lo, hi) = m.range();
         let flat = |v: f64| [(lo, v), (hi, v)];
         let series = vec![
             figures::Series::dashed_line(
