@@ -607,12 +607,11 @@ impl RandomEffects {
         let half = fit::student_t_quantile(0.95, nf - 1.0).ok()? * (v / nf).sqrt() / p;
         let r = self.slope / target.value;
         let m = target.margin;
-        let below = |x: f64| {
-            if spread > 0.0 {
-                statrs::function::erf::erfc(-(x - r) / (spread * std::f64::consts::SQRT_2)) / 2.0
-            } else {
-                f64::from(u8::from(r <= x))
-            }
+        use statrs::distribution::{ContinuousCDF, Normal};
+        let final_ratio = Normal::new(r, spread).ok();
+        let below = |x: f64| match &final_ratio {
+            Some(d) if spread > 0.0 => d.cdf(x),
+            _ => f64::from(u8::from(r <= x)),
         };
         let agrees = if half < m {
             below(1.0 + m - half) - below(1.0 - m + half)
