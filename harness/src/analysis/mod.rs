@@ -14,6 +14,7 @@ pub mod cg;
 pub mod effects;
 pub mod fit;
 pub mod moderators;
+pub mod one_packing;
 pub mod paired;
 pub mod plateau;
 pub mod pool;

@@ -306,6 +306,11 @@ pub struct Pool {
     /// with 5, 10, 20, 50, 100 and 200 more packings.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub slope_decision_chances: Vec<DecisionChance>,
+    /// T0, b and b' against the paper's values taken as one packing's
+    /// ([`super::one_packing`]); none for equal-weight pools or fewer than
+    /// three packings.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub one_packing: Vec<super::one_packing::OnePacking>,
     /// (1 + theta/2), S_c / V_b^(1/3).
     pub rupture_factor: f64,
 }
@@ -1107,7 +1112,39 @@ pub fn pool(
                 .collect()
         })
         .unwrap_or_default();
+    // The paper's numbers as one packing's: the intercepts' spread for T0,
+    // the slopes' for b and b'.
+    let mut one_packing = Vec::new();
+    if !quantity.se_from_residuals {
+        use super::one_packing::one_packing as one;
+        let ints: Vec<(f64, f64)> = pf.intercepts.iter().map(|i| (i.intercept, i.se)).collect();
+        one_packing.extend(one(
+            &n0,
+            u,
+            &ints,
+            (pf.intercept, pf.se_intercept, pf.tau),
+            t0,
+        )?);
+        if let Some(r) = &sl.random {
+            let f = 1.0 / rupture_factor;
+            let est = |f: f64| -> Vec<(f64, f64)> {
+                sl.packings
+                    .iter()
+                    .map(|p| (p.slope * f, p.se * f))
+                    .collect()
+            };
+            one_packing.extend(one(&n1, su, &est(1.0), (r.slope, r.se, r.tau), b)?);
+            one_packing.extend(one(
+                &n2,
+                su,
+                &est(f),
+                (r.slope * f, r.se * f, r.tau * f),
+                b_prime,
+            )?);
+        }
+    }
     Ok(Pool {
+        one_packing,
         slope_decision_chances,
         moderators,
         moderators_left_out,
@@ -1384,6 +1421,7 @@ pub fn markdown(p: &Pool) -> String {
             }
             s.push('\n');
         }
+        s.push_str(&super::one_packing::markdown(&p.one_packing));
         let m = super::moderators::markdown(&p.moderators, n1, su, &p.moderators_left_out);
         if !m.is_empty() {
             s.push_str(&m);
@@ -1855,6 +1893,16 @@ mod tests {
             &p,
             "| packings in all | more | core h of the new ones |"
         ));
+        // The paper's values as one packing's: T0 from the intercepts, b
+        // and b' from the slopes, b' the same ratio as b.
+        let names: Vec<&str> = p.one_packing.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["T0", "b", "b_prime"]);
+        let (ob, obp) = (&p.one_packing[1], &p.one_packing[2]);
+        assert_eq!(ob.tau, p.slope.random.as_ref().unwrap().tau);
+        assert!((ob.comparison.ci90_low - ob.prediction90.0 / 30.0).abs() < 1e-12);
+        assert!((ob.comparison.ratio - obp.comparison.ratio).abs() < 1e-12);
+        assert!((ob.comparison.ci90_high - obp.comparison.ci90_high).abs() < 1e-9);
+        assert!(pool_markdown_has(&p, "### The paper as one packing"));
         // One figure per covariate fitted, with the fitted line in it.
         let figs = crate::report::pool_figures(&p, 0.125, 30.0).unwrap();
         let (_, svg) = figs

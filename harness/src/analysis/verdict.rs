@@ -38,13 +38,9 @@ pub enum Verdict {
 /// 90 % CI half width `half` and margin `m`. Returns the verdict and, when
 /// inconclusive, the sample growth factor (see the module doc).
 fn decide(offset: f64, half: f64, m: f64) -> (Verdict, Option<f64>) {
-    let lo = offset - half;
-    let hi = offset + half;
-    if lo >= -m && hi <= m {
-        return (Verdict::Agrees, None);
-    }
-    if lo > m || hi < -m {
-        return (Verdict::Differs, None);
+    let v = verdict_of_interval(offset - half, offset + half, m);
+    if v != Verdict::Inconclusive {
+        return (v, None);
     }
     let e = offset.abs();
     let gap = (m - e).abs();
@@ -56,6 +52,19 @@ fn decide(offset: f64, half: f64, m: f64) -> (Verdict, Option<f64>) {
         None
     };
     (Verdict::Inconclusive, grow)
+}
+
+/// The verdict on a 90 % interval `[lo, hi]` of a relative offset (ratio -
+/// 1 or relative difference) at the margin `m`: "agrees" inside
+/// `[-m, m]`, "differs" entirely outside, else "inconclusive".
+pub fn verdict_of_interval(lo: f64, hi: f64, m: f64) -> Verdict {
+    if lo >= -m && hi <= m {
+        Verdict::Agrees
+    } else if lo > m || hi < -m {
+        Verdict::Differs
+    } else {
+        Verdict::Inconclusive
+    }
 }
 
 fn check_common(se: f64, dof: f64, margin: f64) -> Result<(), String> {

@@ -712,7 +712,18 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
                 .iter()
                 .map(|c| (format!("{} [{}], common mu", c.name, c.unit), &c.comparison))
         }))
-        .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)));
+        .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)))
+        .chain(
+            std::iter::once(&p)
+                .chain(pc.iter())
+                .flat_map(|q| &q.one_packing)
+                .map(|o| {
+                    (
+                        format!("{} [{}], the paper as one packing", o.name, o.unit),
+                        &o.comparison,
+                    )
+                }),
+        );
     for (name, v) in rows {
         md.push_str(&format!("| {name} | {} |\n", pool::comparison_cells(v)));
     }
