@@ -1911,6 +1911,11 @@ mod tests {
             .unwrap_or_else(|| panic!("{:?}", figs.iter().map(|f| &f.0).collect::<Vec<_>>()));
         assert!(svg.contains("meta-regression: 2.000 +- "), "{svg}");
         assert!(!figs.iter().any(|(name, _)| name.ends_with("_vs_dry.svg")));
+        let (_, svg) = figs
+            .iter()
+            .find(|(name, _)| name == "fig4a_pool_b_one_packing.svg")
+            .unwrap();
+        assert!(svg.contains("one packing of ours, 90 %"), "{svg}");
     }
 
     /// A packing's paired slope, unscaled, with the given differences.

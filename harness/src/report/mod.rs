@@ -1383,6 +1383,77 @@ pub fn pool_figures(
             ))?,
         ));
     }
+    // Each packing's slope in pool order, with where one packing of ours
+    // falls and our mean's interval: the paper's value as one packing's
+    // (`analysis/one_packing.rs`).
+    if let Some(o) = p.one_packing.iter().find(|o| o.name == *n1) {
+        let c = &p.coefficients[1].comparison;
+        let k = p.slope.packings.len();
+        let ext = Some((0.5, k as f64 + 0.5));
+        let flat = |v: f64| [(0.5, v), (k as f64 + 0.5, v)];
+        let (lo, hi) = o.prediction90;
+        let series = vec![
+            figures::Series::band(
+                format!(
+                    "one packing of ours, 90 %: {} to {} {su}",
+                    sig4(lo),
+                    sig4(hi)
+                ),
+                3,
+                lo,
+                hi,
+                ext,
+            ),
+            figures::Series::band(
+                format!(
+                    "our mean's 90 % CI: {} to {} {su}",
+                    sig4(c.ci90_low * c.published),
+                    sig4(c.ci90_high * c.published)
+                ),
+                1,
+                c.ci90_low * c.published,
+                c.ci90_high * c.published,
+                ext,
+            ),
+            figures::Series::dashed_line(
+                format!(
+                    "paper (one packing): {n1} = {paper_b} {su}, p = {:.2}",
+                    o.p_value
+                ),
+                0,
+                &flat(paper_b),
+            ),
+            figures::Series::line(
+                format!(
+                    "our mean over packings: {} +- {} {su}, tau {} {su}",
+                    sig4(b),
+                    sig4(se_b),
+                    sig4(o.tau)
+                ),
+                1,
+                &flat(b),
+            ),
+            figures::Series::points(
+                format!("each packing's {n1} (+- SE)"),
+                2,
+                p.slope
+                    .packings
+                    .iter()
+                    .enumerate()
+                    .map(|(i, q)| ((i + 1) as f64, q.slope, Some(q.se)))
+                    .collect(),
+            ),
+        ];
+        out.push((
+            format!("{fig}_pool_{n1}_one_packing.svg"),
+            figures::xy_figure(&xy(
+                &format!("Each packing's {n1}, where one packing of ours falls, and the paper's"),
+                "packing (pool order)",
+                &format!("{n1} ({su})"),
+                series,
+            ))?,
+        ));
+    }
     Ok(out)
 }
 
