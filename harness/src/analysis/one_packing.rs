@@ -345,6 +345,17 @@ mod tests {
         Target { value, margin }
     }
 
+    /// 14 packings shaped like the paper pool: SEs uniform in 5 to 13 N,
+    /// each about 40 N with the spread `tau` between packings.
+    fn pool_like(r: &mut Rng, tau: f64) -> Vec<(f64, f64)> {
+        (0..14)
+            .map(|_| {
+                let s = r.range(5.0, 13.0);
+                (40.0 + (tau * tau + s * s).sqrt() * r.normal(), s)
+            })
+            .collect()
+    }
+
     #[test]
     fn the_limit_and_the_spread_that_would_agree_are_the_formulas_by_hand() {
         let est = [
@@ -454,23 +465,19 @@ mod tests {
         let (n, tau) = (4000, 7.0);
         let mut covered = 0;
         for _ in 0..n {
-            let est: Vec<(f64, f64)> = (0..14)
-                .map(|_| {
-                    let s = r.range(5.0, 13.0);
-                    (40.0 + (tau * tau + s * s).sqrt() * r.normal(), s)
-                })
-                .collect();
+            let est = pool_like(&mut r, tau);
             let (lo, hi) = tau_ci90(&est).unwrap();
             if lo <= tau && tau <= hi {
                 covered += 1;
             }
         }
         let c = covered as f64 / n as f64;
+        eprintln!("Q-profile coverage of tau {c}");
         assert!((c - 0.90).abs() < 0.019, "coverage {c}");
     }
 
     #[test]
-    fn one_more_packing_falls_in_the_prediction_interval_nine_times_in_ten() {
+    fn one_more_packing_falls_in_the_prediction_interval_more_often_than_in_the_plug_in_one() {
         // 2000 sets of 14 packings shaped like the paper pool (SEs 5 to 13,
         // tau 7), and a new packing's true value. Measured: inside 87.2 %
         // of the time, the plug-in interval of Higgins et al. (t on k - 2
@@ -483,12 +490,7 @@ mod tests {
         let (n, tau) = (2000, 7.0);
         let (mut inside, mut plug_in) = (0, 0);
         for _ in 0..n {
-            let est: Vec<(f64, f64)> = (0..14)
-                .map(|_| {
-                    let s = r.range(5.0, 13.0);
-                    (40.0 + (tau * tau + s * s).sqrt() * r.normal(), s)
-                })
-                .collect();
+            let est = pool_like(&mut r, tau);
             let re = random_effects(&est).unwrap();
             let o = one_packing(
                 "b",
