@@ -1313,6 +1313,17 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
     );
     let (mu, se_mu, _) = r.laws[0].mu.unwrap();
     assert!(t.contains(&format!("{mu:.4} +- {se_mu:.4}")), "{t}");
+    // c' of eq. 12 over the pooled runs is the report's own fit where the
+    // pool holds one campaign's runs.
+    let (cp, se_cp) = r.laws[0].c_prime.unwrap();
+    assert!(
+        t.contains(&format!(
+            "{cp:.4} +- {se_cp:.4} on {} dof",
+            r.runs.len() - 1
+        )),
+        "c' {cp} +- {se_cp} not in {t}"
+    );
+    assert!(t.contains("| c_prime [1] |"), "{t}");
     assert!(t.contains("seed2: no report"), "{t}");
     assert!(t.contains("# Every coefficient against the paper"), "{t}");
     for row in [

@@ -190,6 +190,10 @@ pub struct Cohesion {
     pub samples: Vec<crate::analysis::pool::Sample>,
     /// The same runs' band fits, for mu.
     pub bands: Vec<crate::report::BandResult>,
+    /// The same runs' points of eq. 12, T = c' M (mu P_avg + c): (M (mu
+    /// P_avg + c), T, SE of T) in N m, T the report's mean over the run's
+    /// window.
+    pub eq12: Vec<(f64, f64, f64)>,
     /// The packing's paired slope a: each wet run's snapshot fits minus
     /// the dry run's at the same snapshot times
     /// ([`crate::analysis::paired::Pairing::snapshots`]), or why none.
@@ -216,6 +220,7 @@ fn cohesion_of(
         )
     })?;
     let (mut samples, mut bands, mut without) = (Vec::new(), Vec::new(), Vec::new());
+    let mut eq12 = Vec::new();
     for run in &r.runs {
         // A store's run directory is runs/<key>/<name>.
         let key = run
@@ -254,6 +259,11 @@ fn cohesion_of(
             steady: t.steady && b.se_c_pa > 0.0,
             core_s: t.core_s,
         });
+        eq12.push((
+            run.lever_m3 * (b.mu * b.p_avg_pa + b.c_pa),
+            run.torque.mean_nm,
+            run.torque.se_nm.max(1e-300),
+        ));
         bands.push(b.clone());
     }
     let paired = cohesion_pairs(name, &samples, &bands);
@@ -271,6 +281,7 @@ fn cohesion_of(
     Ok(Cohesion {
         samples,
         bands,
+        eq12,
         paired,
     })
 }
@@ -457,6 +468,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let mut paired = Vec::new();
     let mut no_pairs = Vec::new();
     let (mut c_samples, mut bands, mut no_cohesion) = (Vec::new(), Vec::new(), Vec::new());
+    let mut eq12 = Vec::new();
     let (mut c_paired, mut c_no_pairs) = (Vec::new(), Vec::new());
     for (n, p) in campaigns {
         let c = pool_campaign(n, p)?;
@@ -480,13 +492,14 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
                     Ok(_) => c_no_pairs.push(format!("{n}: its packing's pairs entered already")),
                     Err(why) => c_no_pairs.push(why),
                 }
-                for (x, b) in co.samples.into_iter().zip(co.bands) {
+                for ((x, b), e) in co.samples.into_iter().zip(co.bands).zip(co.eq12) {
                     // A run an earlier campaign brought enters once.
                     if !c_samples
                         .iter()
                         .any(|s: &pool::Sample| s.keys.iter().any(|k| x.keys.contains(k)))
                     {
                         bands.push(b);
+                        eq12.push(e);
                         c_samples.push(x);
                     }
                 }
@@ -609,6 +622,38 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             ))
         })
         .transpose()?;
+    // c' of eq. 12 over the same runs, as each report fits it
+    // (`fit::fit_c_prime`, here with each run's own M): T = c' M (mu P_avg +
+    // c) through the origin, weighted by 1/SE_T^2, the SE scaled by the
+    // Birge ratio where the runs scatter more than their torques' SEs
+    // (their mu and c do), on n - 1 dof.
+    let steady12: Vec<(f64, f64, f64)> = eq12
+        .iter()
+        .zip(&c_samples)
+        .filter(|(_, s)| s.steady)
+        .map(|(e, _)| *e)
+        .collect();
+    let c_prime = (steady12.len() >= 2)
+        .then(|| -> Result<_> {
+            let f = crate::analysis::fit::fit_through_origin(
+                &steady12.iter().map(|e| e.0).collect::<Vec<_>>(),
+                &steady12.iter().map(|e| e.1).collect::<Vec<_>>(),
+                Some(&steady12.iter().map(|e| e.2).collect::<Vec<_>>()),
+                crate::analysis::fit::SeScaling::Auto,
+            )
+            .map_err(|e| anyhow::anyhow!("c': {e}"))?;
+            let t = target("c_prime")?;
+            let v = crate::analysis::verdict::compare_to_published(
+                f.k,
+                f.se,
+                f.dof as f64,
+                t.value,
+                t.margin,
+            )
+            .map_err(|e| anyhow::anyhow!("c': {e}"))?;
+            Ok((f, v))
+        })
+        .transpose()?;
     let mut md = md;
     md.push_str(&format!(
         "\n# The cohesion: c = c0 + a V_b^(1/3) (eq. 6)\n\nThe same model over the band fits of the campaigns' reports (each campaign's `report/summary.json`); a packing's paired differences are its wet runs' snapshot fits (each snapshot's band fit at the run's band nodes) minus its dry run's at the same snapshot times, their SE s / sqrt(n) (snapshots 1 s apart are nearly independent).{}{}\n\n",
@@ -696,6 +741,15 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             v.verdict
         ));
     }
+    match &c_prime {
+        Some((f, v)) => md.push_str(&format!(
+            "\nc' of eq. 12, T = c' M (mu P_avg + c), over the same {} steady runs (each run's torque over its window, its band's mu, c and P_avg, M from its fill height; a line through the origin weighted by 1/SE_T^2{}, as each report's eq. 12): {:.4} +- {:.4} on {} dof against the paper's {} (ratio {:.3}, 90 % CI [{:.3}, {:.3}], margin {}): {:?}.\n",
+            f.n,
+            if f.scaled { format!(", the SE scaled by the Birge ratio sqrt(chi^2/dof) = {:.2}", f.chi2_per_dof.sqrt()) } else { String::new() },
+            f.k, f.se, f.dof, v.published, v.ratio, v.ci90_low, v.ci90_high, v.margin, v.verdict
+        )),
+        None => md.push_str("\nNo c' of eq. 12: fewer than two steady runs with a band fit.\n"),
+    }
     // Every coefficient in one table.
     md.push_str("\n# Every coefficient against the paper\n\n| coefficient | estimate | SE | dof | paper | ratio | 90 % CI | margin | verdict |\n|---|---:|---:|---:|---:|---:|---|---:|---|\n");
     let rows = p
@@ -713,6 +767,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
                 .map(|c| (format!("{} [{}], common mu", c.name, c.unit), &c.comparison))
         }))
         .chain(mu.iter().map(|(_, _, _, v)| ("mu [1]".to_string(), v)))
+        .chain(c_prime.iter().map(|(_, v)| ("c_prime [1]".to_string(), v)))
         .chain(
             std::iter::once(&p)
                 .chain(pc.iter())
