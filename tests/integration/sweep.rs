@@ -1324,6 +1324,11 @@ fn pool_fits_the_cohesion_of_the_campaigns_reports_as_their_own_fit_does() {
         "c' {cp} +- {se_cp} not in {t}"
     );
     assert!(t.contains("| c_prime [1] |"), "{t}");
+    let fig5 = std::fs::read_to_string(out.path().join("fig5_pool.svg")).unwrap();
+    assert!(
+        fig5.contains(&format!("pooled c&apos; = {}", wetcell::units::sig4(cp))),
+        "{fig5}"
+    );
     assert!(t.contains("seed2: no report"), "{t}");
     assert!(t.contains("# Every coefficient against the paper"), "{t}");
     for row in [

@@ -1457,6 +1457,83 @@ pub fn pool_figures(
     Ok(out)
 }
 
+/// One run's point of eq. 12, T = c' M (mu P_avg + c), in a pool.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eq12Run {
+    /// Rupture distance S_c of its bridges (eq. 4), m.
+    pub rupture_distance_m: f64,
+    /// M (mu P_avg + c) of its band fit and cell, N m.
+    pub lever_term_nm: f64,
+    /// Its torque over its window, N m.
+    pub torque_nm: f64,
+    /// Its SE, N m.
+    pub torque_se_nm: f64,
+}
+
+/// Fig. 5 of pooled runs: each run's torque T (eq. 8) and T_macro = c' M
+/// (mu P_avg + c) (eq. 12) with the pooled `c_prime` and with the paper's,
+/// against S_c, and the paper's T = T0 + b' S_c. (file name, SVG).
+pub fn pool_fig5(
+    runs: &[Eq12Run],
+    c_prime: f64,
+    paper_c_prime: f64,
+    paper_t0: f64,
+    paper_b_prime: f64,
+) -> Result<(String, String)> {
+    let sc_max = runs
+        .iter()
+        .map(|r| r.rupture_distance_m)
+        .fold(0.0f64, f64::max)
+        .max(1e-6);
+    let pts = |f: &dyn Fn(&Eq12Run) -> figures::Point| runs.iter().map(f).collect();
+    let series = vec![
+        figures::Series::dashed_line(
+            format!("paper: T = {paper_t0} N m + {paper_b_prime} N S_c"),
+            0,
+            &[
+                (0.0, paper_t0),
+                (sc_max * 1e3, paper_t0 + paper_b_prime * sc_max),
+            ],
+        ),
+        figures::Series::points(
+            "T (eq. 8), each run (+- SE)",
+            1,
+            pts(&|r| {
+                (
+                    r.rupture_distance_m * 1e3,
+                    r.torque_nm,
+                    Some(r.torque_se_nm),
+                )
+            }),
+        ),
+        figures::Series::points(
+            format!("T_macro (eq. 12), pooled c' = {}", sig4(c_prime)),
+            2,
+            pts(&|r| (r.rupture_distance_m * 1e3, c_prime * r.lever_term_nm, None)),
+        ),
+        figures::Series::points(
+            format!("T_macro (eq. 12), the paper's c' = {paper_c_prime}"),
+            3,
+            pts(&|r| {
+                (
+                    r.rupture_distance_m * 1e3,
+                    paper_c_prime * r.lever_term_nm,
+                    None,
+                )
+            }),
+        ),
+    ];
+    Ok((
+        "fig5_pool.svg".into(),
+        figures::xy_figure(&xy(
+            "Fig. 5, pooled: torque T (eq. 8) and T_macro = c' M (mu P_avg + c) (eq. 12) against S_c",
+            "S_c (mm)",
+            "T (N m)",
+            series,
+        ))?,
+    ))
+}
+
 /// The paper's figures redrawn with every code's points: (file name, SVG).
 pub fn law_figures(report: &Report) -> Result<Vec<(String, String)>> {
     let paper = crate::reference::paper()?;

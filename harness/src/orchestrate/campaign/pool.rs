@@ -190,10 +190,9 @@ pub struct Cohesion {
     pub samples: Vec<crate::analysis::pool::Sample>,
     /// The same runs' band fits, for mu.
     pub bands: Vec<crate::report::BandResult>,
-    /// The same runs' points of eq. 12, T = c' M (mu P_avg + c): (M (mu
-    /// P_avg + c), T, SE of T) in N m, T the report's mean over the run's
-    /// window.
-    pub eq12: Vec<(f64, f64, f64)>,
+    /// The same runs' points of eq. 12, T = c' M (mu P_avg + c), T the
+    /// report's mean over the run's window.
+    pub eq12: Vec<crate::report::Eq12Run>,
     /// The packing's paired slope a: each wet run's snapshot fits minus
     /// the dry run's at the same snapshot times
     /// ([`crate::analysis::paired::Pairing::snapshots`]), or why none.
@@ -259,11 +258,12 @@ fn cohesion_of(
             steady: t.steady && b.se_c_pa > 0.0,
             core_s: t.core_s,
         });
-        eq12.push((
-            run.lever_m3 * (b.mu * b.p_avg_pa + b.c_pa),
-            run.torque.mean_nm,
-            run.torque.se_nm.max(1e-300),
-        ));
+        eq12.push(crate::report::Eq12Run {
+            rupture_distance_m: run.rupture_distance_m,
+            lever_term_nm: run.lever_m3 * (b.mu * b.p_avg_pa + b.c_pa),
+            torque_nm: run.torque.mean_nm,
+            torque_se_nm: run.torque.se_nm.max(1e-300),
+        });
         bands.push(b.clone());
     }
     let paired = cohesion_pairs(name, &samples, &bands);
@@ -627,7 +627,7 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     // c) through the origin, weighted by 1/SE_T^2, the SE scaled by the
     // Birge ratio where the runs scatter more than their torques' SEs
     // (their mu and c do), on n - 1 dof.
-    let steady12: Vec<(f64, f64, f64)> = eq12
+    let steady12: Vec<crate::report::Eq12Run> = eq12
         .iter()
         .zip(&c_samples)
         .filter(|(_, s)| s.steady)
@@ -636,9 +636,9 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     let c_prime = (steady12.len() >= 2)
         .then(|| -> Result<_> {
             let f = crate::analysis::fit::fit_through_origin(
-                &steady12.iter().map(|e| e.0).collect::<Vec<_>>(),
-                &steady12.iter().map(|e| e.1).collect::<Vec<_>>(),
-                Some(&steady12.iter().map(|e| e.2).collect::<Vec<_>>()),
+                &steady12.iter().map(|e| e.lever_term_nm).collect::<Vec<_>>(),
+                &steady12.iter().map(|e| e.torque_nm).collect::<Vec<_>>(),
+                Some(&steady12.iter().map(|e| e.torque_se_nm).collect::<Vec<_>>()),
                 crate::analysis::fit::SeScaling::Auto,
             )
             .map_err(|e| anyhow::anyhow!("c': {e}"))?;
@@ -740,6 +740,15 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             v.margin,
             v.verdict
         ));
+    }
+    if let Some((f, _)) = &c_prime {
+        figs.push(crate::report::pool_fig5(
+            &steady12,
+            f.k,
+            target("c_prime")?.value,
+            target("T0")?.value,
+            target("b_prime")?.value,
+        )?);
     }
     match &c_prime {
         Some((f, v)) => md.push_str(&format!(
