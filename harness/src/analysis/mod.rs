@@ -18,6 +18,7 @@ pub mod one_packing;
 pub mod paired;
 pub mod plateau;
 pub mod pool;
+pub mod random_effects;
 pub mod steady;
 pub mod verdict;
 
