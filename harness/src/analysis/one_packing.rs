@@ -34,7 +34,9 @@
 //! - **with as many packings of ours as one likes:** our mean is then
 //!   known and tau with it, so the interval tends to `ratio +- z_0.95 tau
 //!   / |paper|`; "agrees" is within reach only where `tau < (margin -
-//!   |ratio - 1|) |paper| / z_0.95` at our mean;
+//!   |ratio - 1|) |paper| / z_0.95` at our mean. That verdict is also
+//!   taken at the two ends of tau's interval, since tau is known only to
+//!   it;
 //! - **tau's own 90 % interval,** by the Q-profile (W. Viechtbauer,
 //!   Statistics in Medicine 26, 37-52 (2007)): the tau^2 at which the
 //!   generalised Q, `sum (y_i - mu(tau^2))^2 / (s_i^2 + tau^2)`, equals the
@@ -87,6 +89,9 @@ pub struct OnePacking {
     pub limit_half_width: f64,
     /// The verdict then.
     pub limit_verdict: Verdict,
+    /// The same verdict at the two ends of tau's 90 % interval: what the
+    /// limit says whatever tau turns out to be within it.
+    pub limit_verdicts_over_tau_ci90: (Verdict, Verdict),
     /// The tau below which "agrees" would be within reach at our mean;
     /// `None` where our mean is outside the margin.
     pub agrees_needs_tau_below: Option<f64>,
@@ -257,6 +262,10 @@ pub fn one_packing(
     };
     let z = fit::student_t_quantile(0.95, f64::INFINITY)?;
     let limit_half_width = z * tau / p.abs();
+    let limit = |tau: f64| {
+        let h = z * tau / p.abs();
+        verdict::verdict_of_interval(ratio - 1.0 - h, ratio - 1.0 + h, target.margin)
+    };
     let off = (ratio - 1.0).abs();
     Ok(Some(OnePacking {
         name: name.to_string(),
@@ -271,11 +280,8 @@ pub fn one_packing(
         p_value,
         comparison,
         limit_half_width,
-        limit_verdict: verdict::verdict_of_interval(
-            ratio - 1.0 - limit_half_width,
-            ratio - 1.0 + limit_half_width,
-            target.margin,
-        ),
+        limit_verdict: limit(tau),
+        limit_verdicts_over_tau_ci90: (limit(tau_ci90.0), limit(tau_ci90.1)),
         agrees_needs_tau_below: (off < target.margin).then(|| (target.margin - off) * p.abs() / z),
     }))
 }
@@ -291,16 +297,16 @@ pub fn markdown(rows: &[OnePacking]) -> String {
          The authors' driver starts every volume from one settled packing, so the paper's numbers are one packing's, and ours scatter by tau (`analysis/one_packing.rs`). \
          Here the paper's value is taken as one draw: where one packing of ours falls (90 %, the predictive distribution over tau's confidence distribution, Nagashima, Noma and Furukawa 2019) and the p of the paper's value in it; \
          our mean against the paper's protocol's mean, with the paper's packing scattering about it as ours do (the ratio's 90 % interval is the prediction interval over the paper's value, at the margins of `reference/paper.toml`); \
-         the same with as many packings of ours as one likes (the half-width then z_0.95 tau / |paper|, our mean held), and the tau below which \"agrees\" would be within reach; tau's 90 % interval by the Q-profile (Viechtbauer 2007). \
+         the same with as many packings of ours as one likes (the half-width then z_0.95 tau / |paper|, our mean held; its verdict also at the two ends of tau's interval), and the tau below which \"agrees\" would be within reach; tau's 90 % interval by the Q-profile (Viechtbauer 2007). \
          The paper's own averaging error is not published and is left out: it would widen every interval here.\n\n\
-         | coefficient | packings | tau, 90 % interval | one packing of ours, 90 % | paper | p | ratio, 90 % CI | verdict | with endless packings: 90 % CI | verdict then | agrees needs tau below |\n\
+         | coefficient | packings | tau, 90 % interval | one packing of ours, 90 % | paper | p | ratio, 90 % CI | verdict | with endless packings: 90 % CI | verdict then (at tau's bounds) | agrees needs tau below |\n\
          |---|---:|---|---|---:|---:|---|---|---|---|---:|\n",
     );
     for r in rows {
         let c = &r.comparison;
         let _ = writeln!(
             s,
-            "| {} [{}] | {} | {} [{}, {}] | [{}, {}] | {} | {:.2} | {:.3} [{:.3}, {:.3}] | {:?} | [{:.3}, {:.3}] | {:?} | {} |",
+            "| {} [{}] | {} | {} [{}, {}] | [{}, {}] | {} | {:.2} | {:.3} [{:.3}, {:.3}] | {:?} | [{:.3}, {:.3}] | {:?} ({:?}, {:?}) | {} |",
             r.name,
             r.unit,
             r.packings,
@@ -318,6 +324,8 @@ pub fn markdown(rows: &[OnePacking]) -> String {
             c.ratio - r.limit_half_width,
             c.ratio + r.limit_half_width,
             r.limit_verdict,
+            r.limit_verdicts_over_tau_ci90.0,
+            r.limit_verdicts_over_tau_ci90.1,
             r.agrees_needs_tau_below
                 .map_or("- (our mean is outside the margin)".to_string(), sig),
         );
@@ -373,6 +381,15 @@ mod tests {
         // the margin, so "agrees" is out of reach and the limit inconclusive.
         assert!((o.limit_half_width - z * 7.0 / 33.46).abs() < 1e-9);
         assert_eq!(o.limit_verdict, Verdict::Inconclusive);
+        // At tau's bounds the limit is the same formula with them.
+        let at = |t: f64| {
+            let h = z * t / 33.46;
+            verdict::verdict_of_interval(40.0 / 33.46 - 1.0 - h, 40.0 / 33.46 - 1.0 + h, 0.25)
+        };
+        assert_eq!(
+            o.limit_verdicts_over_tau_ci90,
+            (at(o.tau_ci90.0), at(o.tau_ci90.1))
+        );
         // (0.25 - 6.54 / 33.46) x 33.46 / 1.644854 = 1.1095 N.
         let below = o.agrees_needs_tau_below.unwrap();
         assert!((below - (0.25 * 33.46 - 6.54) / z).abs() < 1e-9);
