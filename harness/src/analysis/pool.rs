@@ -45,7 +45,10 @@
 //!   measured longest. T0 is the random-effects mean of the intercepts for
 //!   the same reason. With no spread beyond the errors (tau = 0) the two
 //!   means are one, and the SE (the larger of the DerSimonian-Laird and the
-//!   Hartung-Knapp one, on k - 1 dof) is the Birge-scaled one.
+//!   Hartung-Knapp one, on k - 1 dof) is the Birge-scaled one. The
+//!   paper's number itself is one packing's (the authors' driver starts
+//!   every volume from one settled packing): [`super::one_packing`]
+//!   compares it as such, beside these verdicts.
 //! - The line with one intercept for every sample ([`fit::wls_line`],
 //!   `Auto`) is kept beside them as a cross-check (the pool's `fit`).
 //!   b' = b / (1 + theta/2) (eq. 4: S_c = (1 + theta/2) V_b^(1/3)).
