@@ -345,13 +345,13 @@ pub struct TorqueRun {
     pub p_avg: f64,
     /// Bulk cohesion c of the run, Pa.
     pub c: f64,
+    /// The lever M of eq. 12 for the run's cell, m^3 ([`macro_lever_m`]).
+    pub lever_m3: f64,
 }
 
 /// Result of the eq. 12 fit of c'.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CPrimeFit {
-    /// The lever M used, m^3.
-    pub m: f64,
     /// Regressors x_k = M (mu_k P_avg,k + c_k), N m.
     pub x: Vec<f64>,
     /// Predicted torques c' x_k, N m.
@@ -361,12 +361,16 @@ pub struct CPrimeFit {
 }
 
 /// Fit c' of eq. 12, T_k = c' M (mu_k P_avg,k + c_k), by least squares through
-/// the origin over the runs. The regressors are treated as exact (the SEs of
+/// the origin over the runs, each with its own cell's M. The regressors are treated as exact (the SEs of
 /// mu, c and P_avg are not propagated). Weighted by 1/se_T^2 when every run has
 /// `torque_se`, unweighted (SE from the residuals) when none has; `scaling`
 /// applies to the weighted case. The paper reports c' ~ 1.03.
-pub fn fit_c_prime(runs: &[TorqueRun], m: f64, scaling: SeScaling) -> Result<CPrimeFit, String> {
-    if !(m.is_finite() && m > 0.0) {
+pub fn fit_c_prime(runs: &[TorqueRun], scaling: SeScaling) -> Result<CPrimeFit, String> {
+    if let Some(m) = runs
+        .iter()
+        .map(|r| r.lever_m3)
+        .find(|m| !(m.is_finite() && *m > 0.0))
+    {
         return Err(format!("the lever M = {m} m^3 must be finite and positive"));
     }
     let with = runs.iter().filter(|r| r.torque_se.is_some()).count();
@@ -376,7 +380,10 @@ pub fn fit_c_prime(runs: &[TorqueRun], m: f64, scaling: SeScaling) -> Result<CPr
             runs.len()
         ));
     }
-    let x: Vec<f64> = runs.iter().map(|r| m * (r.mu * r.p_avg + r.c)).collect();
+    let x: Vec<f64> = runs
+        .iter()
+        .map(|r| r.lever_m3 * (r.mu * r.p_avg + r.c))
+        .collect();
     let y: Vec<f64> = runs.iter().map(|r| r.torque).collect();
     let sig: Option<Vec<f64>> = if with > 0 {
         Some(
@@ -389,12 +396,7 @@ pub fn fit_c_prime(runs: &[TorqueRun], m: f64, scaling: SeScaling) -> Result<CPr
     };
     let fit = fit_through_origin(&x, &y, sig.as_deref(), scaling)?;
     let predicted = x.iter().map(|x| fit.k * x).collect();
-    Ok(CPrimeFit {
-        m,
-        x,
-        predicted,
-        fit,
-    })
+    Ok(CPrimeFit { x, predicted, fit })
 }
 
 /// The factor S_c / V_b^(1/3) = 1 + theta/2 of eq. 4 (theta in radians).
@@ -604,14 +606,15 @@ mod tests {
                 mu: 0.15,
                 p_avg: 250.0,
                 c,
+                lever_m3: m,
             })
             .collect();
-        let f = fit_c_prime(&runs, m, SeScaling::Auto).unwrap();
+        let f = fit_c_prime(&runs, SeScaling::Auto).unwrap();
         assert!(rel(f.fit.k, 1.03) < 1e-12, "{}", f.fit.k);
         assert!(f.fit.se < 1e-12);
         let mut mixed = runs.clone();
         mixed[0].torque_se = Some(0.01);
-        assert!(fit_c_prime(&mixed, m, SeScaling::Auto).is_err());
+        assert!(fit_c_prime(&mixed, SeScaling::Auto).is_err());
     }
 
     #[test]
@@ -632,10 +635,11 @@ mod tests {
                     mu: 0.15,
                     p_avg: 250.0,
                     c: 1.045 + 1.179e4 * s,
+                    lever_m3: m,
                 }
             })
             .collect();
-        let f = fit_c_prime(&runs, m, SeScaling::Auto).unwrap();
+        let f = fit_c_prime(&runs, SeScaling::Auto).unwrap();
         assert!((f.fit.k - 1.03).abs() < 0.015, "{}", f.fit.k);
     }
 

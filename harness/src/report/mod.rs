@@ -993,10 +993,11 @@ pub fn fit_laws(runs: &[RunResult]) -> Vec<LawFit> {
                     mu: b.mu,
                     p_avg: b.p_avg_pa,
                     c: b.c_pa,
+                    lever_m3: lf.lever_m3,
                 }
             })
             .collect();
-        match fit::fit_c_prime(&tr, lf.lever_m3, fit::SeScaling::Auto) {
+        match fit::fit_c_prime(&tr, fit::SeScaling::Auto) {
             Ok(f) => {
                 lf.c_prime = Some((f.fit.k, f.fit.se));
                 lf.t_macro = with_band
@@ -1462,20 +1463,17 @@ pub fn pool_figures(
 pub struct Eq12Run {
     /// Rupture distance S_c of its bridges (eq. 4), m.
     pub rupture_distance_m: f64,
-    /// M (mu P_avg + c) of its band fit and cell, N m.
-    pub lever_term_nm: f64,
-    /// Its torque over its window, N m.
-    pub torque_nm: f64,
-    /// Its SE, N m.
-    pub torque_se_nm: f64,
+    /// Its torque, band fit and cell as the eq. 12 fit takes them.
+    pub run: fit::TorqueRun,
 }
 
 /// Fig. 5 of pooled runs: each run's torque T (eq. 8) and T_macro = c' M
-/// (mu P_avg + c) (eq. 12) with the pooled `c_prime` and with the paper's,
-/// against S_c, and the paper's T = T0 + b' S_c. (file name, SVG).
+/// (mu P_avg + c) (eq. 12) with the pooled fit `f` of `runs` and with the
+/// paper's c', against S_c, and the paper's T = T0 + b' S_c. (file name,
+/// SVG).
 pub fn pool_fig5(
     runs: &[Eq12Run],
-    c_prime: f64,
+    f: &fit::CPrimeFit,
     paper_c_prime: f64,
     paper_t0: f64,
     paper_b_prime: f64,
@@ -1485,7 +1483,10 @@ pub fn pool_fig5(
         .map(|r| r.rupture_distance_m)
         .fold(0.0f64, f64::max)
         .max(1e-6);
-    let pts = |f: &dyn Fn(&Eq12Run) -> figures::Point| runs.iter().map(f).collect();
+    let c_prime = f.fit.k;
+    let pts = |g: &dyn Fn(&Eq12Run, f64) -> figures::Point| {
+        runs.iter().zip(&f.x).map(|(r, x)| g(r, *x)).collect()
+    };
     let series = vec![
         figures::Series::dashed_line(
             format!("paper: T = {paper_t0} N m + {paper_b_prime} N S_c"),
@@ -1498,29 +1499,17 @@ pub fn pool_fig5(
         figures::Series::points(
             "T (eq. 8), each run (+- SE)",
             1,
-            pts(&|r| {
-                (
-                    r.rupture_distance_m * 1e3,
-                    r.torque_nm,
-                    Some(r.torque_se_nm),
-                )
-            }),
+            pts(&|r, _| (r.rupture_distance_m * 1e3, r.run.torque, r.run.torque_se)),
         ),
         figures::Series::points(
             format!("T_macro (eq. 12), pooled c' = {}", sig4(c_prime)),
             2,
-            pts(&|r| (r.rupture_distance_m * 1e3, c_prime * r.lever_term_nm, None)),
+            pts(&|r, x| (r.rupture_distance_m * 1e3, c_prime * x, None)),
         ),
         figures::Series::points(
             format!("T_macro (eq. 12), the paper's c' = {paper_c_prime}"),
             3,
-            pts(&|r| {
-                (
-                    r.rupture_distance_m * 1e3,
-                    paper_c_prime * r.lever_term_nm,
-                    None,
-                )
-            }),
+            pts(&|r, x| (r.rupture_distance_m * 1e3, paper_c_prime * x, None)),
         ),
     ];
     Ok((

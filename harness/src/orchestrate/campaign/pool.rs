@@ -260,9 +260,14 @@ fn cohesion_of(
         });
         eq12.push(crate::report::Eq12Run {
             rupture_distance_m: run.rupture_distance_m,
-            lever_term_nm: run.lever_m3 * (b.mu * b.p_avg_pa + b.c_pa),
-            torque_nm: run.torque.mean_nm,
-            torque_se_nm: run.torque.se_nm.max(1e-300),
+            run: crate::analysis::fit::TorqueRun {
+                torque: run.torque.mean_nm,
+                torque_se: Some(run.torque.se_nm.max(1e-300)),
+                mu: b.mu,
+                p_avg: b.p_avg_pa,
+                c: b.c_pa,
+                lever_m3: run.lever_m3,
+            },
         });
         bands.push(b.clone());
     }
@@ -622,10 +627,10 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
             ))
         })
         .transpose()?;
-    // c' of eq. 12 over the same runs, as each report fits it
-    // (`fit::fit_c_prime`, here with each run's own M): T = c' M (mu P_avg +
-    // c) through the origin, weighted by 1/SE_T^2, the SE scaled by the
-    // Birge ratio where the runs scatter more than their torques' SEs
+    // c' of eq. 12 over the same runs, by the fit each report makes
+    // (`fit::fit_c_prime`, each run with its own cell's M): T = c' M (mu
+    // P_avg + c) through the origin, weighted by 1/SE_T^2, the SE scaled by
+    // the Birge ratio where the runs scatter more than their torques' SEs
     // (their mu and c do), on n - 1 dof.
     let steady12: Vec<crate::report::Eq12Run> = eq12
         .iter()
@@ -635,18 +640,16 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
         .collect();
     let c_prime = (steady12.len() >= 2)
         .then(|| -> Result<_> {
-            let f = crate::analysis::fit::fit_through_origin(
-                &steady12.iter().map(|e| e.lever_term_nm).collect::<Vec<_>>(),
-                &steady12.iter().map(|e| e.torque_nm).collect::<Vec<_>>(),
-                Some(&steady12.iter().map(|e| e.torque_se_nm).collect::<Vec<_>>()),
+            let f = crate::analysis::fit::fit_c_prime(
+                &steady12.iter().map(|e| e.run).collect::<Vec<_>>(),
                 crate::analysis::fit::SeScaling::Auto,
             )
             .map_err(|e| anyhow::anyhow!("c': {e}"))?;
             let t = target("c_prime")?;
             let v = crate::analysis::verdict::compare_to_published(
-                f.k,
-                f.se,
-                f.dof as f64,
+                f.fit.k,
+                f.fit.se,
+                f.fit.dof as f64,
                 t.value,
                 t.margin,
             )
@@ -744,14 +747,14 @@ pub fn write_pool(campaigns: &[(String, PathBuf)], out: &Path, command: &str) ->
     if let Some((f, _)) = &c_prime {
         figs.push(crate::report::pool_fig5(
             &steady12,
-            f.k,
+            f,
             target("c_prime")?.value,
             target("T0")?.value,
             target("b_prime")?.value,
         )?);
     }
     match &c_prime {
-        Some((f, v)) => md.push_str(&format!(
+        Some((crate::analysis::fit::CPrimeFit { fit: f, .. }, v)) => md.push_str(&format!(
             "\nc' of eq. 12, T = c' M (mu P_avg + c), over the same {} steady runs (each run's torque over its window, its band's mu, c and P_avg, M from its fill height; a line through the origin weighted by 1/SE_T^2{}, as each report's eq. 12): {:.4} +- {:.4} on {} dof against the paper's {} (ratio {:.3}, 90 % CI [{:.3}, {:.3}], margin {}): {:?}.\n",
             f.n,
             if f.scaled { format!(", the SE scaled by the Birge ratio sqrt(chi^2/dof) = {:.2}", f.chi2_per_dof.sqrt()) } else { String::new() },
