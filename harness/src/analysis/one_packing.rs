@@ -288,6 +288,7 @@ pub fn one_packing(
 
 /// The section of the pool's Markdown: one row per coefficient.
 pub fn markdown(rows: &[OnePacking]) -> String {
+    use crate::units::sig4;
     use std::fmt::Write;
     if rows.is_empty() {
         return String::new();
@@ -310,11 +311,11 @@ pub fn markdown(rows: &[OnePacking]) -> String {
             r.name,
             r.unit,
             r.packings,
-            sig(r.tau),
-            sig(r.tau_ci90.0),
-            sig(r.tau_ci90.1),
-            sig(r.prediction90.0),
-            sig(r.prediction90.1),
+            sig4(r.tau),
+            sig4(r.tau_ci90.0),
+            sig4(r.tau_ci90.1),
+            sig4(r.prediction90.0),
+            sig4(r.prediction90.1),
             r.published,
             r.p_value,
             c.ratio,
@@ -327,20 +328,11 @@ pub fn markdown(rows: &[OnePacking]) -> String {
             r.limit_verdicts_over_tau_ci90.0,
             r.limit_verdicts_over_tau_ci90.1,
             r.agrees_needs_tau_below
-                .map_or("- (our mean is outside the margin)".to_string(), sig),
+                .map_or("- (our mean is outside the margin)".to_string(), sig4),
         );
     }
     s.push('\n');
     s
-}
-
-/// Four significant digits.
-fn sig(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
-    format!("{v:.digits$}")
 }
 
 #[cfg(test)]
