@@ -959,14 +959,16 @@ pub fn pool(
                     .map(|p| (p.slope * f, p.se * f))
                     .collect()
             };
-            one_packing.extend(one(&n1, su, &est(1.0), (r.slope, r.se, r.tau), b)?);
-            one_packing.extend(one(
-                &n2,
-                su,
-                &est(f),
-                (r.slope * f, r.se * f, r.tau * f),
-                b_prime,
-            )?);
+            for (name, scale, target) in [(&n1, 1.0, b), (&n2, f, b_prime)] {
+                let rs = r.scaled(scale);
+                one_packing.extend(one(
+                    name,
+                    su,
+                    &est(scale),
+                    (rs.slope, rs.se, rs.tau),
+                    target,
+                )?);
+            }
         }
     }
     Ok(Pool {
