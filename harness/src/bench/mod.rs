@@ -937,11 +937,16 @@ fn sh(cmd: &str, args: &[&str]) -> String {
 /// (immediate adds folded at rename), and the probe read 10.6 to 13.8 GHz.
 /// x86_64 only (`None` elsewhere). `scripts/probes/clock.c` is the same
 /// measurement in C.
+///
+/// The chain runs as 50 windows of about 2 ms and the fastest counts: a
+/// window in which the scheduler gave the core to another thread only runs
+/// slower, never faster. One window of 0.1 s read half the clock (1.70 GHz
+/// against 3.47 GHz by the add chain) while other tests' threads and two
+/// campaigns shared the 2 cores (session 27).
 pub fn core_clock_ghz() -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
     {
-        let (chains, s) = chain_seconds(Chain::Multiply, 25_000_000);
-        (s > 0.0).then(|| 3.0 * chains as f64 / s / 1e9)
+        fastest_rate(Chain::Multiply).map(|per_s| 3.0 * per_s / 1e9)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -958,6 +963,18 @@ enum Chain {
     /// `add x, y` of two registers (1 cycle each).
     #[cfg_attr(not(test), allow(dead_code))]
     AddRegisters,
+}
+
+/// The fastest rate of `chain`, instructions per second, over 50 windows of
+/// 125 000 iterations (500 000 instructions, 1.5 million cycles of `imul`:
+/// about 0.5 ms at 3 GHz, shorter than a scheduler's time slice).
+#[cfg(target_arch = "x86_64")]
+fn fastest_rate(chain: Chain) -> Option<f64> {
+    (0..50)
+        .map(|_| chain_seconds(chain, 125_000))
+        .filter(|&(_, s)| s > 0.0)
+        .map(|(n, s)| n as f64 / s)
+        .reduce(f64::max)
 }
 
 /// Seconds for `n` iterations of four dependent instructions of `chain`:
@@ -1011,12 +1028,48 @@ mod clock_tests {
     #[test]
     fn the_clock_probe_is_not_fooled_by_a_core_that_folds_adds() {
         let ghz = core_clock_ghz().unwrap();
-        let (n, s) = chain_seconds(Chain::AddRegisters, 25_000_000);
-        let by_add = n as f64 / s / 1e9;
+        let by_add = fastest_rate(Chain::AddRegisters).unwrap() / 1e9;
         assert!((0.3..10.0).contains(&ghz), "{ghz} GHz");
         assert!(
             (ghz / by_add - 1.0).abs() < 0.4,
             "multiply chain {ghz:.3} GHz, add chain {by_add:.3} GHz"
+        );
+    }
+
+    /// Session 27: with other tests' threads and two campaigns on the 2
+    /// cores, one 0.1 s window of the multiply chain read 1.70 GHz where
+    /// the add chain read 3.47 GHz. Here two spinning threads per core
+    /// compete with the probe for its whole measurement, and the add chain
+    /// runs after they stopped: the fastest of the short windows must still
+    /// give the add chain's clock within the same 40 % (the one long window
+    /// got about 2/5 of a core here and read 60 % low).
+    #[test]
+    fn the_clock_probe_is_not_fooled_by_threads_that_share_its_core() {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::Arc;
+        let stop = Arc::new(AtomicBool::new(false));
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let spinners: Vec<_> = (0..2 * cores)
+            .map(|_| {
+                let stop = Arc::clone(&stop);
+                std::thread::spawn(move || {
+                    let mut x = 0u64;
+                    while !stop.load(Ordering::Relaxed) {
+                        x = std::hint::black_box(x.wrapping_add(1));
+                    }
+                })
+            })
+            .collect();
+        let ghz = core_clock_ghz().unwrap();
+        stop.store(true, Ordering::Relaxed);
+        for s in spinners {
+            s.join().unwrap();
+        }
+        let by_add = fastest_rate(Chain::AddRegisters).unwrap() / 1e9;
+        assert!(
+            (ghz / by_add - 1.0).abs() < 0.4,
+            "multiply chain {ghz:.3} GHz, add chain {by_add:.3} GHz, {} spinning threads",
+            2 * cores
         );
     }
 }
