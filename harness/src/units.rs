@@ -146,4 +146,19 @@ mod tests {
         assert_eq!(parse_step("13 us").unwrap(), Step::Seconds(13.0 * 1e-6));
         assert!(parse_step("1").is_err());
     }
+
+    #[test]
+    fn legend_numbers_keep_four_significant_digits() {
+        for (x, want) in [
+            (39.0918, "39.09"),
+            (15764.079, "1.576e4"),
+            (0.12001, "0.1200"),
+            (1.8804, "1.880"),
+            (-0.86219, "-0.8622"),
+            (0.0, "0.000"),
+            (4.1e-4, "4.100e-4"),
+        ] {
+            assert_eq!(sig4(x), want, "{x}");
+        }
+    }
 }
