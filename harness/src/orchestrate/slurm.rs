@@ -25,6 +25,17 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+/// One submitted job array, as `jobs.json` records it.
+#[derive(Debug, serde::Serialize)]
+struct SubmittedArray {
+    /// Slurm's job id.
+    job: String,
+    /// The code its runs run (one array per code).
+    class: String,
+    /// The store key of each array task, task k at index k.
+    keys: Vec<String>,
+}
+
 /// Check that a Slurm controller answers (`sinfo`).
 pub fn check_available() -> Result<()> {
     let out = Command::new("sinfo")
@@ -337,7 +348,7 @@ pub fn run(
     for r in runs {
         classes.entry(r.1.code.clone()).or_default().push(r);
     }
-    let mut jobs: Vec<(String, String, Vec<String>)> = Vec::new();
+    let mut jobs: Vec<SubmittedArray> = Vec::new();
     for (class, members) in &classes {
         let cores = sweep::run_cores(&members[0].1, native_threads);
         // The longest run of the class sets the time limit.
@@ -384,20 +395,20 @@ pub fn run(
             "submitted {} runs of {class} as Slurm job array {id}",
             keys.len()
         ));
-        jobs.push((id, class.clone(), keys));
+        jobs.push(SubmittedArray {
+            job: id,
+            class: class.clone(),
+            keys,
+        });
     }
     if dry_run {
         return Ok(Vec::new());
     }
-    let record: Vec<serde_json::Value> = jobs
-        .iter()
-        .map(|(id, class, keys)| serde_json::json!({"job": id, "class": class, "keys": keys}))
-        .collect();
     crate::files::output::write_atomic(
         &dir.join("jobs.json"),
-        serde_json::to_string_pretty(&record)?.as_bytes(),
+        serde_json::to_string_pretty(&jobs)?.as_bytes(),
     )?;
-    let ids: Vec<String> = jobs.iter().map(|j| j.0.clone()).collect();
+    let ids: Vec<String> = jobs.iter().map(|j| j.job.clone()).collect();
     let t0 = Instant::now();
     let mut last = Instant::now() - Duration::from_secs(60);
     let mut misses = 0;
@@ -441,7 +452,7 @@ pub fn run(
         std::thread::sleep(Duration::from_secs(2));
     }
     let mut failures = Vec::new();
-    for (id, _, keys) in &jobs {
+    for SubmittedArray { job: id, keys, .. } in &jobs {
         for (k, key) in keys.iter().enumerate() {
             let task = format!("{id}_{k}");
             let spec = store.spec(key)?;

@@ -35,6 +35,26 @@ use std::path::{Path, PathBuf};
 /// Version of the store layout.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// `STORE/store.json`: what the folder is, `{"format": "wetcell-store",
+/// "version": 1}`.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct StoreDescription {
+    /// Always `wetcell-store`.
+    format: String,
+    /// The layout's version ([`FORMAT_VERSION`]).
+    version: u32,
+}
+
+impl StoreDescription {
+    /// This build's layout.
+    fn current() -> StoreDescription {
+        StoreDescription {
+            format: "wetcell-store".into(),
+            version: FORMAT_VERSION,
+        }
+    }
+}
+
 /// Everything a run's result depends on; its hash is the run's key.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RunSpec {
@@ -327,19 +347,27 @@ impl Store {
         if meta.exists() {
             let text = std::fs::read_to_string(&meta)
                 .with_context(|| format!("cannot read {}", meta.display()))?;
-            let v: serde_json::Value = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a store description", meta.display()))?;
-            if v["format"] != "wetcell-store" || v["version"] != FORMAT_VERSION {
+            let want = StoreDescription::current();
+            let found: StoreDescription = crate::json::from_str(&text).with_context(|| {
+                format!(
+                    "{}: not a store description (expected {})",
+                    meta.display(),
+                    serde_json::to_string(&want).expect("a description serialises")
+                )
+            })?;
+            if found != want {
                 bail!(
-                    "{}: expected {{\"format\": \"wetcell-store\", \"version\": {FORMAT_VERSION}}}, found {v}",
-                    meta.display()
+                    "{}: expected {}, found {}",
+                    meta.display(),
+                    serde_json::to_string(&want).expect("a description serialises"),
+                    serde_json::to_string(&found).expect("a description serialises")
                 );
             }
         } else {
             crate::files::output::write_atomic(
                 &meta,
-                serde_json::json!({"format": "wetcell-store", "version": FORMAT_VERSION})
-                    .to_string()
+                serde_json::to_string(&StoreDescription::current())
+                    .expect("a description serialises")
                     .as_bytes(),
             )?;
         }
@@ -1015,6 +1043,48 @@ mod tests {
         let back: Status = serde_json::from_str(&json).unwrap();
         assert_eq!(back.state, st.state);
         assert_eq!(back.shown(), "paused at 12.500 s");
+    }
+
+    /// `store.json` is written and read as a typed description: a new
+    /// store writes the layout's, reopening it works, and another format,
+    /// another version, a missing field or text that is not JSON are each
+    /// refused with the file's name, what was expected and (where it is a
+    /// description) what was found. Nothing in the store is touched.
+    #[test]
+    fn a_store_description_of_another_layout_is_refused_naming_the_file() {
+        let d = tempfile::tempdir().unwrap();
+        Store::open(d.path()).unwrap();
+        let meta = d.path().join("store.json");
+        let written = std::fs::read_to_string(&meta).unwrap();
+        assert_eq!(written, r#"{"format":"wetcell-store","version":1}"#);
+        Store::open(d.path()).unwrap();
+        for (text, found) in [
+            (
+                r#"{"format":"other","version":1}"#,
+                Some(r#""format":"other""#),
+            ),
+            (
+                r#"{"format":"wetcell-store","version":2}"#,
+                Some(r#""version":2"#),
+            ),
+            (r#"{"format":"wetcell-store"}"#, None),
+            ("not json", None),
+        ] {
+            std::fs::write(&meta, text).unwrap();
+            let Err(e) = Store::open(d.path()) else {
+                panic!("{text}: opened");
+            };
+            let e = format!("{e:#}");
+            assert!(e.contains(&meta.display().to_string()), "{e}");
+            assert!(
+                e.contains(r#"expected {"format":"wetcell-store","version":1}"#),
+                "{e}"
+            );
+            if let Some(f) = found {
+                assert!(e.contains(f), "{e}");
+            }
+            assert_eq!(std::fs::read_to_string(&meta).unwrap(), text);
+        }
     }
 
     #[test]
