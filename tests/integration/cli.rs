@@ -1,6 +1,7 @@
 //! The `wetcell` binary: exit codes and messages a user sees.
 
 use std::process::Command;
+use wetcell::report::gate::Golden;
 
 fn wetcell(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_wetcell"))
@@ -98,14 +99,10 @@ fn reproduce_smoke_passes_its_gate_and_a_perturbed_golden_fails() {
     let html = std::fs::read_to_string(out.join("report/index.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("T = T0 + b V_b^(1/3)"));
     // Perturb one golden torque.
-    let golden: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(crate::root().join("reference/golden/smoke.json")).unwrap(),
-    )
-    .unwrap();
+    let golden: Golden = crate::read_typed(&crate::root().join("reference/golden/smoke.json"));
     let mut bad = golden.clone();
-    let v = &mut bad["values"][1];
-    let moved = v["value"].as_f64().unwrap() + 10.0 * v["tolerance"].as_f64().unwrap();
-    v["value"] = serde_json::json!(moved);
+    let v = &mut bad.values[1];
+    v.value += 10.0 * v.tolerance;
     let gp = dir.path().join("bad.json");
     std::fs::write(&gp, serde_json::to_string(&bad).unwrap()).unwrap();
     let junit = dir.path().join("gate.xml");
@@ -120,7 +117,7 @@ fn reproduce_smoke_passes_its_gate_and_a_perturbed_golden_fails() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    let key = golden["values"][1]["key"].as_str().unwrap();
+    let key = golden.values[1].key.as_str();
     let line = text.lines().find(|l| l.starts_with("FAIL")).unwrap();
     assert!(
         line.contains(key) && line.contains("golden") && line.contains("tolerance"),
@@ -229,11 +226,9 @@ fn shear_refuses_bad_flags_and_never_overwrites_a_run() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("branched from"), "{}", text(&o));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(child.join("summary.json")).unwrap())
-            .unwrap();
-    assert!(s["parent"]["time_s"].as_f64().unwrap() > 0.009, "{s}");
-    assert!(s["simulated_s"].as_f64().unwrap() > 0.014, "{s}");
+    let s: wetcell::cell::shearcell::ShearSummary = crate::read_typed(&child.join("summary.json"));
+    assert!(s.parent.as_ref().unwrap().time_s > 0.009, "{s:?}");
+    assert!(s.simulated_s > 0.014, "{s:?}");
 }
 
 #[test]
@@ -460,11 +455,8 @@ fn micro_case_that_selects_nothing_is_an_error_exit_2() {
 #[test]
 fn golden_paper_json_is_regenerated_from_the_committed_campaign() {
     let root = crate::root();
-    let committed: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(root.join("reference/golden/paper.json")).unwrap(),
-    )
-    .unwrap();
-    let source = committed["source"].as_str().unwrap();
+    let committed: Golden = crate::read_typed(&root.join("reference/golden/paper.json"));
+    let source = committed.source.as_str();
     let window = source
         .split("--window-s ")
         .nth(1)
@@ -488,10 +480,9 @@ fn golden_paper_json_is_regenerated_from_the_committed_campaign() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let made: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    assert_eq!(made["values"], committed["values"]);
-    assert_eq!(made["tolerance_rule"], committed["tolerance_rule"]);
+    let made: Golden = crate::read_typed(&out);
+    assert_eq!(made.values, committed.values);
+    assert_eq!(made.tolerance_rule, committed.tolerance_rule);
     let text = String::from_utf8(run.stdout).unwrap();
     assert!(
         text.contains("spread of a") && text.contains("degrees of freedom"),
@@ -531,15 +522,10 @@ fn installed_binary_finds_its_golden_file() {
         out.contains("reference/golden/paper.json, built in"),
         "{out}"
     );
-    let mut moved: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let dry = moved["runs"]
-        .as_array_mut()
-        .unwrap()
-        .iter_mut()
-        .find(|r| r["volume_nl"] == 0.0)
-        .unwrap();
-    dry["torque"]["mean_nm"] = serde_json::json!(1.0);
-    let (code, out) = gate(&moved.to_string());
+    let mut moved: wetcell::report::Report = wetcell::json::from_str(&text).unwrap();
+    let dry = moved.runs.iter_mut().find(|r| r.volume_nl == 0.0).unwrap();
+    dry.torque.mean_nm = 1.0;
+    let (code, out) = gate(&serde_json::to_string(&moved).unwrap());
     assert_eq!(code, Some(1), "{out}");
     assert!(
         out.contains("FAIL golden.paper") && out.contains("0nl/torque_nm"),

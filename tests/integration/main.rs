@@ -23,3 +23,12 @@ pub fn root() -> std::path::PathBuf {
         .unwrap()
         .to_path_buf()
 }
+
+/// A JSON file that wetcell wrote, read back as its own type, as the
+/// program's readers do (`wetcell::json`: a missing or renamed field is an
+/// error here too, never a silent `null`).
+pub fn read_typed<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> T {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    wetcell::json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}

@@ -7,6 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+use wetcell::cell::shearcell::ShearSummary;
+use wetcell::orchestrate::campaign::Summary as CampaignSummary;
+use wetcell::orchestrate::store::{RunSpec, Status};
 
 fn exe() -> &'static str {
     env!("CARGO_BIN_EXE_wetcell")
@@ -89,11 +92,8 @@ fn run_dirs(store: &Path) -> Vec<(String, PathBuf)> {
 }
 
 fn attempts(store: &Path, key: &str) -> u64 {
-    let s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(store.join("runs").join(key).join("status.json")).unwrap(),
-    )
-    .unwrap();
-    s["attempts"].as_u64().unwrap()
+    let s: Status = crate::read_typed(&store.join("runs").join(key).join("status.json"));
+    u64::from(s.attempts)
 }
 
 /// A pseudo-random number in [0, 1) from the clock, printed so that a
@@ -187,14 +187,14 @@ fn sweep_killed_twice_at_random_points_finishes_with_every_run_kept_and_nothing_
             ta == tb,
             "{key}: time series differs from the uninterrupted run"
         );
-        let sa: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(da.join("summary.json")).unwrap())
-                .unwrap();
-        let sb: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(db.join("summary.json")).unwrap())
-                .unwrap();
-        assert_eq!(sa["torque_mean_nm"], sb["torque_mean_nm"], "{key}");
-        assert_eq!(sa["steps"], sb["steps"], "{key}");
+        let sa: ShearSummary = crate::read_typed(&da.join("summary.json"));
+        let sb: ShearSummary = crate::read_typed(&db.join("summary.json"));
+        assert_eq!(
+            sa.torque_mean_nm.to_bits(),
+            sb.torque_mean_nm.to_bits(),
+            "{key}"
+        );
+        assert_eq!(sa.steps, sb.steps, "{key}");
     }
     // A fourth start finds nothing to do.
     let o = run(&sweep_args(&killed, vb, "1.0"));
@@ -208,13 +208,13 @@ fn sweep_refuses_a_store_locked_by_a_live_process() {
     // This test process is alive: its lock is not stale.
     std::fs::write(
         d.path().join("lock"),
-        serde_json::json!({
-            "pid": std::process::id(),
-            "host": wetcell::host::hostname(),
-            "since_utc": "2026-12-13T00:00:00Z",
-            "command": "another sweep"
+        serde_json::to_string(&wetcell::orchestrate::store::LockInfo {
+            pid: std::process::id(),
+            host: wetcell::host::hostname(),
+            since_utc: "2026-12-13T00:00:00Z".into(),
+            command: "another sweep".into(),
         })
-        .to_string(),
+        .unwrap(),
     )
     .unwrap();
     let o = run(&sweep_args(d.path(), "0nl", "0.01"));
@@ -427,14 +427,8 @@ fn sweep_with_lammps_runs_it_dry_beside_its_native_twin_and_skips_wet_volumes() 
     let mut laws: Vec<String> = run_dirs(&store)
         .iter()
         .map(|(_, d)| {
-            let v: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                    .unwrap();
-            format!(
-                "{} {}",
-                v["code"].as_str().unwrap(),
-                v["laws"].as_str().unwrap()
-            )
+            let v: ShearSummary = crate::read_typed(&d.join("summary.json"));
+            format!("{} {}", v.code, v.laws.expect("the summary says its laws"))
         })
         .collect();
     laws.sort();
@@ -820,11 +814,8 @@ fn campaign_tightened_later_continues_its_runs_bit_for_bit() {
     let loose: Vec<(String, f64)> = ls(&staged)
         .iter()
         .map(|(k, _)| {
-            let c: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(staged.join("runs").join(k).join("spec.json")).unwrap(),
-            )
-            .unwrap();
-            (k.clone(), c["until_steady"]["precision"].as_f64().unwrap())
+            let c = spec_json(&staged, k);
+            (k.clone(), c.until_steady.expect("a goal").precision)
         })
         .collect();
     let rows_of = |dirs: &[(String, PathBuf)]| -> Vec<usize> {
@@ -883,35 +874,25 @@ fn campaign_killed_and_started_again_ends_with_the_bits_of_an_uninterrupted_one(
     let rows = ls(&reference);
     assert_eq!(rows.len(), 5, "{rows:?}");
     for (key, _) in &rows {
-        let spec: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(reference.join("runs").join(key).join("spec.json")).unwrap(),
-        )
-        .unwrap();
         assert_eq!(
-            spec["wetcell"],
+            spec_json(&reference, key).wetcell,
             format!("physics {}", wetcell::PHYSICS_VERSION),
             "{key}"
         );
     }
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(reference.join("campaign/campaign.json")).unwrap(),
-    )
-    .unwrap();
-    let runs = summary["runs"].as_array().unwrap();
+    let summary: CampaignSummary = crate::read_typed(&reference.join("campaign/campaign.json"));
+    let runs = &summary.runs;
     assert_eq!(runs.len(), 5);
     for r in runs {
-        assert_eq!(r["state"], "done", "{r}");
-        assert!(r["check"]["steady"].as_bool().unwrap(), "{r}");
+        assert_eq!(r.state, "done", "{r:?}");
+        assert!(r.check.as_ref().expect("a check").steady, "{r:?}");
     }
     // The branches start where the pre-shear ended.
-    let pre_end = runs[0]["simulated_s"].as_f64().unwrap();
-    for r in runs.iter().filter(|r| r["role"] == "branch") {
-        assert!(
-            (r["start_s"].as_f64().unwrap() - pre_end).abs() < 1e-9,
-            "{r}"
-        );
+    let pre_end = runs[0].simulated_s;
+    for r in runs.iter().filter(|r| r.role == "branch") {
+        assert!((r.start_s - pre_end).abs() < 1e-9, "{r:?}");
     }
-    assert_eq!(summary["cost"].as_array().unwrap().len(), 3);
+    assert_eq!(summary.cost.len(), 3);
     assert!(reference.join("campaign/campaign.md").exists());
     assert!(reference
         .join("campaign/timeseries/branch-200nl.csv")
@@ -982,34 +963,27 @@ fn branch_key_holds_its_branch_point() {
         let o = run(&args(s, n));
         assert!(o.status.success(), "{}", text(&o));
     }
-    let campaign = |s: &Path| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(s.join("campaign/campaign.json")).unwrap())
-            .unwrap()
-    };
+    let campaign =
+        |s: &Path| -> CampaignSummary { crate::read_typed(&s.join("campaign/campaign.json")) };
     let (ca, cb) = (campaign(&sa), campaign(&sb));
-    let role = |c: &serde_json::Value, r: &str, v: f64| -> serde_json::Value {
-        c["runs"]
-            .as_array()
-            .unwrap()
+    let role = |c: &CampaignSummary, r: &str, v: f64| {
+        c.runs
             .iter()
-            .find(|x| x["role"] == r && x["volume_nl"] == v)
+            .find(|x| x.role == r && x.volume_nl == v)
             .unwrap()
             .clone()
     };
     let (pa, pb) = (role(&ca, "pre-shear", 0.0), role(&cb, "pre-shear", 0.0));
-    assert_eq!(pa["key"], pb["key"]);
-    assert_ne!(pa["simulated_s"], pb["simulated_s"], "{pa} {pb}");
+    assert_eq!(pa.key, pb.key);
+    assert_ne!(pa.simulated_s, pb.simulated_s, "{pa:?} {pb:?}");
     let (ba, bb) = (role(&ca, "branch", 200.0), role(&cb, "branch", 200.0));
-    assert_ne!(ba["key"], bb["key"], "two branch points, one key");
+    assert_ne!(ba.key, bb.key, "two branch points, one key");
     // Each branch's spec holds the step it starts from: its parent's end.
     for (s, b, p) in [(&sa, &ba, &pa), (&sb, &bb, &pb)] {
-        let spec = spec_json(s, b["key"].as_str().unwrap());
-        let dt = p["simulated_s"].as_f64().unwrap() / spec["parent_step"].as_f64().unwrap();
-        assert!(
-            (b["start_s"].as_f64().unwrap() - p["simulated_s"].as_f64().unwrap()).abs() < 1e-12,
-            "{b} {p}"
-        );
-        assert!(dt > 0.0 && dt < 1e-3, "{spec}");
+        let spec = spec_json(s, &b.key);
+        let dt = p.simulated_s / spec.parent_step.expect("a branch's parent step") as f64;
+        assert!((b.start_s - p.simulated_s).abs() < 1e-12, "{b:?} {p:?}");
+        assert!(dt > 0.0 && dt < 1e-3, "{spec:?}");
     }
 }
 
@@ -1383,25 +1357,19 @@ fn pool_labels_a_reports_pre_shear_band_fit_as_the_pre_shear() {
     let copy = campaign_without_report(&base);
     // The report with its dry run given again as the pre-shear's (its
     // directory under the pre-shear's key).
-    let c: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(base.join("campaign.json")).unwrap())
-            .unwrap();
-    let pre_key = c["runs"]
-        .as_array()
-        .unwrap()
+    let c: CampaignSummary = crate::read_typed(&base.join("campaign.json"));
+    let pre_key = c
+        .runs
         .iter()
-        .find(|r| r["role"] == "pre-shear")
-        .unwrap()["key"]
-        .as_str()
+        .find(|r| r.role == "pre-shear")
         .unwrap()
-        .to_string();
-    let mut r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(base.join("report/summary.json")).unwrap())
-            .unwrap();
-    let mut pre = r["runs"][0].clone();
-    assert_eq!(pre["volume_nl"], 0.0);
-    pre["dir"] = format!("/store/runs/{pre_key}/pre-shear-native-vb-0nl-r0").into();
-    r["runs"].as_array_mut().unwrap().push(pre);
+        .key
+        .clone();
+    let mut r: wetcell::report::Report = crate::read_typed(&base.join("report/summary.json"));
+    let mut pre = r.runs[0].clone();
+    assert_eq!(pre.volume_nl, 0.0);
+    pre.dir = format!("/store/runs/{pre_key}/pre-shear-native-vb-0nl-r0").into();
+    r.runs.push(pre);
     std::fs::create_dir(copy.path().join("report")).unwrap();
     std::fs::write(
         copy.path().join("report/summary.json"),
@@ -1497,11 +1465,8 @@ fn pool_refuses_a_campaign_of_another_cell() {
     assert!(!base.path().join("pool/pool.md").exists());
 }
 
-fn spec_json(store: &Path, key: &str) -> serde_json::Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(store.join("runs").join(key).join("spec.json")).unwrap(),
-    )
-    .unwrap()
+fn spec_json(store: &Path, key: &str) -> RunSpec {
+    crate::read_typed(&store.join("runs").join(key).join("spec.json"))
 }
 
 fn branch_set_args(store: &Path, vb: &str, extra: &[&str]) -> Vec<String> {
@@ -1545,7 +1510,7 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
     let branches: Vec<String> = ls(&in_turns)
         .into_iter()
         .map(|x| x.0)
-        .filter(|k| spec_json(&in_turns, k)["role"] == "branch")
+        .filter(|k| spec_json(&in_turns, k).role.as_deref() == Some("branch"))
         .collect();
     assert_eq!(branches.len(), 2, "{branches:?}");
     // Each branch pauses before the other's end.
@@ -1563,23 +1528,15 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
     }
     // Each run's cost is the CPU time of its thread: positive, and at most
     // its wall time (one thread each).
-    let c: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(in_turns.join("campaign/campaign.json")).unwrap(),
-    )
-    .unwrap();
-    for r in c["runs"].as_array().unwrap() {
-        let (cpu, wall) = (
-            r["cpu_per_sim_s"].as_f64().unwrap_or(f64::NAN),
-            r["wall_per_sim_s"].as_f64().unwrap(),
-        );
-        assert!(cpu > 0.0 && cpu <= wall * (1.0 + 1e-9), "{r}");
+    let c: CampaignSummary = crate::read_typed(&in_turns.join("campaign/campaign.json"));
+    for r in &c.runs {
+        let (cpu, wall) = (r.cpu_per_sim_s.unwrap_or(f64::NAN), r.wall_per_sim_s);
+        assert!(cpu > 0.0 && cpu <= wall * (1.0 + 1e-9), "{r:?}");
     }
     assert!(
-        c["cost_basis"]
-            .as_str()
-            .unwrap()
-            .contains("CPU s per simulated s"),
-        "{c}"
+        c.cost_basis.contains("CPU s per simulated s"),
+        "{}",
+        c.cost_basis
     );
     let (a, b) = (run_dirs(&at_once), run_dirs(&in_turns));
     assert_eq!(
@@ -1590,13 +1547,8 @@ fn campaign_on_one_core_gives_its_branches_turns_and_the_bits_of_runs_at_once() 
         for f in ["timeseries.csv", "checkpoint.bin", "summary.json"] {
             if f == "summary.json" {
                 let t = |d: &Path| {
-                    let s: serde_json::Value =
-                        serde_json::from_str(&std::fs::read_to_string(d.join(f)).unwrap()).unwrap();
-                    (
-                        s["steps"].clone(),
-                        s["torque_mean_nm"].clone(),
-                        s["stopped"].clone(),
-                    )
+                    let s: ShearSummary = crate::read_typed(&d.join(f));
+                    (s.steps, s.torque_mean_nm.to_bits(), s.stopped)
                 };
                 assert_eq!(t(da), t(db), "{key}");
                 continue;
@@ -1625,7 +1577,7 @@ fn branch_ends(store: &Path) -> ((String, f64), (String, f64)) {
     let (mut dry, mut wet) = ((String::new(), f64::NAN), (String::new(), f64::NAN));
     for (k, d) in run_dirs(store) {
         let spec = spec_json(store, &k);
-        if spec["role"] != "branch" {
+        if spec.role.as_deref() != Some("branch") {
             continue;
         }
         let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
@@ -1638,7 +1590,7 @@ fn branch_ends(store: &Path) -> ((String, f64), (String, f64)) {
             .unwrap()
             .parse()
             .unwrap();
-        if spec["volume_nl"] == 0.0 {
+        if spec.volume_nl == 0.0 {
             dry = (k, last);
         } else {
             wet = (k, last);
@@ -1710,7 +1662,7 @@ fn campaign_runs_the_dry_continuation_to_the_end_of_its_wet_branches() {
         "the dry continuation ends at {dry3} s, its wet branch at {wet3} s"
     );
     assert_eq!(
-        spec_json(&store, &dry_key)["until_steady"]["at_least"],
+        spec_json(&store, &dry_key).until_steady.unwrap().at_least,
         wet3
     );
     for r in ls(&store) {
@@ -1769,7 +1721,7 @@ fn campaign_runs_the_wet_branches_to_the_end_of_their_dry_continuation() {
         "the wet branch ends at {wet1} s, its dry continuation at {dry1} s"
     );
     assert_eq!(
-        spec_json(&store, &wet_key)["until_steady"]["at_least"],
+        spec_json(&store, &wet_key).until_steady.unwrap().at_least,
         dry1
     );
     // Once more: the ends meet, nothing reopened.
@@ -1859,18 +1811,21 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     let mut by_pair = 0;
     for k in [&dry_key, &wet_key] {
         assert_eq!(
-            spec_json(&store, k)["until_steady"]["paired"]["stop_at"],
-            dry
+            spec_json(&store, k)
+                .until_steady
+                .unwrap()
+                .paired
+                .unwrap()
+                .stop_at,
+            Some(dry)
         );
         let dir = run_dirs(&store)
             .into_iter()
             .find(|(x, _)| x == k)
             .unwrap()
             .1;
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
-                .unwrap();
-        let why = s["stopped"].as_str().unwrap().to_string();
+        let s: ShearSummary = crate::read_typed(&dir.join("summary.json"));
+        let why = s.stopped;
         assert!(
             why == "steady and precise" || why == "steady, its paired differences precise",
             "{k}: {why}"
@@ -1925,9 +1880,9 @@ fn campaign_pair_precision_stops_the_dry_and_wet_branches_together() {
     );
     assert_eq!(branch_ends(&store).0 .1, dry);
     for k in [&dry_key, &wet_key] {
-        let paired = &spec_json(&store, k)["until_steady"]["paired"];
-        assert_eq!(paired["yardstick_n"], loose, "{k}");
-        assert_eq!(paired["stop_at"], dry, "{k}");
+        let paired = spec_json(&store, k).until_steady.unwrap().paired.unwrap();
+        assert_eq!(paired.yardstick_n, Some(loose), "{k}");
+        assert_eq!(paired.stop_at, Some(dry), "{k}");
     }
     let tight = slope(0.6 * se);
     let o = run(&with_slope(tight));
@@ -2058,10 +2013,9 @@ fn campaign_killed_with_a_checkpoint_inside_a_turn_stops_its_pair_where_an_unint
 fn branch_checkpoint_inside_a_turn(store: &Path, grid: u64, from: u64) -> Option<u64> {
     let runs = std::fs::read_dir(store.join("runs")).ok()?;
     for e in runs.flatten() {
-        let spec: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(e.path().join("spec.json")).ok()?)
-                .ok()?;
-        if spec["role"] != "branch" {
+        let text = std::fs::read_to_string(e.path().join("spec.json")).ok()?;
+        let spec: RunSpec = wetcell::json::from_str(&text).ok()?;
+        if spec.role.as_deref() != Some("branch") {
             continue;
         }
         for d in std::fs::read_dir(e.path()).ok()?.flatten() {
@@ -2169,9 +2123,9 @@ fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch()
     let new: Vec<&String> = after.iter().filter(|k| !before.contains(k)).collect();
     assert_eq!(new.len(), 1, "{before:?} -> {after:?}");
     let spec = spec_json(&store, new[0]);
-    assert_eq!(spec["volume_nl"], 200.0);
-    assert_eq!(spec["settings"][0], "contact.bridge.radius=reduced");
-    assert!(before.contains(&spec["parent"].as_str().unwrap().to_string()));
+    assert_eq!(spec.volume_nl, 200.0);
+    assert_eq!(spec.settings[0], "contact.bridge.radius=reduced");
+    assert!(before.contains(spec.parent.as_ref().unwrap()));
     assert!(out.contains("with contact.bridge.radius=reduced"), "{out}");
     // Its state holds the changed law; its torques leave the unchanged
     // 200 nl branch's after the branch point (half the bridge force).
@@ -2182,7 +2136,7 @@ fn campaign_branch_set_shares_the_pre_shear_and_switches_the_law_at_the_branch()
     assert!(st.contains("radius = \"reduced\""));
     let harmonic_key = before
         .iter()
-        .find(|k| spec_json(&store, k)["volume_nl"] == 200.0)
+        .find(|k| spec_json(&store, k).volume_nl == 200.0)
         .unwrap();
     let series =
         |d: &Path| wetcell::cell::shearcell::read_timeseries(&d.join("timeseries.csv")).unwrap();

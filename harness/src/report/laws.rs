@@ -269,6 +269,8 @@ pub fn compare_paper(laws: &[LawFit], paper: &crate::reference::PaperReference) 
     for lf in laws.iter().filter(|l| l.paper_cell) {
         type Estimate = Option<(f64, f64, usize)>;
         let n_band = lf.t_macro.len();
+        let intercept = |l: &Option<Line>| l.as_ref().map(|l| (l.intercept, l.se_intercept, l.dof));
+        let slope = |l: &Option<Line>| l.as_ref().map(|l| (l.slope, l.se_slope, l.dof));
         let items: [(&str, Estimate); 8] = [
             ("mu", lf.mu),
             (
@@ -276,34 +278,12 @@ pub fn compare_paper(laws: &[LawFit], paper: &crate::reference::PaperReference) 
                 lf.c_prime
                     .map(|(k, se)| (k, se, n_band.saturating_sub(1).max(1))),
             ),
-            (
-                "c0",
-                lf.c_vs_vb
-                    .as_ref()
-                    .map(|l| (l.intercept, l.se_intercept, l.dof)),
-            ),
-            (
-                "a",
-                lf.c_vs_vb.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
-            ),
-            (
-                "a_prime",
-                lf.c_vs_sc.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
-            ),
-            (
-                "T0",
-                lf.t_vs_vb
-                    .as_ref()
-                    .map(|l| (l.intercept, l.se_intercept, l.dof)),
-            ),
-            (
-                "b",
-                lf.t_vs_vb.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
-            ),
-            (
-                "b_prime",
-                lf.t_vs_sc.as_ref().map(|l| (l.slope, l.se_slope, l.dof)),
-            ),
+            ("c0", intercept(&lf.c_vs_vb)),
+            ("a", slope(&lf.c_vs_vb)),
+            ("a_prime", slope(&lf.c_vs_sc)),
+            ("T0", intercept(&lf.t_vs_vb)),
+            ("b", slope(&lf.t_vs_vb)),
+            ("b_prime", slope(&lf.t_vs_sc)),
         ];
         for (name, est) in items {
             let (Some((e, se, dof)), Ok(p)) = (est, paper.coefficient(name)) else {
