@@ -347,19 +347,18 @@ impl Store {
         if meta.exists() {
             let text = std::fs::read_to_string(&meta)
                 .with_context(|| format!("cannot read {}", meta.display()))?;
-            let want = StoreDescription::current();
+            let want = serde_json::to_string(&StoreDescription::current())
+                .expect("a description serialises");
             let found: StoreDescription = crate::json::from_str(&text).with_context(|| {
                 format!(
-                    "{}: not a store description (expected {})",
-                    meta.display(),
-                    serde_json::to_string(&want).expect("a description serialises")
+                    "{}: not a store description (expected {want})",
+                    meta.display()
                 )
             })?;
-            if found != want {
+            if found != StoreDescription::current() {
                 bail!(
-                    "{}: expected {}, found {}",
+                    "{}: expected {want}, found {}",
                     meta.display(),
-                    serde_json::to_string(&want).expect("a description serialises"),
                     serde_json::to_string(&found).expect("a description serialises")
                 );
             }
